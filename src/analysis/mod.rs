@@ -1,0 +1,10 @@
+//! Analysis: what the rationalisation costs — deviation from the design surface, kink angles,
+//! and statistics of samples.
+
+pub mod deviation;
+pub mod kink;
+pub mod stats;
+
+pub use deviation::deviations;
+pub use kink::kink_angles_deg;
+pub use stats::{EdgeStats, Summary};

@@ -1,0 +1,80 @@
+//! The reference surface: the design surface every stage measures against.
+//!
+//! [`ReferenceSurface`] gives a point and its Jacobian at (u, v), the closest point to a 3D point,
+//! and the boundary of its parameter domain. A NURBS patch implements it directly; a designer's
+//! mesh implements it through a UV parametrisation. Tessellation, relaxation, release and the
+//! deviation metric only ever talk to this trait.
+
+use glam::{DVec2, DVec3};
+
+use super::nurbs::{ClosestPoint, NurbsSurface};
+
+/// Axis-aligned box in parameter space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvRect {
+    pub min: DVec2,
+    pub max: DVec2,
+}
+
+impl UvRect {
+    /// Width and height of the box.
+    pub fn size(&self) -> DVec2 {
+        self.max - self.min
+    }
+
+    /// Clamps a parameter pair into the box.
+    pub fn clamp(&self, uv: DVec2) -> DVec2 {
+        uv.clamp(self.min, self.max)
+    }
+
+    /// Maps unit coordinates in [0, 1]² onto the box.
+    pub fn lerp(&self, t: DVec2) -> DVec2 {
+        self.min + self.size() * t
+    }
+}
+
+/// A design surface parametrised over a UV domain.
+pub trait ReferenceSurface: Sync {
+    /// The bounding box of the parameter domain.
+    fn domain(&self) -> UvRect;
+
+    /// Point at (u, v).
+    fn point(&self, uv: DVec2) -> DVec3;
+
+    /// Point and first partial derivatives (the columns of the Jacobian) at (u, v).
+    fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3);
+
+    /// Closest point of the surface to `target`, seeded by `hint` when the caller knows a nearby
+    /// parameter pair.
+    fn closest_point(&self, target: DVec3, hint: Option<DVec2>) -> ClosestPoint;
+
+    /// Unit normal at (u, v) (`∂u × ∂v`, zero where degenerate).
+    fn normal(&self, uv: DVec2) -> DVec3 {
+        let (_, du, dv) = self.jacobian(uv);
+        du.cross(dv).normalize_or_zero()
+    }
+
+    /// Projects a parameter pair onto the domain (for a rectangular domain: clamping).
+    fn clamp_to_domain(&self, uv: DVec2) -> DVec2 {
+        self.domain().clamp(uv)
+    }
+}
+
+impl ReferenceSurface for NurbsSurface {
+    fn domain(&self) -> UvRect {
+        let (min, max) = NurbsSurface::domain(self);
+        UvRect { min, max }
+    }
+
+    fn point(&self, uv: DVec2) -> DVec3 {
+        NurbsSurface::point(self, uv)
+    }
+
+    fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3) {
+        self.first_derivatives(uv)
+    }
+
+    fn closest_point(&self, target: DVec3, hint: Option<DVec2>) -> ClosestPoint {
+        NurbsSurface::closest_point(self, target, hint)
+    }
+}

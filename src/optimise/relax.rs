@@ -1,0 +1,358 @@
+//! Dynamic relaxation in parameter space (the method's second stage).
+//!
+//! Every edge is a spring toward one common rest length. Spring forces are summed in 3D, mapped to
+//! (u, v) through the surface Jacobian (`Δuv = (JᵀJ)⁻¹ Jᵀ F`, the tangent move that best realises
+//! the force), and integrated with fictitious masses and kinetic (or viscous) damping. Nodes move
+//! only in (u, v) and are lifted onto the surface after every step, so they stay exactly on it.
+//! Boundary nodes slide along the boundary; corners stay fixed; a step that would flip a triangle
+//! in (u, v) is refused for the nodes involved, so the relaxed mesh never folds.
+
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::geometry::{Mesh, ReferenceSurface, Topology};
+
+/// Damping of the pseudo-dynamics.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Damping {
+    /// Kinetic damping: velocities are zeroed whenever the kinetic energy peaks (Barnes).
+    Kinetic,
+    /// Viscous damping: velocities are multiplied by `factor` (0..1) every step.
+    Viscous { factor: f64 },
+}
+
+/// Options of [`relax`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RelaxOptions {
+    /// Most iterations (default 300, as in the paper).
+    pub max_iterations: usize,
+    /// Stop when the largest tangential force falls below this fraction of the rest length
+    /// (default 1e-5).
+    pub residual_tolerance: f64,
+    /// Common rest length in mm; `None` (default) takes the mean initial edge length.
+    pub rest_length_mm: Option<f64>,
+    /// Damping scheme (default kinetic).
+    pub damping: Damping,
+    /// A boundary node whose boundary turns by more than this angle in (u, v) is a fixed corner
+    /// (default 30°).
+    pub corner_angle_deg: f64,
+}
+
+impl Default for RelaxOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 300,
+            residual_tolerance: 1e-5,
+            rest_length_mm: None,
+            damping: Damping::Kinetic,
+            corner_angle_deg: 30.0,
+        }
+    }
+}
+
+/// What a relaxation did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RelaxReport {
+    pub iterations: usize,
+    pub converged: bool,
+    /// Final largest tangential force relative to the rest length.
+    pub residual: f64,
+    pub rest_length_mm: f64,
+    /// Node moves refused because they would have flipped a triangle in (u, v).
+    pub refused_moves: usize,
+    pub fixed_nodes: usize,
+    pub sliding_nodes: usize,
+}
+
+/// Why relaxation could not run.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RelaxError {
+    #[error("the mesh has no (u, v) parameters to relax in")]
+    NoParameters,
+    #[error("rest length must be finite and > 0 mm, got {0}")]
+    BadRestLength(f64),
+    #[error("viscous damping factor must be in [0, 1), got {0}")]
+    BadDamping(f64),
+    #[error("the mesh has no edges")]
+    NoEdges,
+}
+
+/// How a node may move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NodeConstraint {
+    Free,
+    /// Moves only along this unit direction in (u, v) (a boundary tangent).
+    Slide(DVec2),
+    Fixed,
+}
+
+/// Constraints of the boundary nodes: each slides along the chord of its two boundary
+/// neighbours; where the boundary turns by more than `corner_angle_deg`, it is fixed.
+pub fn boundary_constraints(mesh: &Mesh, topo: &Topology, uvs: &[DVec2], corner_angle_deg: f64) -> Vec<NodeConstraint> {
+    let mut c = vec![NodeConstraint::Free; mesh.vertex_count()];
+    let cos_limit = corner_angle_deg.to_radians().cos();
+    for lp in &topo.boundary_loops {
+        let n = lp.len();
+        for k in 0..n {
+            let (prev, cur, next) = (lp[(k + n - 1) % n], lp[k], lp[(k + 1) % n]);
+            let a = (uvs[cur as usize] - uvs[prev as usize]).normalize_or_zero();
+            let b = (uvs[next as usize] - uvs[cur as usize]).normalize_or_zero();
+            let constraint = if n < 3 || a.dot(b) < cos_limit {
+                NodeConstraint::Fixed
+            } else {
+                NodeConstraint::Slide((uvs[next as usize] - uvs[prev as usize]).normalize_or_zero())
+            };
+            // a vertex on two loops (pinched) is fixed
+            c[cur as usize] = match c[cur as usize] {
+                NodeConstraint::Free => constraint,
+                _ => NodeConstraint::Fixed,
+            };
+        }
+    }
+    c
+}
+
+/// Relaxes `mesh` on `surface` in (u, v). Positions are re-lifted from the new (u, v).
+///
+/// `on_iteration(done, total)` is called after every iteration (for progress display).
+///
+/// # Errors
+/// [`RelaxError`] when the mesh has no parameters or edges, or an option is out of range.
+///
+/// # Complexity
+/// O(V + E) per iteration, parallel over vertices; deterministic for any thread count (each
+/// vertex sums its own edges in a fixed order).
+pub fn relax(
+    mesh: &mut Mesh,
+    topo: &Topology,
+    surface: &dyn ReferenceSurface,
+    options: &RelaxOptions,
+    on_iteration: &mut dyn FnMut(usize, usize),
+) -> Result<RelaxReport, RelaxError> {
+    let Some(mut uvs) = mesh.uvs.clone() else {
+        return Err(RelaxError::NoParameters);
+    };
+    if topo.edges.is_empty() {
+        return Err(RelaxError::NoEdges);
+    }
+    if let Damping::Viscous { factor } = options.damping {
+        if !(0.0..1.0).contains(&factor) {
+            return Err(RelaxError::BadDamping(factor));
+        }
+    }
+    let lengths = topo.edge_lengths(mesh);
+    let rest = options.rest_length_mm.unwrap_or_else(|| lengths.iter().sum::<f64>() / lengths.len() as f64);
+    if !(rest.is_finite() && rest > 0.0) {
+        return Err(RelaxError::BadRestLength(rest));
+    }
+    let constraints = boundary_constraints(mesh, topo, &uvs, options.corner_angle_deg);
+    let n = mesh.vertex_count();
+    // fictitious mass: unit spring stiffness, dt = 1, mass = sum of incident stiffness
+    let mass: Vec<f64> = (0..n).map(|v| topo.vertex_edges(v).len().max(1) as f64).collect();
+    let vertex_faces = vertex_faces(mesh);
+    let mut velocity = vec![DVec2::ZERO; n];
+    let mut positions = mesh.positions.clone();
+    let mut previous_energy = 0.0;
+    let mut report = RelaxReport {
+        iterations: 0,
+        converged: false,
+        residual: f64::INFINITY,
+        rest_length_mm: rest,
+        refused_moves: 0,
+        fixed_nodes: constraints.iter().filter(|c| **c == NodeConstraint::Fixed).count(),
+        sliding_nodes: constraints.iter().filter(|c| matches!(c, NodeConstraint::Slide(_))).count(),
+    };
+    for it in 0..options.max_iterations {
+        // 1. forces, mapped into (u, v)
+        let steps: Vec<(DVec2, f64)> = (0..n)
+            .into_par_iter()
+            .map(|v| {
+                if constraints[v] == NodeConstraint::Fixed {
+                    return (DVec2::ZERO, 0.0);
+                }
+                let x = positions[v];
+                let mut f = DVec3::ZERO;
+                for &e in topo.vertex_edges(v) {
+                    let o = topo.other(e, v as u32) as usize;
+                    let d = positions[o] - x;
+                    let l = d.length();
+                    if l > 0.0 {
+                        f += d * ((l - rest) / l);
+                    }
+                }
+                let (_, du, dv) = surface.jacobian(uvs[v]);
+                let g = [du.dot(du), du.dot(dv), dv.dot(dv)];
+                let rhs = DVec2::new(du.dot(f), dv.dot(f));
+                let mut duv = solve_sym2(g, rhs);
+                if let NodeConstraint::Slide(t) = constraints[v] {
+                    duv = t * duv.dot(t);
+                }
+                let tangential = (du * duv.x + dv * duv.y).length();
+                (duv / mass[v], tangential)
+            })
+            .collect();
+        let residual = steps.iter().map(|s| s.1).fold(0.0, f64::max) / rest;
+        report.residual = residual;
+        report.iterations = it + 1;
+        if residual < options.residual_tolerance {
+            report.converged = true;
+            on_iteration(it + 1, options.max_iterations);
+            break;
+        }
+        // 2. integrate
+        for v in 0..n {
+            velocity[v] = match options.damping {
+                Damping::Kinetic => velocity[v] + steps[v].0,
+                Damping::Viscous { factor } => velocity[v] * factor + steps[v].0,
+            };
+        }
+        if let Damping::Kinetic = options.damping {
+            let energy: f64 = (0..n)
+                .map(|v| {
+                    let (_, du, dv) = surface.jacobian(uvs[v]);
+                    mass[v] * (du * velocity[v].x + dv * velocity[v].y).length_squared()
+                })
+                .sum();
+            if energy < previous_energy {
+                // past the energy peak: restart from rest
+                velocity.iter_mut().for_each(|w| *w = DVec2::ZERO);
+                previous_energy = 0.0;
+                on_iteration(it + 1, options.max_iterations);
+                continue;
+            }
+            previous_energy = energy;
+        }
+        let mut candidate: Vec<DVec2> = (0..n).map(|v| surface.clamp_to_domain(uvs[v] + velocity[v])).collect();
+        // 3. refuse moves that flip a triangle in (u, v)
+        let refused = refuse_flips(mesh, &vertex_faces, &uvs, &mut candidate);
+        for &v in &refused {
+            velocity[v] = DVec2::ZERO;
+        }
+        report.refused_moves += refused.len();
+        uvs = candidate;
+        positions = uvs.par_iter().map(|uv| surface.point(*uv)).collect();
+        on_iteration(it + 1, options.max_iterations);
+    }
+    mesh.positions = positions;
+    mesh.uvs = Some(uvs);
+    Ok(report)
+}
+
+/// Minimum signed uv area, relative to the initial one, that a triangle must keep.
+const MIN_AREA_FRACTION: f64 = 0.05;
+
+/// Faces around each vertex (CSR as a `Vec<Vec<u32>>` is fine at this size).
+fn vertex_faces(mesh: &Mesh) -> Vec<Vec<u32>> {
+    let mut vf = vec![Vec::new(); mesh.vertex_count()];
+    for (f, face) in mesh.faces.iter().enumerate() {
+        for &v in face {
+            vf[v as usize].push(f as u32);
+        }
+    }
+    vf
+}
+
+fn signed_area(uvs: &[DVec2], face: [u32; 3]) -> f64 {
+    let [a, b, c] = face.map(|v| uvs[v as usize]);
+    0.5 * (b - a).perp_dot(c - a)
+}
+
+/// Resets to `old` every vertex of a face whose uv area would drop below a fraction of its old
+/// area, repeating until no face does. Returns the reset vertices.
+fn refuse_flips(mesh: &Mesh, vertex_faces: &[Vec<u32>], old: &[DVec2], new: &mut [DVec2]) -> Vec<usize> {
+    let mut refused = Vec::new();
+    let mut suspects: Vec<u32> = (0..mesh.faces.len() as u32).collect();
+    while !suspects.is_empty() {
+        let mut bad = Vec::new();
+        for &f in &suspects {
+            let face = mesh.faces[f as usize];
+            let before = signed_area(old, face);
+            if signed_area(new, face) < MIN_AREA_FRACTION * before {
+                bad.push(f);
+            }
+        }
+        let mut next = Vec::new();
+        for f in bad {
+            for v in mesh.faces[f as usize] {
+                let v = v as usize;
+                if new[v] != old[v] {
+                    new[v] = old[v];
+                    refused.push(v);
+                    next.extend_from_slice(&vertex_faces[v]);
+                }
+            }
+        }
+        next.sort_unstable();
+        next.dedup();
+        suspects = next;
+    }
+    refused.sort_unstable();
+    refused.dedup();
+    refused
+}
+
+/// Solves the symmetric 2×2 system [[g0, g1], [g1, g2]] x = b (zero when singular).
+fn solve_sym2(g: [f64; 3], b: DVec2) -> DVec2 {
+    let det = g[0] * g[2] - g[1] * g[1];
+    if det.abs() <= f64::EPSILON * (g[0] * g[2]).abs() || det == 0.0 {
+        return DVec2::ZERO;
+    }
+    DVec2::new(g[2] * b.x - g[1] * b.y, g[0] * b.y - g[1] * b.x) / det
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::stats::EdgeStats;
+    use crate::geometry::shapes;
+    use crate::tessellation::{grid, GridOptions};
+
+    #[test]
+    fn relaxation_narrows_edge_lengths_on_the_saddle_and_keeps_nodes_on_it() {
+        let s = shapes::saddle();
+        let mut m = grid(&s, &GridOptions::default()).unwrap();
+        let topo = m.topology();
+        let before = EdgeStats::of(&topo.edge_lengths(&m));
+        let corners_before: Vec<DVec3> = [0usize, m.vertex_count() - 1].iter().map(|&v| m.positions[v]).collect();
+        let r = relax(&mut m, &topo, &s, &RelaxOptions::default(), &mut |_, _| {}).unwrap();
+        let after = EdgeStats::of(&topo.edge_lengths(&m));
+        assert!(after.max - after.min < before.max - before.min, "range {before:?} -> {after:?}");
+        assert!(after.std < before.std, "std {before:?} -> {after:?}");
+        assert_eq!(r.fixed_nodes, 4);
+        // on the surface exactly, and corners unmoved
+        for (p, uv) in m.positions.iter().zip(m.uvs.as_ref().unwrap()) {
+            assert!(p.distance(s.point(*uv)) < 1e-9);
+        }
+        assert_eq!(m.positions[0], corners_before[0]);
+        assert_eq!(m.positions[m.vertex_count() - 1], corners_before[1]);
+        // boundary nodes still on the domain boundary
+        let (lo, hi) = s.domain();
+        for (v, uv) in m.uvs.as_ref().unwrap().iter().enumerate() {
+            if topo.is_boundary_vertex[v] {
+                let on = [uv.x - lo.x, hi.x - uv.x, uv.y - lo.y, hi.y - uv.y].iter().any(|d| d.abs() < 1e-12);
+                assert!(on, "boundary vertex {v} left the boundary: {uv}");
+            }
+        }
+        // nothing flipped
+        let uvs = m.uvs.as_ref().unwrap();
+        assert!(m.faces.iter().all(|f| signed_area(uvs, *f) > 0.0));
+    }
+
+    #[test]
+    fn viscous_damping_also_converges() {
+        let s = shapes::dome();
+        let mut m = grid(&s, &GridOptions::default()).unwrap();
+        let topo = m.topology();
+        let before = EdgeStats::of(&topo.edge_lengths(&m));
+        let opts = RelaxOptions { damping: Damping::Viscous { factor: 0.8 }, ..Default::default() };
+        relax(&mut m, &topo, &s, &opts, &mut |_, _| {}).unwrap();
+        let after = EdgeStats::of(&topo.edge_lengths(&m));
+        assert!(after.std < before.std);
+        let bad = RelaxOptions { damping: Damping::Viscous { factor: 1.5 }, ..Default::default() };
+        assert_eq!(relax(&mut m, &topo, &s, &bad, &mut |_, _| {}), Err(RelaxError::BadDamping(1.5)));
+    }
+}

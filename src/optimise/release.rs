@@ -1,0 +1,638 @@
+//! The spring release (the method's third stage): a particle-spring system in 3D.
+//!
+//! The edge-length range of the relaxed mesh is cut into N equal ranges ("variations"); every edge
+//! gets the mean length of its range as its ideal length. Nodes are released from the surface and
+//! pulled so that edges reach their ideal lengths, with an optional weight pulling each node toward
+//! its closest point on the design surface.
+//!
+//! The solve is a local–global (projective) iteration rather than explicit spring dynamics: the
+//! local step takes, for every edge, the vector of ideal length along its current direction and,
+//! for every node, its closest surface point; the global step minimises
+//! `Σ_e |x_i − x_j − d_e|² + W Σ_i |x_i − c_i|²` with one sparse Cholesky factorisation (faer)
+//! reused for every iteration. Both steps lower the same energy, so the iteration converges
+//! without a step size to tune. A step that would fold a panel (its normal tilting past the
+//! limit from the surface normal, or its area collapsing) is shortened by backtracking toward the
+//! previous, valid, state; the released mesh never folds.
+//!
+//! With the boundary anchored there are more edges than free coordinates, so not every edge can
+//! reach its ideal length; the report says how many did (within the tolerance).
+
+use faer::prelude::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::geometry::{Mesh, ReferenceSurface, Topology};
+
+/// What happens to the boundary nodes during the release.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryMode {
+    /// Boundary nodes stay where they are (the paper's setting).
+    #[default]
+    Anchored,
+    /// Boundary nodes move like interior ones.
+    Free,
+}
+
+impl std::str::FromStr for BoundaryMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "anchored" => Ok(Self::Anchored),
+            "free" => Ok(Self::Free),
+            _ => Err(format!("unknown boundary mode '{s}' (expected anchored or free)")),
+        }
+    }
+}
+
+/// Options of [`release`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReleaseOptions {
+    /// Number of ideal edge lengths N (default 8; the paper tests 6, 8, 10, 12).
+    pub variations: usize,
+    /// Most local–global iterations (default 500).
+    pub max_iterations: usize,
+    /// Stop when no node moves more than this in one iteration, mm (default 1e-4).
+    pub move_tolerance_mm: f64,
+    /// An edge within this of its ideal length counts as reached, mm (default 0.5).
+    pub length_tolerance_mm: f64,
+    /// Weight W of the pull toward the design surface, relative to one edge spring (default 0.02;
+    /// 0 releases the nodes completely).
+    pub surface_weight: f64,
+    /// Boundary nodes anchored (default) or free.
+    pub boundary: BoundaryMode,
+    /// Largest angle a panel's normal may tilt from the design surface's normal, degrees (default 60).
+    pub max_tilt_deg: f64,
+    /// Levenberg–Marquardt iterations that polish the local–global result (default 100; 0 = off).
+    pub polish_iterations: usize,
+}
+
+impl Default for ReleaseOptions {
+    fn default() -> Self {
+        Self {
+            variations: 8,
+            max_iterations: 500,
+            move_tolerance_mm: 1e-4,
+            length_tolerance_mm: 0.5,
+            surface_weight: 0.02,
+            boundary: BoundaryMode::Anchored,
+            max_tilt_deg: 60.0,
+            polish_iterations: 100,
+        }
+    }
+}
+
+/// What a release did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReleaseReport {
+    pub variations: usize,
+    /// The N ideal lengths (mm), ascending; a range with no edge has none.
+    pub ideal_lengths_mm: Vec<f64>,
+    pub iterations: usize,
+    pub converged: bool,
+    /// Edges within `length_tolerance_mm` of their ideal length, and how many edges there are.
+    pub edges_within_tolerance: usize,
+    pub edges: usize,
+    /// Largest |length − ideal| after the release, mm.
+    pub max_length_error_mm: f64,
+    /// Mean |length − ideal| after the release, mm.
+    pub mean_length_error_mm: f64,
+    /// Iterations whose step was shortened to keep every panel unfolded.
+    pub fold_guard_steps: usize,
+    /// Panels whose normal tilts past the limit at the end (0 unless the input already did).
+    pub folded_panels: usize,
+    pub free_nodes: usize,
+    /// Levenberg–Marquardt steps accepted while polishing.
+    pub polish_steps: usize,
+    /// Energy `Σ (l − ideal)² + W Σ distance²` (mm²) before and after the release.
+    pub energy_before: f64,
+    pub energy_after: f64,
+}
+
+/// Why a release could not run.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ReleaseError {
+    #[error("variations must be at least 1, got {0}")]
+    NoVariations(usize),
+    #[error("surface weight must be finite and >= 0, got {0}")]
+    BadSurfaceWeight(f64),
+    #[error("the mesh has no (u, v) parameters on the design surface")]
+    NoParameters,
+    #[error("the mesh has no edges")]
+    NoEdges,
+    #[error("sparse factorisation failed: {0}")]
+    Factorisation(String),
+}
+
+/// Ideal length of every edge: the range of `lengths` cut into `n` equal ranges, each edge given
+/// the mean of the lengths in its range. Returns the per-edge ideal lengths and the distinct ideal
+/// values (ascending).
+pub fn ideal_lengths(lengths: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let min = lengths.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = lengths.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let width = (max - min) / n as f64;
+    let bin = |l: f64| if width > 0.0 { (((l - min) / width) as usize).min(n - 1) } else { 0 };
+    let mut sum = vec![0.0; n];
+    let mut count = vec![0usize; n];
+    for &l in lengths {
+        sum[bin(l)] += l;
+        count[bin(l)] += 1;
+    }
+    let mean: Vec<f64> = (0..n).map(|b| if count[b] > 0 { sum[b] / count[b] as f64 } else { f64::NAN }).collect();
+    let per_edge = lengths.iter().map(|&l| mean[bin(l)]).collect();
+    (per_edge, mean.into_iter().filter(|m| m.is_finite()).collect())
+}
+
+/// Proximal weight that keeps the global system positive definite when nothing else anchors it.
+const PROXIMAL_WEIGHT: f64 = 1e-6;
+/// Step halvings the fold guard tries before it gives up on an iteration.
+const MAX_BACKTRACKS: usize = 20;
+/// A panel may not shrink below this fraction of its area before the release.
+const MIN_AREA_FRACTION: f64 = 0.1;
+
+/// Releases `mesh` (on `surface`, with (u, v)) into 3D toward N ideal edge lengths.
+/// On return `mesh.uvs` holds each node's closest-point parameters on the surface.
+///
+/// # Errors
+/// [`ReleaseError`] for bad options, a mesh without parameters or edges, or a failed
+/// factorisation.
+///
+/// # Complexity
+/// One sparse Cholesky factorisation, then per iteration O(V + E) work plus two sparse
+/// triangular solves; deterministic for any thread count.
+pub fn release(
+    mesh: &mut Mesh,
+    topo: &Topology,
+    surface: &dyn ReferenceSurface,
+    options: &ReleaseOptions,
+    on_iteration: &mut dyn FnMut(usize, usize),
+) -> Result<ReleaseReport, ReleaseError> {
+    if options.variations == 0 {
+        return Err(ReleaseError::NoVariations(0));
+    }
+    let w_s = options.surface_weight;
+    if !(w_s.is_finite() && w_s >= 0.0) {
+        return Err(ReleaseError::BadSurfaceWeight(w_s));
+    }
+    let Some(mut uvs) = mesh.uvs.clone() else {
+        return Err(ReleaseError::NoParameters);
+    };
+    if topo.edges.is_empty() {
+        return Err(ReleaseError::NoEdges);
+    }
+    let n = mesh.vertex_count();
+    let lengths = topo.edge_lengths(mesh);
+    let (ideal, ideal_values) = ideal_lengths(&lengths, options.variations);
+
+    // unknowns: the free vertices
+    let free: Vec<bool> = (0..n)
+        .map(|v| options.boundary == BoundaryMode::Free || !topo.is_boundary_vertex[v])
+        .collect();
+    let mut index = vec![usize::MAX; n];
+    let mut unknowns = Vec::new();
+    for v in 0..n {
+        if free[v] {
+            index[v] = unknowns.len();
+            unknowns.push(v);
+        }
+    }
+    let mut x = mesh.positions.clone();
+    let initial_area: Vec<f64> = (0..mesh.faces.len()).map(|f| mesh.face_area_vector(f).length()).collect();
+    let cos_tilt = options.max_tilt_deg.to_radians().cos();
+    let mut report = ReleaseReport {
+        variations: options.variations,
+        ideal_lengths_mm: ideal_values,
+        iterations: 0,
+        converged: unknowns.is_empty(),
+        edges_within_tolerance: 0,
+        edges: topo.edges.len(),
+        max_length_error_mm: 0.0,
+        mean_length_error_mm: 0.0,
+        fold_guard_steps: 0,
+        folded_panels: 0,
+        free_nodes: unknowns.len(),
+        polish_steps: 0,
+        energy_before: 0.0,
+        energy_after: 0.0,
+    };
+    report.energy_before = energy(topo, &x, &ideal, w_s, &vec![0.0; n]);
+    if !unknowns.is_empty() {
+        let m = unknowns.len();
+        let diag = w_s + PROXIMAL_WEIGHT;
+        let mut triplets = Vec::with_capacity(m + 2 * topo.edges.len());
+        for &v in &unknowns {
+            triplets.push(Triplet::new(index[v], index[v], diag));
+        }
+        for &[a, b] in &topo.edges {
+            let (ia, ib) = (index[a as usize], index[b as usize]);
+            if ia != usize::MAX {
+                triplets.push(Triplet::new(ia, ia, 1.0));
+            }
+            if ib != usize::MAX {
+                triplets.push(Triplet::new(ib, ib, 1.0));
+            }
+            if ia != usize::MAX && ib != usize::MAX {
+                // lower triangle only
+                let (r, c) = if ia > ib { (ia, ib) } else { (ib, ia) };
+                triplets.push(Triplet::new(r, c, -1.0));
+            }
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &triplets)
+            .map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?;
+        let llt = a.sp_cholesky(Side::Lower).map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?;
+        let mut directions: Vec<DVec3> =
+            topo.edges.iter().map(|[a, b]| (x[*a as usize] - x[*b as usize]).normalize_or_zero()).collect();
+        let mut rhs = Mat::<f64>::zeros(m, 3);
+        for it in 0..options.max_iterations {
+            // local step: edge targets along current directions, closest surface points
+            directions
+                .par_iter_mut()
+                .zip(topo.edges.par_iter())
+                .for_each(|(d, [a, b])| {
+                    let e = x[*a as usize] - x[*b as usize];
+                    if e.length_squared() > 0.0 {
+                        *d = e.normalize();
+                    }
+                });
+            let feet: Vec<(DVec3, DVec2)> = if w_s > 0.0 {
+                (0..n)
+                    .into_par_iter()
+                    .map(|v| {
+                        let c = surface.closest_point(x[v], Some(uvs[v]));
+                        (c.point, c.uv)
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            // global step
+            rhs.fill(0.0);
+            for (k, &v) in unknowns.iter().enumerate() {
+                let mut b = x[v] * PROXIMAL_WEIGHT;
+                if w_s > 0.0 {
+                    b += feet[v].0 * w_s;
+                }
+                rhs[(k, 0)] = b.x;
+                rhs[(k, 1)] = b.y;
+                rhs[(k, 2)] = b.z;
+            }
+            for (e, &[a, b]) in topo.edges.iter().enumerate() {
+                let d = directions[e] * ideal[e];
+                let (ia, ib) = (index[a as usize], index[b as usize]);
+                // edge energy |x_a − x_b − d|²
+                if ia != usize::MAX {
+                    let mut t = d;
+                    if ib == usize::MAX {
+                        t += x[b as usize];
+                    }
+                    add_row(&mut rhs, ia, t);
+                }
+                if ib != usize::MAX {
+                    let mut t = -d;
+                    if ia == usize::MAX {
+                        t += x[a as usize];
+                    }
+                    add_row(&mut rhs, ib, t);
+                }
+            }
+            llt.solve_in_place(rhs.as_mut());
+            let mut target = x.clone();
+            for (k, &v) in unknowns.iter().enumerate() {
+                target[v] = DVec3::new(rhs[(k, 0)], rhs[(k, 1)], rhs[(k, 2)]);
+            }
+            // fold guard: backtrack toward the previous (valid) state
+            let mut t = 1.0;
+            let mut candidate = target.clone();
+            let mut ok = false;
+            for _ in 0..=MAX_BACKTRACKS {
+                if folded_count(mesh, &candidate, &uvs, surface, &initial_area, cos_tilt) == 0 {
+                    ok = true;
+                    break;
+                }
+                t *= 0.5;
+                for &v in &unknowns {
+                    candidate[v] = x[v] + (target[v] - x[v]) * t;
+                }
+            }
+            if t < 1.0 {
+                report.fold_guard_steps += 1;
+            }
+            if !ok {
+                report.iterations = it + 1;
+                on_iteration(it + 1, options.max_iterations);
+                break;
+            }
+            let max_move = unknowns.iter().map(|&v| candidate[v].distance(x[v])).fold(0.0, f64::max);
+            x = candidate;
+            if w_s > 0.0 {
+                for v in 0..n {
+                    uvs[v] = feet[v].1;
+                }
+            }
+            report.iterations = it + 1;
+            on_iteration(it + 1, options.max_iterations);
+            if max_move < options.move_tolerance_mm {
+                report.converged = true;
+                break;
+            }
+        }
+    }
+    if !unknowns.is_empty() && options.polish_iterations > 0 {
+        let problem = Problem { mesh, topo, surface, ideal: &ideal, w_s, index: &index, unknowns: &unknowns, initial_area: &initial_area, cos_tilt };
+        report.polish_steps = polish(&problem, &mut x, &mut uvs, options.polish_iterations)?;
+    }
+    // final foot points for every node
+    let closest: Vec<(DVec2, f64)> = (0..n)
+        .into_par_iter()
+        .map(|v| {
+            let c = surface.closest_point(x[v], Some(uvs[v]));
+            (c.uv, c.distance)
+        })
+        .collect();
+    let (feet, distances): (Vec<DVec2>, Vec<f64>) = closest.into_iter().unzip();
+    report.energy_after = energy(topo, &x, &ideal, w_s, &distances);
+    report.folded_panels = folded_count(mesh, &x, &feet, surface, &initial_area, cos_tilt);
+    mesh.positions = x;
+    mesh.uvs = Some(feet);
+    let errors: Vec<f64> = topo.edge_lengths(mesh).iter().zip(&ideal).map(|(l, i)| (l - i).abs()).collect();
+    report.edges_within_tolerance = errors.iter().filter(|e| **e <= options.length_tolerance_mm).count();
+    report.max_length_error_mm = errors.iter().copied().fold(0.0, f64::max);
+    report.mean_length_error_mm = errors.iter().sum::<f64>() / errors.len() as f64;
+    Ok(report)
+}
+
+/// `Σ_e (l_e − ideal_e)² + W Σ_i d_i²`.
+fn energy(topo: &Topology, x: &[DVec3], ideal: &[f64], w_s: f64, distances: &[f64]) -> f64 {
+    let edges: f64 = topo
+        .edges
+        .iter()
+        .zip(ideal)
+        .map(|([a, b], i)| {
+            let r = x[*a as usize].distance(x[*b as usize]) - i;
+            r * r
+        })
+        .sum();
+    edges + w_s * distances.iter().map(|d| d * d).sum::<f64>()
+}
+
+/// Everything the polishing step reads.
+struct Problem<'a> {
+    mesh: &'a Mesh,
+    topo: &'a Topology,
+    surface: &'a dyn ReferenceSurface,
+    ideal: &'a [f64],
+    w_s: f64,
+    index: &'a [usize],
+    unknowns: &'a [usize],
+    initial_area: &'a [f64],
+    cos_tilt: f64,
+}
+
+/// Levenberg–Marquardt on the residuals `l_e − ideal_e` and `√W · n·(x − c)` (the signed distance
+/// to the surface), with a sparse Cholesky of the damped Gauss–Newton matrix. A step is taken only
+/// when it lowers the energy and folds no panel. Returns the number of accepted steps.
+fn polish(p: &Problem<'_>, x: &mut Vec<DVec3>, uvs: &mut Vec<DVec2>, iterations: usize) -> Result<usize, ReleaseError> {
+    let n = x.len();
+    let m = p.unknowns.len();
+    let dim = 3 * m;
+    let closest = |x: &[DVec3], uvs: &[DVec2]| -> Vec<(DVec3, DVec2, f64)> {
+        (0..n)
+            .into_par_iter()
+            .map(|v| {
+                let c = p.surface.closest_point(x[v], Some(uvs[v]));
+                (c.point, c.uv, c.distance)
+            })
+            .collect()
+    };
+    let mut feet = closest(x, uvs);
+    let dist: Vec<f64> = feet.iter().map(|f| f.2).collect();
+    let mut e_cur = energy(p.topo, x, p.ideal, p.w_s, &dist);
+    let mut lambda = 1e-3;
+    let mut accepted = 0;
+    let mut symbolic: Option<faer::sparse::linalg::solvers::SymbolicLlt<usize>> = None;
+    for _ in 0..iterations {
+        // assemble H = JᵀJ (lower triangle) and g = Jᵀr
+        let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(6 * m + 9 * p.topo.edges.len());
+        let mut grad = vec![0.0; dim];
+        let mut diag = vec![0.0; dim];
+        let push_block = |t: &mut Vec<Triplet<usize, usize, f64>>, diag: &mut [f64], r: usize, c: usize, b: [[f64; 3]; 3]| {
+            for i in 0..3 {
+                for j in 0..3 {
+                    let (gr, gc) = (3 * r + i, 3 * c + j);
+                    if r != c || i >= j {
+                        t.push(Triplet::new(gr, gc, b[i][j]));
+                    }
+                    if gr == gc {
+                        diag[gr] += b[i][j];
+                    }
+                }
+            }
+        };
+        for (k, &v) in p.unknowns.iter().enumerate() {
+            let nrm = p.surface.normal(feet[v].1);
+            let s = nrm.dot(x[v] - feet[v].0);
+            let b = outer(nrm, nrm, p.w_s);
+            push_block(&mut triplets, &mut diag, k, k, b);
+            for i in 0..3 {
+                grad[3 * k + i] += p.w_s * s * nrm[i];
+            }
+        }
+        for (e, &[a, b]) in p.topo.edges.iter().enumerate() {
+            let d = x[a as usize] - x[b as usize];
+            let l = d.length();
+            if l == 0.0 {
+                continue;
+            }
+            let g = d / l;
+            let r = l - p.ideal[e];
+            let block = outer(g, g, 1.0);
+            let (ia, ib) = (p.index[a as usize], p.index[b as usize]);
+            if ia != usize::MAX {
+                push_block(&mut triplets, &mut diag, ia, ia, block);
+                for i in 0..3 {
+                    grad[3 * ia + i] += r * g[i];
+                }
+            }
+            if ib != usize::MAX {
+                push_block(&mut triplets, &mut diag, ib, ib, block);
+                for i in 0..3 {
+                    grad[3 * ib + i] -= r * g[i];
+                }
+            }
+            if ia != usize::MAX && ib != usize::MAX {
+                let (hi, lo) = if ia > ib { (ia, ib) } else { (ib, ia) };
+                push_block(&mut triplets, &mut diag, hi, lo, outer(g, g, -1.0));
+            }
+        }
+        let mean_diag = diag.iter().sum::<f64>() / dim as f64;
+        let damping_len = triplets.len();
+        triplets.extend((0..dim).map(|i| Triplet::new(i, i, 0.0)));
+        let mut improved = false;
+        for _ in 0..8 {
+            for i in 0..dim {
+                triplets[damping_len + i].val = lambda * (diag[i] + 1e-6 * mean_diag);
+            }
+            let h = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &triplets)
+                .map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?;
+            if symbolic.is_none() {
+                symbolic = Some(
+                    faer::sparse::linalg::solvers::SymbolicLlt::try_new(h.symbolic(), Side::Lower)
+                        .map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?,
+                );
+            }
+            let sym = symbolic.clone().expect("set above");
+            let Ok(llt) = faer::sparse::linalg::solvers::Llt::try_new_with_symbolic(sym, h.as_ref(), Side::Lower) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut rhs = Mat::<f64>::from_fn(dim, 1, |i, _| -grad[i]);
+            llt.solve_in_place(rhs.as_mut());
+            let mut cand = x.clone();
+            for (k, &v) in p.unknowns.iter().enumerate() {
+                cand[v] += DVec3::new(rhs[(3 * k, 0)], rhs[(3 * k + 1, 0)], rhs[(3 * k + 2, 0)]);
+            }
+            let cand_uvs: Vec<DVec2> = feet.iter().map(|f| f.1).collect();
+            let cand_feet = closest(&cand, &cand_uvs);
+            let cand_dist: Vec<f64> = cand_feet.iter().map(|f| f.2).collect();
+            let e_new = energy(p.topo, &cand, p.ideal, p.w_s, &cand_dist);
+            let foot_uvs: Vec<DVec2> = cand_feet.iter().map(|f| f.1).collect();
+            if e_new < e_cur && folded_count(p.mesh, &cand, &foot_uvs, p.surface, p.initial_area, p.cos_tilt) == 0 {
+                let relative = (e_cur - e_new) / e_cur.max(f64::MIN_POSITIVE);
+                *x = cand;
+                feet = cand_feet;
+                *uvs = foot_uvs;
+                e_cur = e_new;
+                lambda = (lambda / 3.0).max(1e-12);
+                accepted += 1;
+                improved = relative > POLISH_CONVERGED;
+                break;
+            }
+            lambda *= 4.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    Ok(accepted)
+}
+
+/// Relative energy decrease below which polishing stops.
+const POLISH_CONVERGED: f64 = 1e-10;
+
+fn outer(a: DVec3, b: DVec3, s: f64) -> [[f64; 3]; 3] {
+    [[a.x * b.x * s, a.x * b.y * s, a.x * b.z * s], [a.y * b.x * s, a.y * b.y * s, a.y * b.z * s], [a.z * b.x * s, a.z * b.y * s, a.z * b.z * s]]
+}
+
+fn add_row(rhs: &mut Mat<f64>, row: usize, t: DVec3) {
+    rhs[(row, 0)] += t.x;
+    rhs[(row, 1)] += t.y;
+    rhs[(row, 2)] += t.z;
+}
+
+/// Panels whose normal tilts past the limit from the surface normal at their (u, v) centroid, or
+/// whose area collapsed.
+fn folded_count(
+    mesh: &Mesh,
+    x: &[DVec3],
+    uvs: &[DVec2],
+    surface: &dyn ReferenceSurface,
+    initial_area: &[f64],
+    cos_tilt: f64,
+) -> usize {
+    mesh.faces
+        .par_iter()
+        .enumerate()
+        .filter(|(f, face)| {
+            let [a, b, c] = face.map(|v| x[v as usize]);
+            let area = (b - a).cross(c - a);
+            let len = area.length();
+            if len < MIN_AREA_FRACTION * initial_area[*f] {
+                return true;
+            }
+            let centroid = face.iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0;
+            let n = surface.normal(centroid);
+            area.dot(n) < cos_tilt * len
+        })
+        .count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes;
+    use crate::optimise::relax::{relax, RelaxOptions};
+    use crate::tessellation::{grid, GridOptions};
+
+    #[test]
+    fn ideal_lengths_are_range_means() {
+        let l = [1.0, 1.1, 2.0, 2.9, 3.0];
+        let (per, values) = ideal_lengths(&l, 2);
+        assert_eq!(values.len(), 2);
+        // ranges [1, 2) and [2, 3]
+        assert!((per[0] - 1.05).abs() < 1e-12);
+        assert!((per[2] - (2.0 + 2.9 + 3.0) / 3.0).abs() < 1e-12);
+        let (per, values) = ideal_lengths(&[5.0, 5.0], 6);
+        assert_eq!(values, vec![5.0]);
+        assert_eq!(per, vec![5.0, 5.0]);
+    }
+
+    fn relaxed_saddle() -> (Mesh, Topology) {
+        let s = shapes::saddle();
+        let mut m = grid(&s, &GridOptions::default()).unwrap();
+        let t = m.topology();
+        relax(&mut m, &t, &s, &RelaxOptions::default(), &mut |_, _| {}).unwrap();
+        (m, t)
+    }
+
+    #[test]
+    fn release_never_folds_and_keeps_anchors() {
+        let s = shapes::saddle();
+        let (mut m, t) = relaxed_saddle();
+        let before = m.positions.clone();
+        for w in [0.0, 0.02, 1.0] {
+            let mut mm = m.clone();
+            let r = release(&mut mm, &t, &s, &ReleaseOptions { surface_weight: w, ..Default::default() }, &mut |_, _| {}).unwrap();
+            assert_eq!(r.folded_panels, 0);
+            for v in 0..mm.vertex_count() {
+                if t.is_boundary_vertex[v] {
+                    assert_eq!(mm.positions[v], before[v]);
+                }
+            }
+            for f in 0..mm.faces.len() {
+                let c = mm.faces[f].iter().map(|v| mm.uvs.as_ref().unwrap()[*v as usize]).sum::<DVec2>() / 3.0;
+                assert!(mm.face_normal(f).dot(s.normal(c)) > 0.5);
+            }
+        }
+        let r = release(&mut m, &t, &s, &ReleaseOptions::default(), &mut |_, _| {}).unwrap();
+        assert!(r.iterations > 0);
+    }
+
+    /// With the boundary freed the system is no longer over-constrained: the release must close
+    /// most of the gap between the relaxed lengths and the N = 6 ideal ones, and reach far more
+    /// ideal lengths than with the boundary anchored.
+    #[test]
+    fn free_boundary_release_closes_the_length_gap() {
+        let s = shapes::saddle();
+        let (m, t) = relaxed_saddle();
+        let lengths = t.edge_lengths(&m);
+        let (ideal, _) = ideal_lengths(&lengths, 6);
+        let gap_before = lengths.iter().zip(&ideal).map(|(l, i)| (l - i).abs()).sum::<f64>() / lengths.len() as f64;
+        let run = |boundary| {
+            let mut mm = m.clone();
+            let opts = ReleaseOptions { variations: 6, surface_weight: 0.0, boundary, ..Default::default() };
+            release(&mut mm, &t, &s, &opts, &mut |_, _| {}).unwrap()
+        };
+        let free = run(BoundaryMode::Free);
+        let anchored = run(BoundaryMode::Anchored);
+        assert_eq!(free.folded_panels, 0);
+        assert!(free.mean_length_error_mm < 0.3 * gap_before, "{} vs {gap_before}", free.mean_length_error_mm);
+        assert!(free.edges_within_tolerance > 2 * anchored.edges_within_tolerance, "{free:?}\n{anchored:?}");
+        assert!(free.energy_after < 0.1 * free.energy_before);
+    }
+}

@@ -1,0 +1,149 @@
+//! [`PanelLayout`]: the panelised mesh with the type of every panel, the mother panel of every
+//! type and the placement of a mother in every slot — what the exporters and the report read.
+
+use serde::Serialize;
+use thiserror::Error;
+
+use super::binning::{bin, panel_key, within, BinError, Binning, PanelKey};
+use super::mapping::{place, Placement};
+use super::mother::{mother_panels, MotherPanel};
+use crate::geometry::Mesh;
+
+/// One panel type.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PanelType {
+    /// Label, `T001`, `T002`, … in order of foundation.
+    pub label: String,
+    /// The reference key panels were compared against, mm.
+    pub reference_mm: PanelKey,
+    pub count: usize,
+    pub mother: MotherPanel,
+}
+
+/// The panelised mesh.
+#[derive(Debug, Clone)]
+pub struct PanelLayout {
+    pub mesh: Mesh,
+    pub tolerance_mm: f64,
+    /// Type index of every panel (face).
+    pub panel_type: Vec<u32>,
+    pub types: Vec<PanelType>,
+    /// Placement of the mother panel in every slot.
+    pub placements: Vec<Placement>,
+}
+
+/// A defect found by [`PanelLayout::validate`].
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LayoutDefect {
+    #[error("{panels} panels but {types} type assignments")]
+    AssignmentCount { panels: usize, types: usize },
+    #[error("panel {panel} has type {ty}, but only {count} types exist")]
+    MissingType { panel: usize, ty: u32, count: usize },
+    #[error("type {ty} says {claimed} panels, {actual} have it")]
+    CountMismatch { ty: usize, claimed: usize, actual: usize },
+    #[error("panel {panel} is further than the tolerance from its type's reference")]
+    OutsideTolerance { panel: usize },
+    #[error("mother of type {ty} (panel {panel}) is not a member of the type")]
+    MotherNotMember { ty: usize, panel: u32 },
+    #[error("{placements} placements for {panels} panels")]
+    PlacementCount { panels: usize, placements: usize },
+}
+
+impl PanelLayout {
+    /// Bins the faces of `mesh` at `tolerance_mm`, picks mother panels and places them.
+    ///
+    /// # Errors
+    /// [`BinError`] for a bad tolerance or a non-finite panel.
+    ///
+    /// # Complexity
+    /// O(n) expected.
+    pub fn build(mesh: Mesh, tolerance_mm: f64) -> Result<Self, BinError> {
+        let triangles: Vec<_> = (0..mesh.faces.len()).map(|f| mesh.triangle(f)).collect();
+        let keys: Vec<PanelKey> = triangles.iter().map(|t| panel_key(*t)).collect();
+        let binning = bin(&keys, tolerance_mm)?;
+        let mothers = mother_panels(&binning, &triangles);
+        let placements = triangles
+            .iter()
+            .zip(&binning.type_of)
+            .map(|(t, ty)| place(&mothers[*ty as usize], *t))
+            .collect();
+        let Binning { type_of, references, counts } = binning;
+        let types = references
+            .into_iter()
+            .zip(counts)
+            .zip(mothers)
+            .enumerate()
+            .map(|(i, ((reference_mm, count), mother))| PanelType { label: type_label(i), reference_mm, count, mother })
+            .collect();
+        Ok(Self { mesh, tolerance_mm, panel_type: type_of, types, placements })
+    }
+
+    /// Every defect of the layout (an empty list for a consistent one).
+    pub fn validate(&self) -> Vec<LayoutDefect> {
+        let mut d = Vec::new();
+        let panels = self.mesh.faces.len();
+        if self.panel_type.len() != panels {
+            d.push(LayoutDefect::AssignmentCount { panels, types: self.panel_type.len() });
+            return d;
+        }
+        if self.placements.len() != panels {
+            d.push(LayoutDefect::PlacementCount { panels, placements: self.placements.len() });
+        }
+        let mut counts = vec![0usize; self.types.len()];
+        for (p, &t) in self.panel_type.iter().enumerate() {
+            match self.types.get(t as usize) {
+                None => d.push(LayoutDefect::MissingType { panel: p, ty: t, count: self.types.len() }),
+                Some(ty) => {
+                    counts[t as usize] += 1;
+                    let key = panel_key(self.mesh.triangle(p));
+                    if !within(&key, &ty.reference_mm, self.tolerance_mm * (1.0 + 1e-12) + 1e-9) {
+                        d.push(LayoutDefect::OutsideTolerance { panel: p });
+                    }
+                }
+            }
+        }
+        for (i, ty) in self.types.iter().enumerate() {
+            if counts[i] != ty.count {
+                d.push(LayoutDefect::CountMismatch { ty: i, claimed: ty.count, actual: counts[i] });
+            }
+            if self.panel_type.get(ty.mother.panel as usize) != Some(&(i as u32)) {
+                d.push(LayoutDefect::MotherNotMember { ty: i, panel: ty.mother.panel });
+            }
+        }
+        d
+    }
+
+    /// Number of panels.
+    pub fn panel_count(&self) -> usize {
+        self.mesh.faces.len()
+    }
+}
+
+/// `T001`, `T002`, … for type index 0, 1, …
+pub fn type_label(index: usize) -> String {
+    format!("T{:03}", index + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes;
+    use crate::tessellation::{grid, GridOptions};
+
+    #[test]
+    fn layout_of_the_saddle_is_consistent() {
+        let m = grid(&shapes::saddle(), &GridOptions::default()).unwrap();
+        let l = PanelLayout::build(m, 1.0).unwrap();
+        assert!(l.validate().is_empty(), "{:?}", l.validate());
+        assert!(l.types.len() <= l.panel_count());
+        assert_eq!(l.types[0].label, "T001");
+        for (p, pl) in l.placements.iter().enumerate() {
+            // a member within 1 mm per edge of the mother sits within a few mm of it
+            assert!(pl.max_gap_mm < 5.0, "panel {p}: {}", pl.max_gap_mm);
+            assert!(pl.area_difference_mm2 >= -1e-6);
+        }
+        let mut broken = l.clone();
+        broken.panel_type[0] = 99_999;
+        assert!(broken.validate().iter().any(|d| matches!(d, LayoutDefect::MissingType { panel: 0, .. })));
+    }
+}

@@ -1,0 +1,5 @@
+//! Tessellation: the initial triangulation of the design surface's parameter domain.
+
+pub mod grid;
+
+pub use grid::{grid, Density, DiagonalPattern, GridError, GridOptions};
