@@ -6,7 +6,9 @@ pub mod mesh;
 pub mod nurbs;
 pub mod shapes;
 pub mod surface;
+pub mod units;
 
 pub use mesh::{Mesh, MeshDefect, Topology, NO_FACE};
 pub use nurbs::{ClosestPoint, NurbsError, NurbsSurface};
 pub use surface::{ReferenceSurface, UvRect};
+pub use units::LengthUnit;

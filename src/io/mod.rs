@@ -1,1 +1,4 @@
-//! placeholder
+//! File formats: importers ([`import`]) and exporters ([`export`]).
+
+pub mod export;
+pub mod import;
