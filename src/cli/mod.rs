@@ -1,1 +1,80 @@
-pub fn main() -> std::process::ExitCode { std::process::ExitCode::SUCCESS }
+//! The `tessera` command line: arguments ([`args`]), commands ([`commands`]), progress bars
+//! ([`progress`]) and exit codes. The only module that prints or picks an exit code.
+//!
+//! Exit codes: 0 success; 1 internal failure (a solver failed, an output could not be written);
+//! 2 bad input or arguments (unreadable or invalid input file, option out of range).
+
+pub mod args;
+pub mod commands;
+pub mod progress;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use crate::io::import::ImportError;
+use crate::pipeline::PipelineError;
+
+/// Exit code: bad input or arguments.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code: internal failure.
+pub const EXIT_INTERNAL: u8 = 1;
+
+/// A failed command.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Usage(String),
+    #[error(transparent)]
+    Pipeline(#[from] PipelineError),
+    #[error("{0}")]
+    Output(String),
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl From<args::ArgError> for CliError {
+    fn from(e: args::ArgError) -> Self {
+        Self::Usage(e.0)
+    }
+}
+
+impl From<ImportError> for CliError {
+    fn from(e: ImportError) -> Self {
+        Self::Pipeline(e.into())
+    }
+}
+
+impl CliError {
+    /// The process exit code for this failure.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Usage(_) => EXIT_BAD_INPUT,
+            Self::Pipeline(e) if e.is_user_error() => EXIT_BAD_INPUT,
+            _ => EXIT_INTERNAL,
+        }
+    }
+}
+
+/// Runs the command line.
+pub fn main() -> ExitCode {
+    let cli = match args::Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { 0 });
+        }
+    };
+    let result = match &cli.command {
+        args::Command::Panelize(a) => commands::panelize_command(a),
+        args::Command::Sweep(a) => commands::sweep_command(a),
+        args::Command::Info(a) => commands::info_command(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("tessera: error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -62,8 +62,8 @@ pub struct ReleaseOptions {
     pub move_tolerance_mm: f64,
     /// An edge within this of its ideal length counts as reached, mm (default 0.5).
     pub length_tolerance_mm: f64,
-    /// Weight W of the pull toward the design surface, relative to one edge spring (default 0.02;
-    /// 0 releases the nodes completely).
+    /// Weight W of the pull toward the design surface, relative to one edge spring (default 0:
+    /// nodes released completely, as in the paper; about 0.5 keeps them within millimetres).
     pub surface_weight: f64,
     /// Boundary nodes anchored (default) or free.
     pub boundary: BoundaryMode,
@@ -80,7 +80,7 @@ impl Default for ReleaseOptions {
             max_iterations: 500,
             move_tolerance_mm: 1e-4,
             length_tolerance_mm: 0.5,
-            surface_weight: 0.02,
+            surface_weight: 0.0,
             boundary: BoundaryMode::Anchored,
             max_tilt_deg: 60.0,
             polish_iterations: 100,

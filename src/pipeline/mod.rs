@@ -1,1 +1,16 @@
-//! placeholder
+//! The pipeline: options of every stage, the run that chains them, the sweep, the report.
+//! Only this module knows every stage.
+
+pub mod input;
+pub mod options;
+pub mod progress;
+pub mod report;
+pub mod run;
+pub mod sweep;
+
+pub use input::{load_surface, read_document, LoadedSurface};
+pub use options::PanelizeOptions;
+pub use progress::{NoProgress, Progress, Stage};
+pub use report::Report;
+pub use run::{panelize, InputInfo, PipelineError, RunResult};
+pub use sweep::{sweep, SweepRow};

@@ -2,4 +2,4 @@
 
 pub mod grid;
 
-pub use grid::{grid, Density, DiagonalPattern, GridError, GridOptions};
+pub use grid::{grid, quad_counts, Density, DiagonalPattern, GridError, GridOptions};

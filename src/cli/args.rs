@@ -1,0 +1,182 @@
+//! Command-line arguments (clap), and their validation into pipeline options.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::geometry::LengthUnit;
+use crate::optimise::BoundaryMode;
+use crate::pipeline::PanelizeOptions;
+use crate::tessellation::{Density, DiagonalPattern};
+
+/// tessera: rationalise a freeform surface into flat triangular panels with few panel types.
+#[derive(Debug, Parser)]
+#[command(name = "tessera", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the whole method on one surface and write report.json and panels.obj/.mtl.
+    Panelize(PanelizeArgs),
+    /// Panel types against tolerance for several numbers of variations (writes sweep.csv).
+    Sweep(SweepArgs),
+    /// Say what an input file holds.
+    Info(InfoArgs),
+}
+
+/// Options shared by every command that tessellates.
+#[derive(Debug, Args)]
+pub struct StageArgs {
+    /// Quads along u and v, e.g. 40x30 (instead of --edge-length).
+    #[arg(long, value_parser = parse_grid, conflicts_with = "edge_length")]
+    pub grid: Option<(usize, usize)>,
+    /// Target edge length along the surface, mm [default: 1000].
+    #[arg(long, value_name = "MM")]
+    pub edge_length: Option<f64>,
+    /// Diagonal pattern of the grid: alternating or uniform.
+    #[arg(long, default_value = "alternating")]
+    pub pattern: DiagonalPattern,
+    /// Relaxation iterations.
+    #[arg(long, default_value_t = 300, value_name = "K")]
+    pub relax_iterations: usize,
+    /// Release iterations (local-global steps).
+    #[arg(long, default_value_t = 500, value_name = "K")]
+    pub release_iterations: usize,
+    /// Weight of the pull toward the design surface during the release (0 = none).
+    #[arg(long, default_value_t = 0.0, value_name = "W")]
+    pub surface_weight: f64,
+    /// Boundary nodes during the release: anchored or free.
+    #[arg(long, default_value = "anchored")]
+    pub boundary: BoundaryMode,
+    /// Unit of inputs that declare none: mm, cm, m, in, ft.
+    #[arg(long, default_value = "mm")]
+    pub units: LengthUnit,
+    /// Which surface of a multi-surface file (0 = the first).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub surface: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct PanelizeArgs {
+    /// The design surface (NURBS JSON).
+    pub input: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(short, long, value_name = "OUTDIR")]
+    pub output: PathBuf,
+    /// Number of ideal edge lengths N.
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    pub variations: usize,
+    /// Binning tolerance per sorted edge, mm.
+    #[arg(long, default_value_t = 1.0, value_name = "MM")]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub stages: StageArgs,
+    /// Print report.json to stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The design surface (NURBS JSON).
+    pub input: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(short, long, value_name = "OUTDIR")]
+    pub output: PathBuf,
+    /// Numbers of variations, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "6,8,10,12", value_name = "N,...")]
+    pub variations: Vec<usize>,
+    /// Tolerances in mm, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0.1,0.25,0.5,1,2", value_name = "MM,...")]
+    pub tolerances: Vec<f64>,
+    #[command(flatten)]
+    pub stages: StageArgs,
+    /// Print the rows as JSON to stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The file to describe.
+    pub input: PathBuf,
+    /// Unit of inputs that declare none.
+    #[arg(long, default_value = "mm")]
+    pub units: LengthUnit,
+    /// Print as JSON to stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_grid(s: &str) -> Result<(usize, usize), String> {
+    let (u, v) = s
+        .split_once(['x', 'X', '×'])
+        .ok_or_else(|| format!("'{s}' is not a grid size like 40x30"))?;
+    let parse = |t: &str| t.trim().parse::<usize>().map_err(|_| format!("'{t}' in '{s}' is not a whole number"));
+    let (u, v) = (parse(u)?, parse(v)?);
+    if u == 0 || v == 0 {
+        return Err(format!("grid '{s}' must have at least 1 quad each way"));
+    }
+    Ok((u, v))
+}
+
+/// Why arguments were refused after parsing.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ArgError(pub String);
+
+impl StageArgs {
+    /// Validated pipeline options (tolerance and variations set by the caller).
+    ///
+    /// # Errors
+    /// [`ArgError`] for a value out of range.
+    pub fn options(&self) -> Result<PanelizeOptions, ArgError> {
+        let mut o = PanelizeOptions { units: self.units, surface_index: self.surface, ..Default::default() };
+        o.grid.density = match (self.grid, self.edge_length) {
+            (Some((u, v)), _) => Density::Grid { u, v },
+            (None, Some(mm)) => {
+                if !(mm.is_finite() && mm > 0.0) {
+                    return Err(ArgError(format!("--edge-length must be > 0 mm, got {mm}")));
+                }
+                Density::EdgeLength { mm }
+            }
+            (None, None) => Density::default(),
+        };
+        o.grid.pattern = self.pattern;
+        o.relax.max_iterations = self.relax_iterations;
+        o.release.max_iterations = self.release_iterations;
+        if !(self.surface_weight.is_finite() && self.surface_weight >= 0.0) {
+            return Err(ArgError(format!("--surface-weight must be >= 0, got {}", self.surface_weight)));
+        }
+        o.release.surface_weight = self.surface_weight;
+        o.release.boundary = self.boundary;
+        Ok(o)
+    }
+}
+
+/// Checks a tolerance argument.
+///
+/// # Errors
+/// [`ArgError`] for a negative or non-finite value.
+pub fn check_tolerance(t: f64) -> Result<f64, ArgError> {
+    if t.is_finite() && t >= 0.0 {
+        Ok(t)
+    } else {
+        Err(ArgError(format!("--tolerance must be >= 0 mm, got {t}")))
+    }
+}
+
+/// Checks a variations argument.
+///
+/// # Errors
+/// [`ArgError`] outside 1..=1000.
+pub fn check_variations(n: usize) -> Result<usize, ArgError> {
+    if (1..=1000).contains(&n) {
+        Ok(n)
+    } else {
+        Err(ArgError(format!("--variations must be between 1 and 1000, got {n}")))
+    }
+}

@@ -1,0 +1,232 @@
+//! The commands: each validates its arguments, runs the pipeline and writes its files. Only the
+//! CLI prints.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::args::{check_tolerance, check_variations, InfoArgs, PanelizeArgs, SweepArgs};
+use super::progress::Bars;
+use super::CliError;
+use crate::io::export::csv::write_sweep_file;
+use crate::io::export::obj::write_obj_files;
+use crate::io::export::report::write_report;
+use crate::pipeline::{load_surface, panelize, read_document, sweep, InputInfo, LoadedSurface, Report};
+use crate::tessellation::grid::iso_curve_lengths;
+
+fn create_dir(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::Output(format!("{}: cannot create folder: {e}", dir.display())))
+}
+
+fn input_info(path: &Path, loaded: &LoadedSurface) -> InputInfo {
+    let doc = &loaded.document;
+    InputInfo {
+        path: path.display().to_string(),
+        format: doc.format.name().to_string(),
+        surface: doc.surfaces[loaded.index].name.clone(),
+        units: "mm".into(),
+    }
+}
+
+/// Prints `value` as JSON on stdout; a closed pipe is not an error.
+fn print_json(value: &impl Serialize) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| CliError::Internal(e.to_string()))?;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}") {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output(format!("stdout: {e}"))),
+        _ => Ok(()),
+    }
+}
+
+/// `tessera panelize`.
+pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
+    let mut options = args.stages.options()?;
+    options.tolerance_mm = check_tolerance(args.tolerance)?;
+    options.release.variations = check_variations(args.variations)?;
+    let loaded = load_surface(&args.input, options.units, options.surface_index)?;
+    let info = input_info(&args.input, &loaded);
+    let mut bars = Bars::new();
+    let result = panelize(loaded.surface(), &info, &options, &mut bars)?;
+    create_dir(&args.output)?;
+    let t = Instant::now();
+    let obj = args.output.join("panels.obj");
+    write_obj_files(&result.layout, crate::geometry::LengthUnit::Mm, &obj).map_err(crate::pipeline::PipelineError::from)?;
+    let mut report = result.report;
+    report.timings_s.export = t.elapsed().as_secs_f64();
+    let report_path = args.output.join("report.json");
+    write_report(&report, &report_path).map_err(crate::pipeline::PipelineError::from)?;
+    summarise(&report, &args.output);
+    if args.json {
+        print_json(&report)?;
+    }
+    Ok(())
+}
+
+fn summarise(r: &Report, out: &Path) {
+    let e = &r.edge_lengths_mm;
+    eprintln!("tessera: {} ({}, {})", r.input, r.input_format, r.surface);
+    eprintln!(
+        "  tessellation   {} x {} quads ({}), {} panels, {} nodes",
+        r.tessellation.quads_u, r.tessellation.quads_v, r.tessellation.pattern, r.panels, r.tessellation.vertices
+    );
+    eprintln!(
+        "  relaxation     {} iterations: edge length range {:.1} -> {:.1} mm, std {:.1} -> {:.1} mm",
+        r.relax.iterations,
+        e.initial.range(),
+        e.relaxed.range(),
+        e.initial.std,
+        e.relaxed.std
+    );
+    eprintln!(
+        "  release        N = {}: {} of {} edges within {} mm of their ideal length; {} iterations",
+        r.variations, r.release.edges_within_tolerance, r.release.edges, 0.5, r.release.iterations
+    );
+    eprintln!(
+        "  cost           deviation mean {:.2} / max {:.2} mm; kink change mean {:.3} / max {:.3} deg",
+        r.deviation_mm.mean, r.deviation_mm.max, r.kink_deg.change.mean, r.kink_deg.change.max
+    );
+    eprintln!(
+        "  panel types    at {} mm: {} before -> {} after ({:+.1}%)",
+        r.tolerance_mm, r.panel_types_before, r.panel_types_after, r.panel_types_change_percent
+    );
+    eprintln!("  wrote          {}", out.display());
+}
+
+/// `tessera sweep`.
+pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
+    let options = args.stages.options()?;
+    if args.variations.is_empty() || args.tolerances.is_empty() {
+        return Err(CliError::Usage("--variations and --tolerances need at least one value each".into()));
+    }
+    for &n in &args.variations {
+        check_variations(n)?;
+    }
+    for &t in &args.tolerances {
+        check_tolerance(t)?;
+    }
+    let loaded = load_surface(&args.input, options.units, options.surface_index)?;
+    eprintln!(
+        "tessera: sweeping {} variation counts x {} tolerances on {}",
+        args.variations.len(),
+        args.tolerances.len(),
+        args.input.display()
+    );
+    let rows = sweep(loaded.surface(), &options, &args.variations, &args.tolerances)?;
+    create_dir(&args.output)?;
+    let path = args.output.join("sweep.csv");
+    write_sweep_file(&rows, &path).map_err(crate::pipeline::PipelineError::from)?;
+    eprintln!("  {:>10} {:>12} {:>8} {:>8} {:>10}", "variations", "tolerance_mm", "before", "after", "dev_max_mm");
+    for r in &rows {
+        eprintln!(
+            "  {:>10} {:>12} {:>8} {:>8} {:>10.2}",
+            r.variations, r.tolerance_mm, r.panel_types_before, r.panel_types, r.deviation_max_mm
+        );
+    }
+    eprintln!("  wrote {}", path.display());
+    if args.json {
+        print_json(&rows)?;
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct SurfaceInfo {
+    name: String,
+    degree_u: usize,
+    degree_v: usize,
+    control_points_u: usize,
+    control_points_v: usize,
+    rational: bool,
+    domain_u: [f64; 2],
+    domain_v: [f64; 2],
+    bounding_box_mm: [[f64; 3]; 2],
+    mean_iso_curve_length_mm: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct FileInfo {
+    input: String,
+    format: String,
+    units: String,
+    units_declared: bool,
+    surfaces: Vec<SurfaceInfo>,
+}
+
+/// `tessera info`.
+pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
+    let doc = read_document(&args.input, args.units)?;
+    let surfaces = doc
+        .surfaces
+        .iter()
+        .map(|ns| {
+            let s = &ns.surface;
+            let (p, q) = s.degrees();
+            let (cu, cv) = s.counts();
+            let (lo, hi) = s.domain();
+            let mut bb = [[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]];
+            for i in 0..cu {
+                for j in 0..cv {
+                    let (pt, _) = s.control_point(i, j);
+                    for k in 0..3 {
+                        bb[0][k] = bb[0][k].min(pt[k]);
+                        bb[1][k] = bb[1][k].max(pt[k]);
+                    }
+                }
+            }
+            let l = iso_curve_lengths(s);
+            SurfaceInfo {
+                name: ns.name.clone(),
+                degree_u: p,
+                degree_v: q,
+                control_points_u: cu,
+                control_points_v: cv,
+                rational: s.is_rational(),
+                domain_u: [lo.x, hi.x],
+                domain_v: [lo.y, hi.y],
+                bounding_box_mm: bb,
+                mean_iso_curve_length_mm: [l.x, l.y],
+            }
+        })
+        .collect();
+    let info = FileInfo {
+        input: args.input.display().to_string(),
+        format: doc.format.name().into(),
+        units: doc.units.symbol().into(),
+        units_declared: doc.units_declared,
+        surfaces,
+    };
+    if args.json {
+        return print_json(&info);
+    }
+    let mut out = std::io::stdout().lock();
+    let mut text = format!(
+        "{}: {}, units {}{}\n",
+        info.input,
+        info.format,
+        info.units,
+        if info.units_declared { "" } else { " (not declared; --units)" }
+    );
+    for (k, s) in info.surfaces.iter().enumerate() {
+        text += &format!(
+            "  [{k}] {}: degree {} x {}, {} x {} control points{}, domain u {:?} v {:?}\n      control net box {:.0?} .. {:.0?} mm, iso-curves about {:.0} x {:.0} mm\n",
+            s.name,
+            s.degree_u,
+            s.degree_v,
+            s.control_points_u,
+            s.control_points_v,
+            if s.rational { ", rational" } else { "" },
+            s.domain_u,
+            s.domain_v,
+            s.bounding_box_mm[0],
+            s.bounding_box_mm[1],
+            s.mean_iso_curve_length_mm[0],
+            s.mean_iso_curve_length_mm[1]
+        );
+    }
+    match out.write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output(format!("stdout: {e}"))),
+        _ => Ok(()),
+    }
+}

@@ -1,0 +1,63 @@
+//! Wavefront OBJ + MTL of a panel layout: one object, group and material per panel type (`o`, `g`
+//! and `usemtl`, since some readers ignore `g`), shared vertices, coordinates in the chosen unit,
+//! and `Kd` set to the type's colour.
+
+use std::io::Write;
+use std::path::Path;
+
+use super::atomic::{write_atomic, WriteError};
+use super::palette::type_colour;
+use crate::geometry::LengthUnit;
+use crate::panels::PanelLayout;
+
+/// Writes the OBJ of `layout` to `w`, referencing material library `mtl_name`.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_obj(layout: &PanelLayout, units: LengthUnit, mtl_name: &str, w: &mut dyn Write) -> std::io::Result<()> {
+    let scale = 1.0 / units.to_mm();
+    writeln!(w, "# tessera panel layout: {} panels, {} types, units {units}", layout.panel_count(), layout.types.len())?;
+    writeln!(w, "mtllib {mtl_name}")?;
+    for p in &layout.mesh.positions {
+        let q = *p * scale;
+        writeln!(w, "v {} {} {}", q.x, q.y, q.z)?;
+    }
+    // faces grouped by type, in panel order within a type
+    let mut by_type: Vec<Vec<usize>> = vec![Vec::new(); layout.types.len()];
+    for (p, t) in layout.panel_type.iter().enumerate() {
+        by_type[*t as usize].push(p);
+    }
+    for (t, panels) in by_type.iter().enumerate() {
+        let label = &layout.types[t].label;
+        writeln!(w, "o {label}\ng {label}\nusemtl {label}")?;
+        for &p in panels {
+            let [a, b, c] = layout.mesh.faces[p];
+            writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes the MTL of `layout` to `w`.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_mtl(layout: &PanelLayout, w: &mut dyn Write) -> std::io::Result<()> {
+    writeln!(w, "# tessera panel types")?;
+    for (t, ty) in layout.types.iter().enumerate() {
+        let [r, g, b] = type_colour(t);
+        writeln!(w, "newmtl {}\nKd {r:.6} {g:.6} {b:.6}\nKa 0 0 0\nKs 0 0 0\nd 1\nillum 1", ty.label)?;
+    }
+    Ok(())
+}
+
+/// Writes `panels.obj`-style `obj_path` and its `.mtl` beside it, atomically.
+///
+/// # Errors
+/// [`WriteError`] naming the file that failed.
+pub fn write_obj_files(layout: &PanelLayout, units: LengthUnit, obj_path: &Path) -> Result<(), WriteError> {
+    let mtl_path = obj_path.with_extension("mtl");
+    let mtl_name = mtl_path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    write_atomic(&mtl_path, |w| write_mtl(layout, w))?;
+    write_atomic(obj_path, |w| write_obj(layout, units, &mtl_name, w))
+}

@@ -1,0 +1,38 @@
+//! Options of every stage of a run, gathered in one place, with their defaults.
+
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::LengthUnit;
+use crate::optimise::{RelaxOptions, ReleaseOptions};
+use crate::tessellation::GridOptions;
+
+/// Everything a `panelize` run needs besides its input.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PanelizeOptions {
+    /// Unit of inputs that do not declare one (default mm).
+    pub units: LengthUnit,
+    /// Which surface of a multi-surface file (default 0, the first).
+    pub surface_index: usize,
+    /// Tessellation.
+    pub grid: GridOptions,
+    /// Dynamic relaxation.
+    pub relax: RelaxOptions,
+    /// Spring release.
+    pub release: ReleaseOptions,
+    /// Binning tolerance per sorted edge, mm (default 1.0).
+    pub tolerance_mm: f64,
+}
+
+impl Default for PanelizeOptions {
+    fn default() -> Self {
+        Self {
+            units: LengthUnit::Mm,
+            surface_index: 0,
+            grid: GridOptions::default(),
+            relax: RelaxOptions::default(),
+            release: ReleaseOptions::default(),
+            tolerance_mm: 1.0,
+        }
+    }
+}

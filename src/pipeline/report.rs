@@ -1,0 +1,99 @@
+//! The report of a run: every metric, serialised as `report.json` (key names fixed by DESIGN.md).
+
+use serde::Serialize;
+
+use crate::analysis::{EdgeStats, Summary};
+use crate::optimise::{RelaxReport, ReleaseReport};
+
+/// Mean and maximum of a kink-angle sample, degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct KinkSummary {
+    pub mean: f64,
+    pub p95: f64,
+    pub max: f64,
+}
+
+impl From<Summary> for KinkSummary {
+    fn from(s: Summary) -> Self {
+        Self { mean: s.mean, p95: s.p95, max: s.max }
+    }
+}
+
+/// Kink angles before the release (the relaxed mesh, on the surface), after it, and the change
+/// per edge (|after − before|).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct KinkReport {
+    pub before: KinkSummary,
+    pub after: KinkSummary,
+    pub change: KinkSummary,
+    /// Kink of the initial tessellation.
+    pub initial: KinkSummary,
+}
+
+/// Edge-length statistics at each stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct EdgeLengthReport {
+    pub initial: EdgeStats,
+    pub relaxed: EdgeStats,
+    pub released: EdgeStats,
+}
+
+/// Wall-clock seconds per stage. The only part of a report that differs between identical runs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Timings {
+    pub tessellate: f64,
+    pub relax: f64,
+    pub release: f64,
+    pub bin: f64,
+    pub export: f64,
+}
+
+/// The tessellation that was used.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TessellationReport {
+    pub quads_u: usize,
+    pub quads_v: usize,
+    pub pattern: String,
+    pub vertices: usize,
+}
+
+/// Cost of substituting mother panels: corner gaps and area differences over all slots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct MappingReport {
+    pub offset_mm: Summary,
+    pub area_difference_mm2: Summary,
+    /// Slots filled by a flipped mother panel.
+    pub flipped: usize,
+}
+
+/// Everything measured in one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub input: String,
+    pub input_format: String,
+    pub surface: String,
+    pub units: String,
+    pub method: String,
+    pub tolerance_mm: f64,
+    pub variations: usize,
+    pub panels: usize,
+    /// Panel types of the initial tessellation at the tolerance.
+    pub panel_types_before: usize,
+    /// Panel types of the relaxed mesh (before the release) at the tolerance.
+    pub panel_types_relaxed: usize,
+    /// Panel types after the release at the tolerance.
+    pub panel_types_after: usize,
+    /// (after − before) / before, percent (negative = fewer types).
+    pub panel_types_change_percent: f64,
+    /// Distance of every node to the design surface after the release, mm.
+    pub deviation_mm: Summary,
+    /// How far every node moved in the release, mm.
+    pub displacement_mm: Summary,
+    pub kink_deg: KinkReport,
+    pub edge_lengths_mm: EdgeLengthReport,
+    pub tessellation: TessellationReport,
+    pub relax: RelaxReport,
+    pub release: ReleaseReport,
+    pub mapping: MappingReport,
+    pub timings_s: Timings,
+}

@@ -1,0 +1,244 @@
+//! One run of the method: tessellate → relax → release → bin → mother panels → mapping, with
+//! every metric measured on the way. The only module that knows every stage.
+
+use std::time::Instant;
+
+use thiserror::Error;
+
+use super::options::PanelizeOptions;
+use super::progress::{Progress, Stage};
+use super::report::{EdgeLengthReport, KinkReport, MappingReport, Report, TessellationReport, Timings};
+use crate::analysis::{deviations, kink_angles_deg, EdgeStats, Summary};
+use crate::geometry::{Mesh, NurbsSurface, ReferenceSurface, Topology};
+use crate::io::import::ImportError;
+use crate::optimise::{relax, release, RelaxError, ReleaseError, ReleaseOptions, ReleaseReport};
+use crate::panels::{bin, panel_key, BinError, PanelLayout};
+use crate::tessellation::{grid, quad_counts, GridError};
+
+/// Why a run failed.
+#[derive(Debug, Error)]
+pub enum PipelineError {
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error("tessellation: {0}")]
+    Grid(#[from] GridError),
+    #[error("relaxation: {0}")]
+    Relax(#[from] RelaxError),
+    #[error("release: {0}")]
+    Release(#[from] ReleaseError),
+    #[error("binning: {0}")]
+    Bin(#[from] BinError),
+    #[error("the tessellated mesh is invalid: {0}")]
+    InvalidMesh(String),
+    #[error(transparent)]
+    Write(#[from] crate::io::export::WriteError),
+}
+
+impl PipelineError {
+    /// Whether the failure is the input's or the options' fault (exit code 2) rather than an
+    /// internal one (exit code 1).
+    pub fn is_user_error(&self) -> bool {
+        match self {
+            Self::Import(_) | Self::Grid(_) | Self::Bin(_) => true,
+            Self::Relax(e) => !matches!(e, RelaxError::NoEdges),
+            Self::Release(e) => !matches!(e, ReleaseError::Factorisation(_)),
+            Self::InvalidMesh(_) | Self::Write(_) => false,
+        }
+    }
+}
+
+/// The meshes and measurements of a run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    pub initial: Mesh,
+    pub relaxed: Mesh,
+    pub layout: PanelLayout,
+    pub report: Report,
+}
+
+/// What a run was given, for the report.
+#[derive(Debug, Clone)]
+pub struct InputInfo {
+    pub path: String,
+    pub format: String,
+    pub surface: String,
+    pub units: String,
+}
+
+/// The meshes on the surface before the release, shared by a run and a sweep.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    pub initial: Mesh,
+    pub relaxed: Mesh,
+    pub topology: Topology,
+    pub tessellation: TessellationReport,
+    pub relax: crate::optimise::RelaxReport,
+    pub timings: Timings,
+}
+
+/// Tessellates and relaxes.
+///
+/// # Errors
+/// [`PipelineError`] from the tessellation or the relaxation.
+pub fn prepare(surface: &NurbsSurface, options: &PanelizeOptions, progress: &mut dyn Progress) -> Result<Prepared, PipelineError> {
+    let mut timings = Timings::default();
+    let t = Instant::now();
+    progress.start(Stage::Tessellate, 0);
+    let (quads_u, quads_v) = quad_counts(surface, options.grid.density)?;
+    let initial = grid(surface, &options.grid)?;
+    let defects = initial.validate();
+    if !defects.is_empty() {
+        let list: Vec<String> = defects.iter().take(5).map(ToString::to_string).collect();
+        return Err(PipelineError::InvalidMesh(list.join("; ")));
+    }
+    let topology = initial.topology();
+    progress.finish();
+    timings.tessellate = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    progress.start(Stage::Relax, options.relax.max_iterations);
+    let mut relaxed = initial.clone();
+    let relax_report = relax(&mut relaxed, &topology, surface, &options.relax, &mut |done, _| progress.advance(done))?;
+    progress.finish();
+    timings.relax = t.elapsed().as_secs_f64();
+    let tessellation = TessellationReport {
+        quads_u,
+        quads_v,
+        pattern: format!("{:?}", options.grid.pattern).to_lowercase(),
+        vertices: initial.vertex_count(),
+    };
+    Ok(Prepared { initial, relaxed, topology, tessellation, relax: relax_report, timings })
+}
+
+/// The released mesh and what the release did.
+pub struct Released {
+    pub mesh: Mesh,
+    pub report: ReleaseReport,
+    pub seconds: f64,
+}
+
+/// Releases the relaxed mesh toward `options.variations` ideal lengths.
+///
+/// # Errors
+/// [`PipelineError::Release`].
+pub fn release_stage(
+    prepared: &Prepared,
+    surface: &dyn ReferenceSurface,
+    options: &ReleaseOptions,
+    progress: &mut dyn Progress,
+) -> Result<Released, PipelineError> {
+    let t = Instant::now();
+    progress.start(Stage::Release, options.max_iterations);
+    let mut mesh = prepared.relaxed.clone();
+    let report = release(&mut mesh, &prepared.topology, surface, options, &mut |done, _| progress.advance(done))?;
+    progress.finish();
+    Ok(Released { mesh, report, seconds: t.elapsed().as_secs_f64() })
+}
+
+/// Number of panel types of `mesh` at `tolerance_mm`.
+///
+/// # Errors
+/// [`BinError`].
+pub fn type_count(mesh: &Mesh, tolerance_mm: f64) -> Result<usize, BinError> {
+    let keys: Vec<_> = (0..mesh.faces.len()).map(|f| panel_key(mesh.triangle(f))).collect();
+    Ok(bin(&keys, tolerance_mm)?.type_count())
+}
+
+/// Deviation from the surface, displacement from the relaxed mesh, kink change per edge.
+pub struct Costs {
+    pub deviation: Vec<f64>,
+    pub displacement: Vec<f64>,
+    pub kink_before: Vec<f64>,
+    pub kink_after: Vec<f64>,
+    pub kink_change: Vec<f64>,
+}
+
+/// Measures what the release cost.
+pub fn costs(prepared: &Prepared, released: &Mesh, surface: &dyn ReferenceSurface) -> Costs {
+    let (deviation, _) = deviations(released, surface);
+    let displacement =
+        released.positions.iter().zip(&prepared.relaxed.positions).map(|(a, b)| a.distance(*b)).collect();
+    let kink_before = kink_angles_deg(&prepared.relaxed, &prepared.topology);
+    let kink_after = kink_angles_deg(released, &prepared.topology);
+    let kink_change = kink_before.iter().zip(&kink_after).map(|(b, a)| (a - b).abs()).collect();
+    Costs { deviation, displacement, kink_before, kink_after, kink_change }
+}
+
+/// Runs the whole method on `surface`.
+///
+/// # Errors
+/// [`PipelineError`] from any stage.
+pub fn panelize(
+    surface: &NurbsSurface,
+    input: &InputInfo,
+    options: &PanelizeOptions,
+    progress: &mut dyn Progress,
+) -> Result<RunResult, PipelineError> {
+    if !(options.tolerance_mm.is_finite() && options.tolerance_mm >= 0.0) {
+        return Err(BinError::BadTolerance(options.tolerance_mm).into());
+    }
+    let prepared = prepare(surface, options, progress)?;
+    let released = release_stage(&prepared, surface, &options.release, progress)?;
+    let mut timings = prepared.timings;
+    timings.release = released.seconds;
+
+    let t = Instant::now();
+    progress.start(Stage::Bin, 0);
+    let types_before = type_count(&prepared.initial, options.tolerance_mm)?;
+    let types_relaxed = type_count(&prepared.relaxed, options.tolerance_mm)?;
+    let layout = PanelLayout::build(released.mesh.clone(), options.tolerance_mm)?;
+    progress.finish();
+    timings.bin = t.elapsed().as_secs_f64();
+
+    let c = costs(&prepared, &released.mesh, surface);
+    let topo = &prepared.topology;
+    let offsets: Vec<f64> = layout.placements.iter().map(|p| p.max_gap_mm).collect();
+    let areas: Vec<f64> = layout.placements.iter().map(|p| p.area_difference_mm2).collect();
+    let types_after = layout.types.len();
+    let report = Report {
+        input: input.path.clone(),
+        input_format: input.format.clone(),
+        surface: input.surface.clone(),
+        units: input.units.clone(),
+        method: "release".into(),
+        tolerance_mm: options.tolerance_mm,
+        variations: options.release.variations,
+        panels: layout.panel_count(),
+        panel_types_before: types_before,
+        panel_types_relaxed: types_relaxed,
+        panel_types_after: types_after,
+        panel_types_change_percent: percent_change(types_before, types_after),
+        deviation_mm: Summary::of(&c.deviation),
+        displacement_mm: Summary::of(&c.displacement),
+        kink_deg: KinkReport {
+            before: Summary::of(&c.kink_before).into(),
+            after: Summary::of(&c.kink_after).into(),
+            change: Summary::of(&c.kink_change).into(),
+            initial: Summary::of(&kink_angles_deg(&prepared.initial, topo)).into(),
+        },
+        edge_lengths_mm: EdgeLengthReport {
+            initial: EdgeStats::of(&topo.edge_lengths(&prepared.initial)),
+            relaxed: EdgeStats::of(&topo.edge_lengths(&prepared.relaxed)),
+            released: EdgeStats::of(&topo.edge_lengths(&released.mesh)),
+        },
+        tessellation: prepared.tessellation.clone(),
+        relax: prepared.relax,
+        release: released.report,
+        mapping: MappingReport {
+            offset_mm: Summary::of(&offsets),
+            area_difference_mm2: Summary::of(&areas),
+            flipped: layout.placements.iter().filter(|p| p.flipped).count(),
+        },
+        timings_s: timings,
+    };
+    Ok(RunResult { initial: prepared.initial, relaxed: prepared.relaxed, layout, report })
+}
+
+/// (after − before) / before in percent.
+pub fn percent_change(before: usize, after: usize) -> f64 {
+    if before == 0 {
+        0.0
+    } else {
+        100.0 * (after as f64 - before as f64) / before as f64
+    }
+}

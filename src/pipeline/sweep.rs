@@ -1,0 +1,83 @@
+//! The sweep: panel types against tolerance for each number of variations (the data behind the
+//! paper's Figures 13 and 14). One tessellation and relaxation, one release per variation count
+//! (in parallel), one binning per tolerance.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::options::PanelizeOptions;
+use super::progress::NoProgress;
+use super::run::{costs, prepare, release_stage, type_count, PipelineError};
+use crate::analysis::Summary;
+use crate::geometry::NurbsSurface;
+use crate::optimise::ReleaseOptions;
+use crate::panels::BinError;
+
+/// One row of `sweep.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepRow {
+    pub variations: usize,
+    pub tolerance_mm: f64,
+    pub panel_types: usize,
+    pub deviation_mean_mm: f64,
+    pub deviation_max_mm: f64,
+    pub kink_change_mean_deg: f64,
+    /// Types of the initial tessellation at the same tolerance.
+    pub panel_types_before: usize,
+    pub panels: usize,
+    /// Edges within the release's length tolerance of their ideal length.
+    pub edges_within_tolerance: usize,
+}
+
+/// Runs the sweep over `variations` × `tolerances_mm`; rows come ordered by variations, then
+/// tolerance, as given.
+///
+/// # Errors
+/// [`PipelineError`] from any stage, or a bad tolerance.
+pub fn sweep(
+    surface: &NurbsSurface,
+    options: &PanelizeOptions,
+    variations: &[usize],
+    tolerances_mm: &[f64],
+) -> Result<Vec<SweepRow>, PipelineError> {
+    for &t in tolerances_mm {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(BinError::BadTolerance(t).into());
+        }
+    }
+    let prepared = prepare(surface, options, &mut NoProgress)?;
+    let before: Vec<usize> =
+        tolerances_mm.iter().map(|t| type_count(&prepared.initial, *t)).collect::<Result<_, _>>()?;
+    let per_variation: Vec<Result<Vec<SweepRow>, PipelineError>> = variations
+        .par_iter()
+        .map(|&n| {
+            let opts = ReleaseOptions { variations: n, ..options.release };
+            let released = release_stage(&prepared, surface, &opts, &mut NoProgress)?;
+            let c = costs(&prepared, &released.mesh, surface);
+            let dev = Summary::of(&c.deviation);
+            let kink = Summary::of(&c.kink_change);
+            tolerances_mm
+                .iter()
+                .zip(&before)
+                .map(|(&tol, &b)| {
+                    Ok(SweepRow {
+                        variations: n,
+                        tolerance_mm: tol,
+                        panel_types: type_count(&released.mesh, tol)?,
+                        deviation_mean_mm: dev.mean,
+                        deviation_max_mm: dev.max,
+                        kink_change_mean_deg: kink.mean,
+                        panel_types_before: b,
+                        panels: released.mesh.faces.len(),
+                        edges_within_tolerance: released.report.edges_within_tolerance,
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for r in per_variation {
+        rows.extend(r?);
+    }
+    Ok(rows)
+}
