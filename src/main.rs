@@ -1,1 +1,3 @@
-fn main() -> std::process::ExitCode { tessera::cli::main() }
+fn main() -> std::process::ExitCode {
+    tessera::cli::main()
+}

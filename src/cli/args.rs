@@ -43,7 +43,7 @@ pub struct StageArgs {
     #[arg(long, default_value_t = 300, value_name = "K")]
     pub relax_iterations: usize,
     /// Release iterations (local-global steps).
-    #[arg(long, default_value_t = 500, value_name = "K")]
+    #[arg(long, default_value_t = 1_000, value_name = "K")]
     pub release_iterations: usize,
     /// Weight of the pull toward the design surface during the release (0 = none).
     #[arg(long, default_value_t = 0.0, value_name = "W")]
@@ -60,6 +60,7 @@ pub struct StageArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct PanelizeArgs {
     /// The design surface (NURBS JSON).
     pub input: PathBuf,
@@ -80,6 +81,7 @@ pub struct PanelizeArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// The design surface (NURBS JSON).
     pub input: PathBuf,
@@ -112,9 +114,7 @@ pub struct InfoArgs {
 }
 
 fn parse_grid(s: &str) -> Result<(usize, usize), String> {
-    let (u, v) = s
-        .split_once(['x', 'X', '×'])
-        .ok_or_else(|| format!("'{s}' is not a grid size like 40x30"))?;
+    let (u, v) = s.split_once(['x', 'X', '×']).ok_or_else(|| format!("'{s}' is not a grid size like 40x30"))?;
     let parse = |t: &str| t.trim().parse::<usize>().map_err(|_| format!("'{t}' in '{s}' is not a whole number"));
     let (u, v) = (parse(u)?, parse(v)?);
     if u == 0 || v == 0 {

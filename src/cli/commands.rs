@@ -47,12 +47,13 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
     options.release.variations = check_variations(args.variations)?;
     let loaded = load_surface(&args.input, options.units, options.surface_index)?;
     let info = input_info(&args.input, &loaded);
-    let mut bars = Bars::new();
+    let mut bars = Bars::default();
     let result = panelize(loaded.surface(), &info, &options, &mut bars)?;
     create_dir(&args.output)?;
     let t = Instant::now();
     let obj = args.output.join("panels.obj");
-    write_obj_files(&result.layout, crate::geometry::LengthUnit::Mm, &obj).map_err(crate::pipeline::PipelineError::from)?;
+    write_obj_files(&result.layout, crate::geometry::LengthUnit::Mm, &obj)
+        .map_err(crate::pipeline::PipelineError::from)?;
     let mut report = result.report;
     report.timings_s.export = t.elapsed().as_secs_f64();
     let report_path = args.output.join("report.json");

@@ -12,9 +12,9 @@ pub struct Bars {
     bar: Option<ProgressBar>,
 }
 
-impl Bars {
+impl Default for Bars {
     /// Bars when stderr is a terminal, nothing otherwise.
-    pub fn new() -> Self {
+    fn default() -> Self {
         Self { enabled: std::io::stderr().is_terminal(), bar: None }
     }
 }

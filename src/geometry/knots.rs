@@ -199,11 +199,17 @@ mod tests {
     #[test]
     fn rules_are_checked() {
         assert_eq!(KnotVector::new(vec![0.0, 0.0, 1.0, 1.0], 0, 2), Err(KnotError::DegreeTooLow { degree: 0 }));
-        assert_eq!(KnotVector::new(vec![0.0, 0.0, 1.0], 1, 2), Err(KnotError::WrongLength { found: 3, count: 2, degree: 1 }));
+        assert_eq!(
+            KnotVector::new(vec![0.0, 0.0, 1.0], 1, 2),
+            Err(KnotError::WrongLength { found: 3, count: 2, degree: 1 })
+        );
         assert!(matches!(KnotVector::new(vec![0.0, 0.5, 0.2, 1.0], 1, 2), Err(KnotError::Decreasing { index: 2, .. })));
         assert!(matches!(KnotVector::new(vec![0.0, f64::NAN, 1.0, 1.0], 1, 2), Err(KnotError::NotFinite { index: 1 })));
         assert_eq!(KnotVector::new(vec![0.0; 6], 2, 3), Err(KnotError::EmptyDomain { start: 0.0, end: 0.0 }));
-        assert_eq!(KnotVector::new(vec![0.0, 0.0, 1.0, 1.0], 2, 1), Err(KnotError::TooFewPoints { degree: 2, count: 1 }));
+        assert_eq!(
+            KnotVector::new(vec![0.0, 0.0, 1.0, 1.0], 2, 1),
+            Err(KnotError::TooFewPoints { degree: 2, count: 1 })
+        );
     }
 
     #[test]

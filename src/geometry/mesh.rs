@@ -323,10 +323,7 @@ impl Topology {
 
     /// Edge lengths of `mesh` (mm), in edge order.
     pub fn edge_lengths(&self, mesh: &Mesh) -> Vec<f64> {
-        self.edges
-            .iter()
-            .map(|[a, b]| mesh.positions[*a as usize].distance(mesh.positions[*b as usize]))
-            .collect()
+        self.edges.iter().map(|[a, b]| mesh.positions[*a as usize].distance(mesh.positions[*b as usize])).collect()
     }
 }
 

@@ -23,8 +23,7 @@ pub fn saddle() -> NurbsSurface {
             let xn: f64 = 2.0 * x / 30_000.0 - 1.0;
             let yn: f64 = 2.0 * y / 24_000.0 - 1.0;
             // hyperbolic paraboloid, tilted and bent so that no mirror symmetry remains
-            let z = 7_000.0 + 3_800.0 * (xn * xn - yn * yn) + 900.0 * xn + 450.0 * xn * yn * yn
-                - 600.0 * yn;
+            let z = 7_000.0 + 3_800.0 * (xn * xn - yn * yn) + 900.0 * xn + 450.0 * xn * yn * yn - 600.0 * yn;
             // a little in-plane irregularity of the control net
             let dx = 350.0 * (yn * 1.3).sin();
             let dy = -280.0 * (xn * 0.9).sin();
@@ -36,8 +35,7 @@ pub fn saddle() -> NurbsSurface {
     }
     let knots_u = vec![0.0, 0.0, 0.0, 0.0, 0.3, 0.55, 1.0, 1.0, 1.0, 1.0];
     let knots_v = vec![0.0, 0.0, 0.0, 0.0, 0.45, 1.0, 1.0, 1.0, 1.0];
-    NurbsSurface::new(3, 3, knots_u, knots_v, &points, Some(&weights))
-        .expect("the saddle construction is valid")
+    NurbsSurface::new(3, 3, knots_u, knots_v, &points, Some(&weights)).expect("the saddle construction is valid")
 }
 
 /// Control points and weights of an exact rational quadratic circular arc of `radius` in the
@@ -48,7 +46,11 @@ fn arc(radius: f64, start_deg: f64, end_deg: f64) -> [(f64, f64, f64); 3] {
     let half = 0.5 * (e - s);
     let m = 0.5 * (s + e);
     let r1 = radius / half.cos();
-    [(radius * s.cos(), radius * s.sin(), 1.0), (r1 * m.cos(), r1 * m.sin(), half.cos()), (radius * e.cos(), radius * e.sin(), 1.0)]
+    [
+        (radius * s.cos(), radius * s.sin(), 1.0),
+        (r1 * m.cos(), r1 * m.sin(), half.cos()),
+        (radius * e.cos(), radius * e.sin(), 1.0),
+    ]
 }
 
 /// An exact biquadratic rational patch of the sphere of `radius` about the origin, between

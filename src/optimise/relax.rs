@@ -155,7 +155,10 @@ pub fn relax(
     let mass: Vec<f64> = (0..n).map(|v| topo.vertex_edges(v).len().max(1) as f64).collect();
     let vertex_faces = vertex_faces(mesh);
     let mut velocity = vec![DVec2::ZERO; n];
-    let mut positions = mesh.positions.clone();
+    // point and Jacobian of every node, evaluated once per iteration
+    let evaluate =
+        |uvs: &[DVec2]| -> Vec<(DVec3, DVec3, DVec3)> { uvs.par_iter().map(|uv| surface.jacobian(*uv)).collect() };
+    let mut frames = evaluate(&uvs);
     let mut previous_energy = 0.0;
     let mut report = RelaxReport {
         iterations: 0,
@@ -174,17 +177,16 @@ pub fn relax(
                 if constraints[v] == NodeConstraint::Fixed {
                     return (DVec2::ZERO, 0.0);
                 }
-                let x = positions[v];
+                let (x, du, dv) = frames[v];
                 let mut f = DVec3::ZERO;
                 for &e in topo.vertex_edges(v) {
                     let o = topo.other(e, v as u32) as usize;
-                    let d = positions[o] - x;
+                    let d = frames[o].0 - x;
                     let l = d.length();
                     if l > 0.0 {
                         f += d * ((l - rest) / l);
                     }
                 }
-                let (_, du, dv) = surface.jacobian(uvs[v]);
                 let g = [du.dot(du), du.dot(dv), dv.dot(dv)];
                 let rhs = DVec2::new(du.dot(f), dv.dot(f));
                 let mut duv = solve_sym2(g, rhs);
@@ -213,7 +215,7 @@ pub fn relax(
         if let Damping::Kinetic = options.damping {
             let energy: f64 = (0..n)
                 .map(|v| {
-                    let (_, du, dv) = surface.jacobian(uvs[v]);
+                    let (_, du, dv) = frames[v];
                     mass[v] * (du * velocity[v].x + dv * velocity[v].y).length_squared()
                 })
                 .sum();
@@ -234,10 +236,10 @@ pub fn relax(
         }
         report.refused_moves += refused.len();
         uvs = candidate;
-        positions = uvs.par_iter().map(|uv| surface.point(*uv)).collect();
+        frames = evaluate(&uvs);
         on_iteration(it + 1, options.max_iterations);
     }
-    mesh.positions = positions;
+    mesh.positions = frames.into_iter().map(|f| f.0).collect();
     mesh.uvs = Some(uvs);
     Ok(report)
 }

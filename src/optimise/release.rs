@@ -56,7 +56,7 @@ impl std::str::FromStr for BoundaryMode {
 pub struct ReleaseOptions {
     /// Number of ideal edge lengths N (default 8; the paper tests 6, 8, 10, 12).
     pub variations: usize,
-    /// Most local–global iterations (default 500).
+    /// Most local–global iterations (default 1,000).
     pub max_iterations: usize,
     /// Stop when no node moves more than this in one iteration, mm (default 1e-4).
     pub move_tolerance_mm: f64,
@@ -71,19 +71,23 @@ pub struct ReleaseOptions {
     pub max_tilt_deg: f64,
     /// Levenberg–Marquardt iterations that polish the local–global result (default 100; 0 = off).
     pub polish_iterations: usize,
+    /// Polish only meshes with at most this many free nodes (default 50,000): each polishing step
+    /// factorises a 3n × 3n matrix, which at a million triangles costs minutes and gigabytes.
+    pub polish_max_nodes: usize,
 }
 
 impl Default for ReleaseOptions {
     fn default() -> Self {
         Self {
             variations: 8,
-            max_iterations: 500,
+            max_iterations: 1_000,
             move_tolerance_mm: 1e-4,
             length_tolerance_mm: 0.5,
             surface_weight: 0.0,
             boundary: BoundaryMode::Anchored,
             max_tilt_deg: 60.0,
             polish_iterations: 100,
+            polish_max_nodes: 50_000,
         }
     }
 }
@@ -108,6 +112,10 @@ pub struct ReleaseReport {
     /// Panels whose normal tilts past the limit at the end (0 unless the input already did).
     pub folded_panels: usize,
     pub free_nodes: usize,
+    /// Accelerated (Anderson) steps that raised the energy and were replaced by plain ones.
+    pub acceleration_rejected: usize,
+    /// Whether the Levenberg–Marquardt polish ran (see `polish_max_nodes`).
+    pub polished: bool,
     /// Levenberg–Marquardt steps accepted while polishing.
     pub polish_steps: usize,
     /// Energy `Σ (l − ideal)² + W Σ distance²` (mm²) before and after the release.
@@ -191,9 +199,8 @@ pub fn release(
     let (ideal, ideal_values) = ideal_lengths(&lengths, options.variations);
 
     // unknowns: the free vertices
-    let free: Vec<bool> = (0..n)
-        .map(|v| options.boundary == BoundaryMode::Free || !topo.is_boundary_vertex[v])
-        .collect();
+    let free: Vec<bool> =
+        (0..n).map(|v| options.boundary == BoundaryMode::Free || !topo.is_boundary_vertex[v]).collect();
     let mut index = vec![usize::MAX; n];
     let mut unknowns = Vec::new();
     for v in 0..n {
@@ -205,6 +212,13 @@ pub fn release(
     let mut x = mesh.positions.clone();
     let initial_area: Vec<f64> = (0..mesh.faces.len()).map(|f| mesh.face_area_vector(f).length()).collect();
     let cos_tilt = options.max_tilt_deg.to_radians().cos();
+    // the design surface's normal where each panel starts: the fold guard's reference
+    let reference_normals: Vec<DVec3> = mesh
+        .faces
+        .par_iter()
+        .map(|face| surface.normal(face.iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0))
+        .collect();
+    let guard = FoldGuard { faces: &mesh.faces, normals: &reference_normals, initial_area: &initial_area, cos_tilt };
     let mut report = ReleaseReport {
         variations: options.variations,
         ideal_lengths_mm: ideal_values,
@@ -217,6 +231,8 @@ pub fn release(
         fold_guard_steps: 0,
         folded_panels: 0,
         free_nodes: unknowns.len(),
+        acceleration_rejected: 0,
+        polished: false,
         polish_steps: 0,
         energy_before: 0.0,
         energy_after: 0.0,
@@ -246,20 +262,12 @@ pub fn release(
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &triplets)
             .map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?;
         let llt = a.sp_cholesky(Side::Lower).map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?;
-        let mut directions: Vec<DVec3> =
-            topo.edges.iter().map(|[a, b]| (x[*a as usize] - x[*b as usize]).normalize_or_zero()).collect();
         let mut rhs = Mat::<f64>::zeros(m, 3);
-        for it in 0..options.max_iterations {
-            // local step: edge targets along current directions, closest surface points
-            directions
-                .par_iter_mut()
-                .zip(topo.edges.par_iter())
-                .for_each(|(d, [a, b])| {
-                    let e = x[*a as usize] - x[*b as usize];
-                    if e.length_squared() > 0.0 {
-                        *d = e.normalize();
-                    }
-                });
+        // One local–global step from `x`: returns the global solution, the foot points of `x` and
+        // the energy at `x` (which the step cannot increase).
+        let mut pd_map = |x: &[DVec3], uvs: &[DVec2]| -> (Vec<DVec3>, Vec<(DVec3, DVec2)>, f64) {
+            let directions: Vec<DVec3> =
+                topo.edges.par_iter().map(|[a, b]| (x[*a as usize] - x[*b as usize]).normalize_or_zero()).collect();
             let feet: Vec<(DVec3, DVec2)> = if w_s > 0.0 {
                 (0..n)
                     .into_par_iter()
@@ -271,47 +279,69 @@ pub fn release(
             } else {
                 Vec::new()
             };
-            // global step
+            let distances: Vec<f64> =
+                if w_s > 0.0 { feet.iter().zip(x).map(|(f, p)| f.0.distance(*p)).collect() } else { vec![0.0; n] };
+            let e_x = energy(topo, x, &ideal, w_s, &distances);
             rhs.fill(0.0);
             for (k, &v) in unknowns.iter().enumerate() {
                 let mut b = x[v] * PROXIMAL_WEIGHT;
                 if w_s > 0.0 {
                     b += feet[v].0 * w_s;
                 }
-                rhs[(k, 0)] = b.x;
-                rhs[(k, 1)] = b.y;
-                rhs[(k, 2)] = b.z;
+                add_row(&mut rhs, k, b);
             }
             for (e, &[a, b]) in topo.edges.iter().enumerate() {
+                // edge energy |x_a − x_b − d|² with d of ideal length along the edge
                 let d = directions[e] * ideal[e];
                 let (ia, ib) = (index[a as usize], index[b as usize]);
-                // edge energy |x_a − x_b − d|²
                 if ia != usize::MAX {
-                    let mut t = d;
-                    if ib == usize::MAX {
-                        t += x[b as usize];
-                    }
-                    add_row(&mut rhs, ia, t);
+                    add_row(&mut rhs, ia, if ib == usize::MAX { d + x[b as usize] } else { d });
                 }
                 if ib != usize::MAX {
-                    let mut t = -d;
-                    if ia == usize::MAX {
-                        t += x[a as usize];
-                    }
-                    add_row(&mut rhs, ib, t);
+                    add_row(&mut rhs, ib, if ia == usize::MAX { x[a as usize] - d } else { -d });
                 }
             }
             llt.solve_in_place(rhs.as_mut());
-            let mut target = x.clone();
+            let mut target = x.to_vec();
             for (k, &v) in unknowns.iter().enumerate() {
                 target[v] = DVec3::new(rhs[(k, 0)], rhs[(k, 1)], rhs[(k, 2)]);
+            }
+            (target, feet, e_x)
+        };
+        let mut anderson = Anderson::new(ANDERSON_DEPTH);
+        // plain step and energy of the iterate before an accelerated step, to fall back to
+        let mut fallback: Option<(Vec<DVec3>, f64)> = None;
+        for it in 0..options.max_iterations {
+            let (mut g, mut feet, mut e_x) = pd_map(&x, &uvs);
+            if let Some((plain, e_prev)) = fallback.take() {
+                if e_x > e_prev {
+                    // the accelerated step raised the energy: take the plain step instead
+                    x = plain;
+                    anderson.reset();
+                    report.acceleration_rejected += 1;
+                    (g, feet, e_x) = pd_map(&x, &uvs);
+                }
+            }
+            let flat = |p: &[DVec3]| -> Vec<f64> { unknowns.iter().flat_map(|&v| p[v].to_array()).collect() };
+            let accelerated = anderson.step(&flat(&x), &flat(&g));
+            let mut target = g.clone();
+            if let Some(acc) = &accelerated {
+                for (k, &v) in unknowns.iter().enumerate() {
+                    target[v] = DVec3::new(acc[3 * k], acc[3 * k + 1], acc[3 * k + 2]);
+                }
+                if guard.folded(&target) > 0 {
+                    target = g.clone();
+                    anderson.reset();
+                } else {
+                    fallback = Some((g.clone(), e_x));
+                }
             }
             // fold guard: backtrack toward the previous (valid) state
             let mut t = 1.0;
             let mut candidate = target.clone();
             let mut ok = false;
             for _ in 0..=MAX_BACKTRACKS {
-                if folded_count(mesh, &candidate, &uvs, surface, &initial_area, cos_tilt) == 0 {
+                if guard.folded(&candidate) == 0 {
                     ok = true;
                     break;
                 }
@@ -322,10 +352,12 @@ pub fn release(
             }
             if t < 1.0 {
                 report.fold_guard_steps += 1;
+                fallback = None;
+                anderson.reset();
             }
+            report.iterations = it + 1;
+            on_iteration(it + 1, options.max_iterations);
             if !ok {
-                report.iterations = it + 1;
-                on_iteration(it + 1, options.max_iterations);
                 break;
             }
             let max_move = unknowns.iter().map(|&v| candidate[v].distance(x[v])).fold(0.0, f64::max);
@@ -335,16 +367,16 @@ pub fn release(
                     uvs[v] = feet[v].1;
                 }
             }
-            report.iterations = it + 1;
-            on_iteration(it + 1, options.max_iterations);
             if max_move < options.move_tolerance_mm {
                 report.converged = true;
                 break;
             }
         }
     }
-    if !unknowns.is_empty() && options.polish_iterations > 0 {
-        let problem = Problem { mesh, topo, surface, ideal: &ideal, w_s, index: &index, unknowns: &unknowns, initial_area: &initial_area, cos_tilt };
+    report.polished =
+        !unknowns.is_empty() && options.polish_iterations > 0 && unknowns.len() <= options.polish_max_nodes;
+    if report.polished {
+        let problem = Problem { topo, surface, ideal: &ideal, w_s, index: &index, unknowns: &unknowns, guard: &guard };
         report.polish_steps = polish(&problem, &mut x, &mut uvs, options.polish_iterations)?;
     }
     // final foot points for every node
@@ -357,7 +389,7 @@ pub fn release(
         .collect();
     let (feet, distances): (Vec<DVec2>, Vec<f64>) = closest.into_iter().unzip();
     report.energy_after = energy(topo, &x, &ideal, w_s, &distances);
-    report.folded_panels = folded_count(mesh, &x, &feet, surface, &initial_area, cos_tilt);
+    report.folded_panels = guard.folded(&x);
     mesh.positions = x;
     mesh.uvs = Some(feet);
     let errors: Vec<f64> = topo.edge_lengths(mesh).iter().zip(&ideal).map(|(l, i)| (l - i).abs()).collect();
@@ -365,6 +397,100 @@ pub fn release(
     report.max_length_error_mm = errors.iter().copied().fold(0.0, f64::max);
     report.mean_length_error_mm = errors.iter().sum::<f64>() / errors.len() as f64;
     Ok(report)
+}
+
+/// Iterates remembered by Anderson acceleration.
+const ANDERSON_DEPTH: usize = 5;
+
+/// Anderson acceleration of a fixed-point iteration `x ← G(x)`: from the last few residuals
+/// `f = G(x) − x` it extrapolates `G(x) − ΔG γ` with `γ` minimising `|f − ΔF γ|`. The caller
+/// guards every accelerated step by the energy and falls back to the plain one.
+struct Anderson {
+    depth: usize,
+    previous: Option<(Vec<f64>, Vec<f64>)>,
+    delta_f: Vec<Vec<f64>>,
+    delta_g: Vec<Vec<f64>>,
+}
+
+impl Anderson {
+    fn new(depth: usize) -> Self {
+        Self { depth, previous: None, delta_f: Vec::new(), delta_g: Vec::new() }
+    }
+
+    fn reset(&mut self) {
+        self.previous = None;
+        self.delta_f.clear();
+        self.delta_g.clear();
+    }
+
+    /// Records `x`, `g = G(x)` and returns the accelerated next iterate (None until there is
+    /// history).
+    fn step(&mut self, x: &[f64], g: &[f64]) -> Option<Vec<f64>> {
+        let f: Vec<f64> = g.iter().zip(x).map(|(a, b)| a - b).collect();
+        if let Some((pf, pg)) = self.previous.take() {
+            self.delta_f.push(f.iter().zip(&pf).map(|(a, b)| a - b).collect());
+            self.delta_g.push(g.iter().zip(&pg).map(|(a, b)| a - b).collect());
+            if self.delta_f.len() > self.depth {
+                self.delta_f.remove(0);
+                self.delta_g.remove(0);
+            }
+        }
+        self.previous = Some((f.clone(), g.to_vec()));
+        let k = self.delta_f.len();
+        if k == 0 {
+            return None;
+        }
+        // normal equations (ΔFᵀΔF + εI) γ = ΔFᵀ f, k ≤ depth
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let mut a = vec![vec![0.0; k]; k];
+        let mut rhs = vec![0.0; k];
+        for i in 0..k {
+            for j in 0..=i {
+                let v = dot(&self.delta_f[i], &self.delta_f[j]);
+                a[i][j] = v;
+                a[j][i] = v;
+            }
+            rhs[i] = dot(&self.delta_f[i], &f);
+        }
+        let trace: f64 = (0..k).map(|i| a[i][i]).sum();
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] += 1e-10 * trace.max(f64::MIN_POSITIVE);
+        }
+        let gamma = solve_dense(a, rhs)?;
+        let mut out = g.to_vec();
+        for (i, gi) in gamma.iter().enumerate() {
+            for (o, d) in out.iter_mut().zip(&self.delta_g[i]) {
+                *o -= gi * d;
+            }
+        }
+        out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+}
+
+/// Gaussian elimination with partial pivoting for a small dense system.
+fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..n {
+            let f = a[r][c] / a[c][c];
+            for k in c..n {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
 }
 
 /// `Σ_e (l_e − ideal_e)² + W Σ_i d_i²`.
@@ -383,15 +509,13 @@ fn energy(topo: &Topology, x: &[DVec3], ideal: &[f64], w_s: f64, distances: &[f6
 
 /// Everything the polishing step reads.
 struct Problem<'a> {
-    mesh: &'a Mesh,
     topo: &'a Topology,
     surface: &'a dyn ReferenceSurface,
     ideal: &'a [f64],
     w_s: f64,
     index: &'a [usize],
     unknowns: &'a [usize],
-    initial_area: &'a [f64],
-    cos_tilt: f64,
+    guard: &'a FoldGuard<'a>,
 }
 
 /// Levenberg–Marquardt on the residuals `l_e − ideal_e` and `√W · n·(x − c)` (the signed distance
@@ -421,19 +545,20 @@ fn polish(p: &Problem<'_>, x: &mut Vec<DVec3>, uvs: &mut Vec<DVec2>, iterations:
         let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(6 * m + 9 * p.topo.edges.len());
         let mut grad = vec![0.0; dim];
         let mut diag = vec![0.0; dim];
-        let push_block = |t: &mut Vec<Triplet<usize, usize, f64>>, diag: &mut [f64], r: usize, c: usize, b: [[f64; 3]; 3]| {
-            for i in 0..3 {
-                for j in 0..3 {
-                    let (gr, gc) = (3 * r + i, 3 * c + j);
-                    if r != c || i >= j {
-                        t.push(Triplet::new(gr, gc, b[i][j]));
-                    }
-                    if gr == gc {
-                        diag[gr] += b[i][j];
+        let push_block =
+            |t: &mut Vec<Triplet<usize, usize, f64>>, diag: &mut [f64], r: usize, c: usize, b: [[f64; 3]; 3]| {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let (gr, gc) = (3 * r + i, 3 * c + j);
+                        if r != c || i >= j {
+                            t.push(Triplet::new(gr, gc, b[i][j]));
+                        }
+                        if gr == gc {
+                            diag[gr] += b[i][j];
+                        }
                     }
                 }
-            }
-        };
+            };
         for (k, &v) in p.unknowns.iter().enumerate() {
             let nrm = p.surface.normal(feet[v].1);
             let s = nrm.dot(x[v] - feet[v].0);
@@ -487,7 +612,8 @@ fn polish(p: &Problem<'_>, x: &mut Vec<DVec3>, uvs: &mut Vec<DVec2>, iterations:
                 );
             }
             let sym = symbolic.clone().expect("set above");
-            let Ok(llt) = faer::sparse::linalg::solvers::Llt::try_new_with_symbolic(sym, h.as_ref(), Side::Lower) else {
+            let Ok(llt) = faer::sparse::linalg::solvers::Llt::try_new_with_symbolic(sym, h.as_ref(), Side::Lower)
+            else {
                 lambda *= 10.0;
                 continue;
             };
@@ -502,7 +628,7 @@ fn polish(p: &Problem<'_>, x: &mut Vec<DVec3>, uvs: &mut Vec<DVec2>, iterations:
             let cand_dist: Vec<f64> = cand_feet.iter().map(|f| f.2).collect();
             let e_new = energy(p.topo, &cand, p.ideal, p.w_s, &cand_dist);
             let foot_uvs: Vec<DVec2> = cand_feet.iter().map(|f| f.1).collect();
-            if e_new < e_cur && folded_count(p.mesh, &cand, &foot_uvs, p.surface, p.initial_area, p.cos_tilt) == 0 {
+            if e_new < e_cur && p.guard.folded(&cand) == 0 {
                 let relative = (e_cur - e_new) / e_cur.max(f64::MIN_POSITIVE);
                 *x = cand;
                 feet = cand_feet;
@@ -526,7 +652,11 @@ fn polish(p: &Problem<'_>, x: &mut Vec<DVec3>, uvs: &mut Vec<DVec2>, iterations:
 const POLISH_CONVERGED: f64 = 1e-10;
 
 fn outer(a: DVec3, b: DVec3, s: f64) -> [[f64; 3]; 3] {
-    [[a.x * b.x * s, a.x * b.y * s, a.x * b.z * s], [a.y * b.x * s, a.y * b.y * s, a.y * b.z * s], [a.z * b.x * s, a.z * b.y * s, a.z * b.z * s]]
+    [
+        [a.x * b.x * s, a.x * b.y * s, a.x * b.z * s],
+        [a.y * b.x * s, a.y * b.y * s, a.y * b.z * s],
+        [a.z * b.x * s, a.z * b.y * s, a.z * b.z * s],
+    ]
 }
 
 fn add_row(rhs: &mut Mat<f64>, row: usize, t: DVec3) {
@@ -535,31 +665,29 @@ fn add_row(rhs: &mut Mat<f64>, row: usize, t: DVec3) {
     rhs[(row, 2)] += t.z;
 }
 
-/// Panels whose normal tilts past the limit from the surface normal at their (u, v) centroid, or
-/// whose area collapsed.
-fn folded_count(
-    mesh: &Mesh,
-    x: &[DVec3],
-    uvs: &[DVec2],
-    surface: &dyn ReferenceSurface,
-    initial_area: &[f64],
+/// The fold guard: a panel folds when its normal tilts past the limit from the design surface's
+/// normal where it started, or its area collapses.
+struct FoldGuard<'a> {
+    faces: &'a [[u32; 3]],
+    normals: &'a [DVec3],
+    initial_area: &'a [f64],
     cos_tilt: f64,
-) -> usize {
-    mesh.faces
-        .par_iter()
-        .enumerate()
-        .filter(|(f, face)| {
-            let [a, b, c] = face.map(|v| x[v as usize]);
-            let area = (b - a).cross(c - a);
-            let len = area.length();
-            if len < MIN_AREA_FRACTION * initial_area[*f] {
-                return true;
-            }
-            let centroid = face.iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0;
-            let n = surface.normal(centroid);
-            area.dot(n) < cos_tilt * len
-        })
-        .count()
+}
+
+impl FoldGuard<'_> {
+    /// Number of folded panels with corners at `x`.
+    fn folded(&self, x: &[DVec3]) -> usize {
+        self.faces
+            .par_iter()
+            .enumerate()
+            .filter(|(f, face)| {
+                let [a, b, c] = face.map(|v| x[v as usize]);
+                let area = (b - a).cross(c - a);
+                let len = area.length();
+                len < MIN_AREA_FRACTION * self.initial_area[*f] || area.dot(self.normals[*f]) < self.cos_tilt * len
+            })
+            .count()
+    }
 }
 
 #[cfg(test)]
@@ -568,6 +696,20 @@ mod tests {
     use crate::geometry::shapes;
     use crate::optimise::relax::{relax, RelaxOptions};
     use crate::tessellation::{grid, GridOptions};
+
+    #[test]
+    fn anderson_solves_a_linear_fixed_point_in_a_few_steps() {
+        // x ← A x + b with a slow contraction: plain iteration needs hundreds of steps
+        let g = |x: &[f64]| vec![0.99 * x[0] + 0.01 * x[1] + 1.0, 0.02 * x[0] + 0.97 * x[1] - 2.0];
+        let fixed = solve_dense(vec![vec![0.01, -0.01], vec![-0.02, 0.03]], vec![1.0, -2.0]).unwrap();
+        let mut aa = Anderson::new(ANDERSON_DEPTH);
+        let mut x = vec![0.0, 0.0];
+        for _ in 0..4 {
+            let gx = g(&x);
+            x = aa.step(&x, &gx).unwrap_or(gx);
+        }
+        assert!((x[0] - fixed[0]).abs() < 1e-6 && (x[1] - fixed[1]).abs() < 1e-6, "{x:?} vs {fixed:?}");
+    }
 
     #[test]
     fn ideal_lengths_are_range_means() {
@@ -597,7 +739,9 @@ mod tests {
         let before = m.positions.clone();
         for w in [0.0, 0.02, 1.0] {
             let mut mm = m.clone();
-            let r = release(&mut mm, &t, &s, &ReleaseOptions { surface_weight: w, ..Default::default() }, &mut |_, _| {}).unwrap();
+            let r =
+                release(&mut mm, &t, &s, &ReleaseOptions { surface_weight: w, ..Default::default() }, &mut |_, _| {})
+                    .unwrap();
             assert_eq!(r.folded_panels, 0);
             for v in 0..mm.vertex_count() {
                 if t.is_boundary_vertex[v] {
@@ -613,26 +757,25 @@ mod tests {
         assert!(r.iterations > 0);
     }
 
-    /// With the boundary freed the system is no longer over-constrained: the release must close
-    /// most of the gap between the relaxed lengths and the N = 6 ideal ones, and reach far more
-    /// ideal lengths than with the boundary anchored.
+    /// With the boundary freed the system is no longer over-constrained: given enough
+    /// iterations, the release brings most edges within 0.5 mm of their N = 6 ideal lengths, far
+    /// more than with the boundary anchored, and never folds a panel.
     #[test]
-    fn free_boundary_release_closes_the_length_gap() {
+    fn free_boundary_release_reaches_most_ideal_lengths() {
         let s = shapes::saddle();
         let (m, t) = relaxed_saddle();
-        let lengths = t.edge_lengths(&m);
-        let (ideal, _) = ideal_lengths(&lengths, 6);
-        let gap_before = lengths.iter().zip(&ideal).map(|(l, i)| (l - i).abs()).sum::<f64>() / lengths.len() as f64;
         let run = |boundary| {
             let mut mm = m.clone();
-            let opts = ReleaseOptions { variations: 6, surface_weight: 0.0, boundary, ..Default::default() };
+            let opts = ReleaseOptions { variations: 6, boundary, max_iterations: 3_000, ..Default::default() };
             release(&mut mm, &t, &s, &opts, &mut |_, _| {}).unwrap()
         };
         let free = run(BoundaryMode::Free);
         let anchored = run(BoundaryMode::Anchored);
         assert_eq!(free.folded_panels, 0);
-        assert!(free.mean_length_error_mm < 0.3 * gap_before, "{} vs {gap_before}", free.mean_length_error_mm);
+        assert_eq!(anchored.folded_panels, 0);
+        let share = free.edges_within_tolerance as f64 / free.edges as f64;
+        assert!(share > 0.5, "only {:.1}% of edges within 0.5 mm: {free:?}", 100.0 * share);
         assert!(free.edges_within_tolerance > 2 * anchored.edges_within_tolerance, "{free:?}\n{anchored:?}");
-        assert!(free.energy_after < 0.1 * free.energy_before);
+        assert!(free.energy_after < 0.05 * free.energy_before);
     }
 }

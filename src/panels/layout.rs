@@ -62,11 +62,8 @@ impl PanelLayout {
         let keys: Vec<PanelKey> = triangles.iter().map(|t| panel_key(*t)).collect();
         let binning = bin(&keys, tolerance_mm)?;
         let mothers = mother_panels(&binning, &triangles);
-        let placements = triangles
-            .iter()
-            .zip(&binning.type_of)
-            .map(|(t, ty)| place(&mothers[*ty as usize], *t))
-            .collect();
+        let placements =
+            triangles.iter().zip(&binning.type_of).map(|(t, ty)| place(&mothers[*ty as usize], *t)).collect();
         let Binning { type_of, references, counts } = binning;
         let types = references
             .into_iter()

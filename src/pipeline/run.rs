@@ -80,7 +80,11 @@ pub struct Prepared {
 ///
 /// # Errors
 /// [`PipelineError`] from the tessellation or the relaxation.
-pub fn prepare(surface: &NurbsSurface, options: &PanelizeOptions, progress: &mut dyn Progress) -> Result<Prepared, PipelineError> {
+pub fn prepare(
+    surface: &NurbsSurface,
+    options: &PanelizeOptions,
+    progress: &mut dyn Progress,
+) -> Result<Prepared, PipelineError> {
     let mut timings = Timings::default();
     let t = Instant::now();
     progress.start(Stage::Tessellate, 0);

@@ -1,4 +1,6 @@
 //! tessera's integration tests: one binary (see STYLE.md), one module per concern.
 
+mod cli;
 mod corpus;
+mod geomdl_oracle;
 mod nurbs_import;

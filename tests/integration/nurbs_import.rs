@@ -46,18 +46,21 @@ fn geomdl_multi_patch_file_loads_every_patch() {
 
 #[test]
 fn compas_nurbs_cylinder_loads_and_curve_is_refused() {
-    let doc = read_nurbs_json_file(&corpus::file("compas_nurbs/src/compas_nurbs/data/surface.json"), LengthUnit::Mm).unwrap();
+    let doc =
+        read_nurbs_json_file(&corpus::file("compas_nurbs/src/compas_nurbs/data/surface.json"), LengthUnit::Mm).unwrap();
     assert_eq!(doc.format, NurbsFormat::CompasNurbs);
     assert_eq!(doc.surfaces[0].surface.counts(), (9, 2));
-    let err = read_nurbs_json_file(&corpus::file("compas_nurbs/src/compas_nurbs/data/bsplines_data.json"), LengthUnit::Mm)
-        .unwrap_err();
+    let err =
+        read_nurbs_json_file(&corpus::file("compas_nurbs/src/compas_nurbs/data/bsplines_data.json"), LengthUnit::Mm)
+            .unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("bsplines_data.json") && msg.contains("curve"), "{msg}");
 }
 
 #[test]
 fn kratos_all_zero_weights_are_refused_with_the_path() {
-    let f = corpus::file("kratos-examples/iga/use_cases/external_boundary_circle_with_nurbs/nurbs_files/circle_nurbs.json");
+    let f =
+        corpus::file("kratos-examples/iga/use_cases/external_boundary_circle_with_nurbs/nurbs_files/circle_nurbs.json");
     match read_nurbs_json_file(&f, LengthUnit::Mm) {
         Err(ImportError::Invalid { file, path, rule }) => {
             assert_eq!(file, f);
@@ -70,7 +73,8 @@ fn kratos_all_zero_weights_are_refused_with_the_path() {
 
 #[test]
 fn every_corpus_nurbs_file_loads_or_is_refused_by_name() {
-    for dir in ["geomdl-cli", "compas_nurbs", "kratos-examples", "cocodrilo", "compas_tna/data/tutorial", "compas_quad"] {
+    for dir in ["geomdl-cli", "compas_nurbs", "kratos-examples", "cocodrilo", "compas_tna/data/tutorial", "compas_quad"]
+    {
         let mut stack = vec![corpus::root().join(dir)];
         let mut seen = 0;
         while let Some(d) = stack.pop() {
@@ -114,7 +118,11 @@ fn native_layout_rules_name_their_paths() {
     let cases = [
         (NATIVE.replace(r#""knots_u": [0, 0, 1, 1]"#, r#""knots_u": [0, 0, 1]"#), "knots_u", "knot count is 3"),
         (NATIVE.replace(r#""knots_v": [0, 0, 1, 1]"#, r#""knots_v": [0, 0.5, 0.2, 1]"#), "knots_v[2]", "decrease"),
-        (NATIVE.replace(r#""weights": [[1, 1], [1, 1]]"#, r#""weights": [[1, 1], [1, -2]]"#), "weights[1][1]", "weight -2"),
+        (
+            NATIVE.replace(r#""weights": [[1, 1], [1, 1]]"#, r#""weights": [[1, 1], [1, -2]]"#),
+            "weights[1][1]",
+            "weight -2",
+        ),
         (NATIVE.replace("[[1, 0, 0], [1, 1, 1]]", "[[1, 0, 0]]"), "control_points", "ragged"),
         (NATIVE.replace(r#""degree_u": 1"#, r#""degree_u": 0"#), "degree_u", "degree 0 is below 1"),
         (NATIVE.replace(r#""degree_v": 1"#, r#""degree_v": 2"#), "degree_v", "needs at least 3 control points"),

@@ -16,7 +16,12 @@ use crate::panels::PanelLayout;
 /// Any error of `w`.
 pub fn write_obj(layout: &PanelLayout, units: LengthUnit, mtl_name: &str, w: &mut dyn Write) -> std::io::Result<()> {
     let scale = 1.0 / units.to_mm();
-    writeln!(w, "# tessera panel layout: {} panels, {} types, units {units}", layout.panel_count(), layout.types.len())?;
+    writeln!(
+        w,
+        "# tessera panel layout: {} panels, {} types, units {units}",
+        layout.panel_count(),
+        layout.types.len()
+    )?;
     writeln!(w, "mtllib {mtl_name}")?;
     for p in &layout.mesh.positions {
         let q = *p * scale;

@@ -131,7 +131,8 @@ pub(super) fn read(root: &Node<'_>, to_mm: f64) -> PathResult<Vec<NamedSurface>>
         Some(n) => n.str().map(str::to_string).unwrap_or_else(|_| "surface 0".into()),
         None => "surface 0".into(),
     };
-    let paths = NestedPaths { base: data.path.clone(), points: "points", knots: [ku, kv], degrees: [du, dv], transposed };
+    let paths =
+        NestedPaths { base: data.path.clone(), points: "points", knots: [ku, kv], degrees: [du, dv], transposed };
     let raw = RawSurface { name, degree_u, degree_v, knots_u, knots_v, points, weights };
     Ok(vec![build(raw, to_mm, &paths)?])
 }
@@ -140,7 +141,9 @@ pub(super) fn read_compas_nurbs(root: &Node<'_>, to_mm: f64) -> PathResult<Vec<N
     let degree = root.get("degree")?;
     let degrees = match degree.items() {
         Ok(d) if d.len() == 2 => [d[0].usize()?, d[1].usize()?],
-        Ok(d) => return Err(PathError::new(&degree.path, format!("must hold 2 degrees for a surface, found {}", d.len()))),
+        Ok(d) => {
+            return Err(PathError::new(&degree.path, format!("must hold 2 degrees for a surface, found {}", d.len())))
+        }
         Err(_) => {
             return Err(PathError::new(&degree.path, "is a single degree: this is a curve, not a surface"));
         }

@@ -34,7 +34,10 @@ pub(super) fn read(root: &Node<'_>, to_mm: f64) -> PathResult<Vec<NamedSurface>>
     if let Some(t) = shape.opt("type") {
         let t = t.str()?;
         if t != "surface" {
-            return Err(PathError::new(format!("{}.type", shape.path), format!("is '{t}': tessera reads surfaces only")));
+            return Err(PathError::new(
+                format!("{}.type", shape.path),
+                format!("is '{t}': tessera reads surfaces only"),
+            ));
         }
     }
     let data = shape.get("data")?.items()?;

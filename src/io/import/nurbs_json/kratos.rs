@@ -55,7 +55,10 @@ pub(super) fn read(root: &Node<'_>, to_mm: f64) -> PathResult<Vec<NamedSurface>>
             Some(w) => {
                 let fw = w.numbers()?;
                 if fw.len() != flat.len() {
-                    return Err(PathError::new(&w.path, format!("holds {} weights for {} points", fw.len(), flat.len())));
+                    return Err(PathError::new(
+                        &w.path,
+                        format!("holds {} weights for {} points", fw.len(), flat.len()),
+                    ));
                 }
                 Some((0..count_u).map(|i| (0..count_v).map(|j| fw[i + count_u * j]).collect()).collect())
             }

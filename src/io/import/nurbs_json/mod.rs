@@ -126,7 +126,11 @@ pub(crate) fn point3(node: &Node<'_>) -> PathResult<DVec3> {
 ///
 /// # Errors
 /// [`ImportError`] naming the file and, for a broken rule, the JSON path and the rule.
-pub fn read_nurbs_json(mut reader: impl Read, file: &Path, default_units: LengthUnit) -> Result<NurbsDocument, ImportError> {
+pub fn read_nurbs_json(
+    mut reader: impl Read,
+    file: &Path,
+    default_units: LengthUnit,
+) -> Result<NurbsDocument, ImportError> {
     let mut text = String::new();
     reader.read_to_string(&mut text).map_err(|source| ImportError::Io { file: file.to_path_buf(), source })?;
     let value: Value = serde_json::from_str(&text).map_err(|e| ImportError::Json {

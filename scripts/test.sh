@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# tessera's whole test suite: formatting, lints, unit + integration tests (including the checks
+# against third-party tools, whose Python packages this script installs into .venv itself), and a
+# build of the benchmarks. Fails, never skips, when something it needs cannot be installed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# Python oracle environment (pinned), created on first use.
+VENV="${TESSERA_VENV:-$PWD/.venv}"
+if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import geomdl" 2>/dev/null; then
+  python3 -m venv "$VENV"
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r scripts/requirements.txt
+fi
+export TESSERA_PYTHON="$VENV/bin/python"
+
+cargo fmt --all -- --check
+cargo clippy --all-targets --locked -- -D warnings
+cargo test --locked
+cargo build --benches --locked

@@ -1,0 +1,201 @@
+//! The real `tessera` binary, run in temporary folders.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+use crate::corpus;
+
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
+}
+
+fn tessera(args: &[&str], threads: Option<usize>) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_tessera"));
+    c.args(args);
+    if let Some(t) = threads {
+        c.env("RAYON_NUM_THREADS", t.to_string());
+    }
+    c.output().expect("tessera runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn read_json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn panelize(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) -> Value {
+    let mut args = vec!["panelize", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = tessera(&args, threads);
+    assert!(o.status.success(), "panelize failed: {}", stderr(&o));
+    read_json(&out.join("report.json"))
+}
+
+#[test]
+fn panelize_saddle_writes_the_report_and_obj() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = panelize(&fixture("saddle.json"), dir.path(), &[], None);
+    for key in [
+        "input",
+        "units",
+        "tolerance_mm",
+        "variations",
+        "panels",
+        "panel_types_before",
+        "panel_types_after",
+        "deviation_mm",
+        "displacement_mm",
+        "kink_deg",
+        "edge_lengths_mm",
+        "timings_s",
+    ] {
+        assert!(r.get(key).is_some(), "report.json lacks {key}");
+    }
+    for stage in ["initial", "relaxed", "released"] {
+        for k in ["min", "max", "mean", "std", "distinct"] {
+            assert!(r["edge_lengths_mm"][stage][k].is_number(), "edge_lengths_mm.{stage}.{k}");
+        }
+    }
+    for part in ["before", "after", "change"] {
+        assert!(r["kink_deg"][part]["mean"].is_number() && r["kink_deg"][part]["max"].is_number());
+    }
+    for t in ["tessellate", "relax", "release", "bin", "export"] {
+        assert!(r["timings_s"][t].as_f64().unwrap() >= 0.0);
+    }
+    assert_eq!(r["units"], "mm");
+    assert_eq!(r["variations"], 8);
+    let panels = r["panels"].as_u64().unwrap();
+    assert!((1_300..=1_800).contains(&panels), "{panels} panels");
+    let before = r["panel_types_before"].as_u64().unwrap();
+    let after = r["panel_types_after"].as_u64().unwrap();
+    assert!(after < before, "{after} types after, {before} before");
+    assert_eq!(r["release"]["folded_panels"], 0);
+    // relaxation narrowed the edge lengths
+    let e = &r["edge_lengths_mm"];
+    let range = |s: &str| e[s]["max"].as_f64().unwrap() - e[s]["min"].as_f64().unwrap();
+    assert!(range("relaxed") < range("initial"));
+    assert!(e["relaxed"]["std"].as_f64().unwrap() < e["initial"]["std"].as_f64().unwrap());
+    // OBJ: one group and material per type, every panel once
+    let obj = std::fs::read_to_string(dir.path().join("panels.obj")).unwrap();
+    let groups = obj.lines().filter(|l| l.starts_with("g ")).count() as u64;
+    let usemtl = obj.lines().filter(|l| l.starts_with("usemtl ")).count() as u64;
+    let faces = obj.lines().filter(|l| l.starts_with("f ")).count() as u64;
+    assert_eq!((groups, usemtl, faces), (after, after, panels));
+    let mtl = std::fs::read_to_string(dir.path().join("panels.mtl")).unwrap();
+    assert_eq!(mtl.lines().filter(|l| l.starts_with("newmtl T")).count() as u64, after);
+    // nothing half-written left behind
+    for entry in std::fs::read_dir(dir.path()).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.contains(".tmp"), "temporary file {name} left behind");
+    }
+}
+
+/// The acceptance criterion: fewer types after than before at 1 mm for N = 6, 8, 10, 12.
+#[test]
+fn sweep_reduces_types_for_every_variation_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = fixture("saddle.json");
+    let o = tessera(
+        &[
+            "sweep",
+            input.to_str().unwrap(),
+            "-o",
+            dir.path().to_str().unwrap(),
+            "--variations",
+            "6,8,10,12",
+            "--tolerances",
+            "0.5,1",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header
+        .starts_with("variations,tolerance_mm,panel_types,deviation_mean_mm,deviation_max_mm,kink_change_mean_deg"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 8);
+    for r in &rows {
+        let (n, tol, after, before) = (r[0], r[1], r[2], r[6]);
+        if tol == 1.0 {
+            assert!(after < before, "N = {n}: {after} types after, {before} before");
+        }
+        assert!(r[4] >= r[3], "max deviation below the mean");
+    }
+}
+
+#[test]
+fn same_input_same_report_with_one_thread_and_two() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    let strip = |mut v: Value| {
+        v.as_object_mut().unwrap().remove("timings_s");
+        v
+    };
+    let ra = strip(panelize(&fixture("saddle.json"), a.path(), &["--variations", "6"], Some(1)));
+    let rb = strip(panelize(&fixture("saddle.json"), b.path(), &["--variations", "6"], Some(2)));
+    assert_eq!(ra, rb);
+    let oa = std::fs::read(a.path().join("panels.obj")).unwrap();
+    let ob = std::fs::read(b.path().join("panels.obj")).unwrap();
+    assert!(oa == ob, "panels.obj differs between 1 and 2 threads");
+}
+
+#[test]
+fn dome_fixture_runs_and_nothing_folds() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = panelize(&fixture("dome.json"), dir.path(), &["--edge-length", "1500", "--surface-weight", "0.5"], None);
+    assert_eq!(r["release"]["folded_panels"], 0);
+    assert!(r["deviation_mm"]["max"].as_f64().unwrap() < 50.0);
+    assert!(r["panel_types_after"].as_u64().unwrap() <= r["panels"].as_u64().unwrap());
+}
+
+#[test]
+fn info_describes_the_input() {
+    let o = tessera(&["info", fixture("saddle.json").to_str().unwrap()], None);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("tessera NURBS JSON") && text.contains("degree 3 x 3") && text.contains("rational"),
+        "{text}"
+    );
+    let o =
+        tessera(&["info", "--json", corpus::file("geomdl-cli/examples/surface_multi.json").to_str().unwrap()], None);
+    assert!(o.status.success());
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["surfaces"].as_array().unwrap().len(), 3);
+    assert_eq!(v["units_declared"], false);
+}
+
+#[test]
+fn bad_input_and_arguments_exit_2_with_a_clear_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let zero =
+        corpus::file("kratos-examples/iga/use_cases/external_boundary_circle_with_nurbs/nurbs_files/circle_nurbs.json");
+    let saddle = fixture("saddle.json");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["panelize", "no/such/file.json", "-o", out], "no/such/file.json"),
+        (vec!["panelize", zero.to_str().unwrap(), "-o", out], "Surfaces[0].Weights[0]"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--tolerance", "-1"], "--tolerance"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--grid", "0x3"], "at least 1 quad"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--variations", "0"], "--variations"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--edge-length", "0.001"], "more than"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--surface", "3"], "surface 3"),
+        (vec!["panelize", "roof.obj", "-o", out], "not read yet"),
+        (vec!["panelize", saddle.to_str().unwrap()], "--output"),
+        (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--tolerances", "1,x"], "invalid value"),
+    ];
+    for (args, needle) in cases {
+        let o = tessera(&args, None);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: stderr lacks '{needle}': {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{args:?} panicked");
+    }
+    assert!(!dir.path().join("report.json").exists(), "a failed run wrote a report");
+}
