@@ -42,6 +42,10 @@ pub struct StageArgs {
     /// Relaxation iterations.
     #[arg(long, default_value_t = 300, value_name = "K")]
     pub relax_iterations: usize,
+    /// Relaxation rest length as a fraction of the mean edge length (below 1 keeps every spring
+    /// in tension).
+    #[arg(long, default_value_t = 0.5, value_name = "F")]
+    pub rest_length_factor: f64,
     /// Release iterations (local-global steps).
     #[arg(long, default_value_t = 1_000, value_name = "K")]
     pub release_iterations: usize,
@@ -147,6 +151,10 @@ impl StageArgs {
         };
         o.grid.pattern = self.pattern;
         o.relax.max_iterations = self.relax_iterations;
+        if !(self.rest_length_factor.is_finite() && self.rest_length_factor >= 0.0) {
+            return Err(ArgError(format!("--rest-length-factor must be >= 0, got {}", self.rest_length_factor)));
+        }
+        o.relax.rest_length_factor = self.rest_length_factor;
         o.release.max_iterations = self.release_iterations;
         if !(self.surface_weight.is_finite() && self.surface_weight >= 0.0) {
             return Err(ArgError(format!("--surface-weight must be >= 0, got {}", self.surface_weight)));

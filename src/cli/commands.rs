@@ -82,7 +82,11 @@ fn summarise(r: &Report, out: &Path) {
     );
     eprintln!(
         "  release        N = {}: {} of {} edges within {} mm of their ideal length; {} iterations",
-        r.variations, r.release.edges_within_tolerance, r.release.edges, 0.5, r.release.iterations
+        r.variations,
+        r.release.edges_within_tolerance,
+        r.release.edges,
+        r.release.length_tolerance_mm,
+        r.release.iterations
     );
     eprintln!(
         "  cost           deviation mean {:.2} / max {:.2} mm; kink change mean {:.3} / max {:.3} deg",

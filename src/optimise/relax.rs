@@ -30,11 +30,18 @@ pub enum Damping {
 pub struct RelaxOptions {
     /// Most iterations (default 300, as in the paper).
     pub max_iterations: usize,
-    /// Stop when the largest tangential force falls below this fraction of the rest length
+    /// Stop when the largest tangential force falls below this fraction of the mean edge length
     /// (default 1e-5).
     pub residual_tolerance: f64,
-    /// Common rest length in mm; `None` (default) takes the mean initial edge length.
+    /// Common rest length in mm; `None` (default) takes `rest_length_factor` × the mean initial
+    /// edge length.
     pub rest_length_mm: Option<f64>,
+    /// Rest length as a fraction of the mean initial edge length when `rest_length_mm` is unset
+    /// (default 0.5). Below 1 so that every spring pulls: with the rest length at the mean, half
+    /// the springs push, and a compressed sheet held at its boundary buckles in-plane on fine
+    /// meshes (on the saddle at 180k triangles and more the relaxation then widens the length
+    /// range instead of narrowing it); 0.8 still buckles at a million triangles.
+    pub rest_length_factor: f64,
     /// Damping scheme (default kinetic).
     pub damping: Damping,
     /// A boundary node whose boundary turns by more than this angle in (u, v) is a fixed corner
@@ -48,6 +55,7 @@ impl Default for RelaxOptions {
             max_iterations: 300,
             residual_tolerance: 1e-5,
             rest_length_mm: None,
+            rest_length_factor: 0.5,
             damping: Damping::Kinetic,
             corner_angle_deg: 30.0,
         }
@@ -59,7 +67,7 @@ impl Default for RelaxOptions {
 pub struct RelaxReport {
     pub iterations: usize,
     pub converged: bool,
-    /// Final largest tangential force relative to the rest length.
+    /// Final largest tangential force relative to the mean initial edge length.
     pub residual: f64,
     pub rest_length_mm: f64,
     /// Node moves refused because they would have flipped a triangle in (u, v).
@@ -73,7 +81,7 @@ pub struct RelaxReport {
 pub enum RelaxError {
     #[error("the mesh has no (u, v) parameters to relax in")]
     NoParameters,
-    #[error("rest length must be finite and > 0 mm, got {0}")]
+    #[error("rest length must be finite and >= 0 mm, got {0}")]
     BadRestLength(f64),
     #[error("viscous damping factor must be in [0, 1), got {0}")]
     BadDamping(f64),
@@ -145,15 +153,15 @@ pub fn relax(
         }
     }
     let lengths = topo.edge_lengths(mesh);
-    let rest = options.rest_length_mm.unwrap_or_else(|| lengths.iter().sum::<f64>() / lengths.len() as f64);
-    if !(rest.is_finite() && rest > 0.0) {
+    let mean_length = lengths.iter().sum::<f64>() / lengths.len() as f64;
+    let rest = options.rest_length_mm.unwrap_or(options.rest_length_factor * mean_length);
+    if !(rest.is_finite() && rest >= 0.0) {
         return Err(RelaxError::BadRestLength(rest));
     }
     let constraints = boundary_constraints(mesh, topo, &uvs, options.corner_angle_deg);
     let n = mesh.vertex_count();
-    // fictitious mass: unit spring stiffness, dt = 1, mass = sum of incident stiffness
-    let mass: Vec<f64> = (0..n).map(|v| topo.vertex_edges(v).len().max(1) as f64).collect();
     let vertex_faces = vertex_faces(mesh);
+    let area_floor: Vec<f64> = mesh.faces.iter().map(|f| MIN_AREA_FRACTION * signed_area(&uvs, *f)).collect();
     let mut velocity = vec![DVec2::ZERO; n];
     // point and Jacobian of every node, evaluated once per iteration
     let evaluate =
@@ -171,20 +179,24 @@ pub fn relax(
     };
     for it in 0..options.max_iterations {
         // 1. forces, mapped into (u, v)
-        let steps: Vec<(DVec2, f64)> = (0..n)
+        // fictitious mass (dt = 1): the incident stiffness, axial (1 per spring) plus geometric
+        // (|l − rest| / l), recomputed every step so that short, stiff edges stay stable
+        let steps: Vec<(DVec2, f64, f64)> = (0..n)
             .into_par_iter()
             .map(|v| {
                 if constraints[v] == NodeConstraint::Fixed {
-                    return (DVec2::ZERO, 0.0);
+                    return (DVec2::ZERO, 0.0, 1.0);
                 }
                 let (x, du, dv) = frames[v];
                 let mut f = DVec3::ZERO;
+                let mut mass = 0.0;
                 for &e in topo.vertex_edges(v) {
                     let o = topo.other(e, v as u32) as usize;
                     let d = frames[o].0 - x;
                     let l = d.length();
                     if l > 0.0 {
                         f += d * ((l - rest) / l);
+                        mass += 1.0 + ((l - rest) / l).abs();
                     }
                 }
                 let g = [du.dot(du), du.dot(dv), dv.dot(dv)];
@@ -194,10 +206,11 @@ pub fn relax(
                     duv = t * duv.dot(t);
                 }
                 let tangential = (du * duv.x + dv * duv.y).length();
-                (duv / mass[v], tangential)
+                let mass = mass.max(1.0);
+                (duv / mass, tangential, mass)
             })
             .collect();
-        let residual = steps.iter().map(|s| s.1).fold(0.0, f64::max) / rest;
+        let residual = steps.iter().map(|s| s.1).fold(0.0, f64::max) / mean_length;
         report.residual = residual;
         report.iterations = it + 1;
         if residual < options.residual_tolerance {
@@ -216,7 +229,7 @@ pub fn relax(
             let energy: f64 = (0..n)
                 .map(|v| {
                     let (_, du, dv) = frames[v];
-                    mass[v] * (du * velocity[v].x + dv * velocity[v].y).length_squared()
+                    steps[v].2 * (du * velocity[v].x + dv * velocity[v].y).length_squared()
                 })
                 .sum();
             if energy < previous_energy {
@@ -230,7 +243,7 @@ pub fn relax(
         }
         let mut candidate: Vec<DVec2> = (0..n).map(|v| surface.clamp_to_domain(uvs[v] + velocity[v])).collect();
         // 3. refuse moves that flip a triangle in (u, v)
-        let refused = refuse_flips(mesh, &vertex_faces, &uvs, &mut candidate);
+        let refused = refuse_flips(mesh, &vertex_faces, &area_floor, &uvs, &mut candidate);
         for &v in &refused {
             velocity[v] = DVec2::ZERO;
         }
@@ -244,7 +257,7 @@ pub fn relax(
     Ok(report)
 }
 
-/// Minimum signed uv area, relative to the initial one, that a triangle must keep.
+/// Minimum signed uv area, relative to its area before relaxation, that a triangle must keep.
 const MIN_AREA_FRACTION: f64 = 0.05;
 
 /// Faces around each vertex (CSR as a `Vec<Vec<u32>>` is fine at this size).
@@ -263,17 +276,16 @@ fn signed_area(uvs: &[DVec2], face: [u32; 3]) -> f64 {
     0.5 * (b - a).perp_dot(c - a)
 }
 
-/// Resets to `old` every vertex of a face whose uv area would drop below a fraction of its old
-/// area, repeating until no face does. Returns the reset vertices.
-fn refuse_flips(mesh: &Mesh, vertex_faces: &[Vec<u32>], old: &[DVec2], new: &mut [DVec2]) -> Vec<usize> {
+/// Resets to `old` every vertex of a face whose uv area would drop below its `floor`, repeating
+/// until no face does. Returns the reset vertices.
+fn refuse_flips(mesh: &Mesh, vertex_faces: &[Vec<u32>], floor: &[f64], old: &[DVec2], new: &mut [DVec2]) -> Vec<usize> {
     let mut refused = Vec::new();
     let mut suspects: Vec<u32> = (0..mesh.faces.len() as u32).collect();
     while !suspects.is_empty() {
         let mut bad = Vec::new();
         for &f in &suspects {
             let face = mesh.faces[f as usize];
-            let before = signed_area(old, face);
-            if signed_area(new, face) < MIN_AREA_FRACTION * before {
+            if signed_area(new, face) < floor[f as usize] {
                 bad.push(f);
             }
         }
@@ -344,16 +356,40 @@ mod tests {
         assert!(m.faces.iter().all(|f| signed_area(uvs, *f) > 0.0));
     }
 
+    /// A common rest length at the mean edge length puts half the springs in compression; on a
+    /// fine grid the compressed sheet buckles in-plane and the relaxation widens the length range.
+    /// The default (half the mean) keeps every spring in tension and narrows it.
     #[test]
-    fn viscous_damping_also_converges() {
-        let s = shapes::dome();
+    fn fine_grids_relax_without_buckling() {
+        let s = shapes::saddle();
+        let opts = GridOptions { density: crate::tessellation::Density::Grid { u: 300, v: 300 }, ..Default::default() };
+        let m0 = grid(&s, &opts).unwrap();
+        let topo = m0.topology();
+        let before = EdgeStats::of(&topo.edge_lengths(&m0));
+        let run = |factor: f64| {
+            let mut m = m0.clone();
+            let o = RelaxOptions { rest_length_factor: factor, ..Default::default() };
+            let r = relax(&mut m, &topo, &s, &o, &mut |_, _| {}).unwrap();
+            (EdgeStats::of(&topo.edge_lengths(&m)), r)
+        };
+        let (default, report) = run(RelaxOptions::default().rest_length_factor);
+        assert!(default.range() < 0.5 * before.range(), "{before:?} -> {default:?}");
+        assert_eq!(report.refused_moves, 0);
+        let (at_mean, report) = run(1.0);
+        assert!(at_mean.range() > before.range(), "buckling no longer seen: {before:?} -> {at_mean:?}");
+        assert!(report.refused_moves > 0);
+    }
+
+    #[test]
+    fn viscous_damping_also_narrows_the_lengths() {
+        let s = shapes::saddle();
         let mut m = grid(&s, &GridOptions::default()).unwrap();
         let topo = m.topology();
         let before = EdgeStats::of(&topo.edge_lengths(&m));
         let opts = RelaxOptions { damping: Damping::Viscous { factor: 0.8 }, ..Default::default() };
         relax(&mut m, &topo, &s, &opts, &mut |_, _| {}).unwrap();
         let after = EdgeStats::of(&topo.edge_lengths(&m));
-        assert!(after.std < before.std);
+        assert!(after.std < before.std && after.range() < before.range(), "{before:?} -> {after:?}");
         let bad = RelaxOptions { damping: Damping::Viscous { factor: 1.5 }, ..Default::default() };
         assert_eq!(relax(&mut m, &topo, &s, &bad, &mut |_, _| {}), Err(RelaxError::BadDamping(1.5)));
     }

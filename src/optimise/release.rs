@@ -71,7 +71,7 @@ pub struct ReleaseOptions {
     pub max_tilt_deg: f64,
     /// Levenberg–Marquardt iterations that polish the local–global result (default 100; 0 = off).
     pub polish_iterations: usize,
-    /// Polish only meshes with at most this many free nodes (default 50,000): each polishing step
+    /// Polish only meshes with at most this many free nodes (default 10,000): each polishing step
     /// factorises a 3n × 3n matrix, which at a million triangles costs minutes and gigabytes.
     pub polish_max_nodes: usize,
 }
@@ -87,7 +87,7 @@ impl Default for ReleaseOptions {
             boundary: BoundaryMode::Anchored,
             max_tilt_deg: 60.0,
             polish_iterations: 100,
-            polish_max_nodes: 50_000,
+            polish_max_nodes: 10_000,
         }
     }
 }
@@ -100,6 +100,8 @@ pub struct ReleaseReport {
     pub ideal_lengths_mm: Vec<f64>,
     pub iterations: usize,
     pub converged: bool,
+    /// The tolerance edges were counted against, mm.
+    pub length_tolerance_mm: f64,
     /// Edges within `length_tolerance_mm` of their ideal length, and how many edges there are.
     pub edges_within_tolerance: usize,
     pub edges: usize,
@@ -224,6 +226,7 @@ pub fn release(
         ideal_lengths_mm: ideal_values,
         iterations: 0,
         converged: unknowns.is_empty(),
+        length_tolerance_mm: options.length_tolerance_mm,
         edges_within_tolerance: 0,
         edges: topo.edges.len(),
         max_length_error_mm: 0.0,

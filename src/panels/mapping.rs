@@ -6,8 +6,8 @@
 //! Corners correspond by sorted edge order (the corner opposite the shortest edge to the mother's
 //! corner opposite its shortest edge, and so on). For coplanar corner sets the optimal rotation
 //! maps the mother's plane onto the slot's, so the fit reduces to a 2D Procrustes problem in the
-//! slot's plane, solved in closed form, once as is and once flipped (mirror images are the same
-//! panel turned over).
+//! slot's plane, solved in closed form. Mirror images are the same panel turned over: the
+//! placement says which slots receive the mother turned over.
 
 use glam::{DMat3, DVec2, DVec3};
 use serde::Serialize;
@@ -21,7 +21,8 @@ pub struct Placement {
     pub rotation: DMat3,
     /// Translation after the rotation, mm.
     pub translation: DVec3,
-    /// Whether the mother is placed turned over (its mirror image fits the slot).
+    /// Whether the mother is placed turned over: its outline's +z side faces the inside of the
+    /// surface (the slot is the mother's mirror image as seen from outside).
     pub flipped: bool,
     /// Largest distance between a placed mother corner and the slot's corner, mm (the offset).
     pub max_gap_mm: f64,
@@ -44,46 +45,36 @@ pub fn corners_by_sorted_edge(t: [DVec3; 3]) -> [DVec3; 3] {
     order.map(|k| t[k])
 }
 
-/// Best-fit rigid placement of `mother` into the slot triangle `slot`.
+/// Best-fit rigid placement of `mother` into the slot triangle `slot` (corners in the mesh's
+/// winding, which faces the outside of the surface).
 pub fn place(mother: &MotherPanel, slot: [DVec3; 3]) -> Placement {
     let q = corners_by_sorted_edge(slot);
     let cq = (q[0] + q[1] + q[2]) / 3.0;
     let e1 = (q[1] - q[0]).normalize_or(DVec3::X);
+    // the plane's normal as the sorted corners wind: the mother's outline winds the same way
+    // (corner 2 on the +y side of corners 0 → 1), so no reflection is ever needed in-plane
     let n = (q[1] - q[0]).cross(q[2] - q[0]).normalize_or(e1.any_orthonormal_vector());
     let e2 = n.cross(e1);
     let s = q.map(|p| DVec2::new((p - cq).dot(e1), (p - cq).dot(e2)));
     let co = (mother.outline[0] + mother.outline[1] + mother.outline[2]) / 3.0;
-    let fit = |flip: bool| {
-        let o = mother.outline.map(|p| {
-            let d = p - co;
-            if flip {
-                DVec2::new(d.x, -d.y)
-            } else {
-                d
-            }
-        });
-        let (mut dot, mut cross) = (0.0, 0.0);
-        for k in 0..3 {
-            dot += o[k].dot(s[k]);
-            cross += o[k].perp_dot(s[k]);
-        }
-        let (sin, cos) = cross.atan2(dot).sin_cos();
-        let rot = |v: DVec2| DVec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
-        let residual: f64 = (0..3).map(|k| rot(o[k]).distance_squared(s[k])).sum();
-        (residual, cos, sin)
-    };
-    let (r0, c0, s0) = fit(false);
-    let (r1, c1, s1) = fit(true);
-    let (flipped, cos, sin) = if r1 < r0 { (true, c1, s1) } else { (false, c0, s0) };
-    // local x axis → cos e1 + sin e2; local y axis → ±(−sin e1 + cos e2)
+    let o = mother.outline.map(|p| p - co);
+    let (mut dot, mut cross) = (0.0, 0.0);
+    for k in 0..3 {
+        dot += o[k].dot(s[k]);
+        cross += o[k].perp_dot(s[k]);
+    }
+    let (sin, cos) = cross.atan2(dot).sin_cos();
+    // local x axis → cos e1 + sin e2, local y axis → −sin e1 + cos e2, local z → n
     let a1 = e1 * cos + e2 * sin;
-    let a2 = (e2 * cos - e1 * sin) * if flipped { -1.0 } else { 1.0 };
+    let a2 = e2 * cos - e1 * sin;
     let rotation = DMat3::from_cols(a1, a2, a1.cross(a2));
     let translation = cq - rotation * co.extend(0.0);
-    let mut placement = Placement { rotation, translation, flipped, max_gap_mm: 0.0, area_difference_mm2: 0.0 };
+    let outward = (slot[1] - slot[0]).cross(slot[2] - slot[0]);
+    let mut placement =
+        Placement { rotation, translation, flipped: n.dot(outward) < 0.0, max_gap_mm: 0.0, area_difference_mm2: 0.0 };
     let placed = placement.corners(mother);
     placement.max_gap_mm = (0..3).map(|k| placed[k].distance(q[k])).fold(0.0, f64::max);
-    placement.area_difference_mm2 = 0.5 * (slot[1] - slot[0]).cross(slot[2] - slot[0]).length() - mother.area_mm2;
+    placement.area_difference_mm2 = 0.5 * outward.length() - mother.area_mm2;
     placement
 }
 
@@ -106,9 +97,14 @@ mod tests {
         assert!(p.max_gap_mm < 1e-9, "{}", p.max_gap_mm);
         assert!((p.rotation.determinant() - 1.0).abs() < 1e-12);
         let mirrored = t.map(|v| DVec3::new(-v.x, v.y, v.z));
+        // a mirror image in a consistently oriented mesh has its winding reversed
         let pm = place(&m, [mirrored[0], mirrored[2], mirrored[1]]);
         assert!(pm.max_gap_mm < 1e-9);
         assert!((pm.rotation.determinant() - 1.0).abs() < 1e-12);
+        assert_ne!(p.flipped, pm.flipped, "a mirror image goes in turned over");
+        // the placed outline's +z side faces out exactly when not flipped
+        let outward = (t[1] - t[0]).cross(t[2] - t[0]);
+        assert_eq!(p.rotation.z_axis.dot(outward) > 0.0, !p.flipped);
     }
 
     #[test]
