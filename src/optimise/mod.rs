@@ -1,5 +1,6 @@
 //! Optimisation stages: dynamic relaxation on the surface, then the spring release in 3D.
 
+pub mod anderson;
 pub mod relax;
 pub mod release;
 

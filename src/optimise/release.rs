@@ -25,6 +25,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::anderson::{Anderson, ANDERSON_DEPTH};
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 
 /// What happens to the boundary nodes during the release.
@@ -111,6 +112,8 @@ pub struct ReleaseReport {
     pub mean_length_error_mm: f64,
     /// Iterations whose step was shortened to keep every panel unfolded.
     pub fold_guard_steps: usize,
+    /// Whether the iteration stopped because the fold guard shrank every step to nothing.
+    pub stalled_by_fold_guard: bool,
     /// Panels whose normal tilts past the limit at the end (0 unless the input already did).
     pub folded_panels: usize,
     pub free_nodes: usize,
@@ -136,6 +139,8 @@ pub enum ReleaseError {
     NoParameters,
     #[error("the mesh has no edges")]
     NoEdges,
+    #[error("{0}")]
+    BadOption(String),
     #[error("sparse factorisation failed: {0}")]
     Factorisation(String),
 }
@@ -186,6 +191,19 @@ pub fn release(
     if options.variations == 0 {
         return Err(ReleaseError::NoVariations(0));
     }
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if !(positive(options.move_tolerance_mm)
+        && options.length_tolerance_mm.is_finite()
+        && options.length_tolerance_mm >= 0.0)
+    {
+        return Err(ReleaseError::BadOption("tolerances must be finite, the move tolerance > 0".into()));
+    }
+    if !(options.max_tilt_deg > 0.0 && options.max_tilt_deg < 90.0) {
+        return Err(ReleaseError::BadOption(format!(
+            "max tilt must be between 0 and 90 degrees, got {}",
+            options.max_tilt_deg
+        )));
+    }
     let w_s = options.surface_weight;
     if !(w_s.is_finite() && w_s >= 0.0) {
         return Err(ReleaseError::BadSurfaceWeight(w_s));
@@ -201,12 +219,10 @@ pub fn release(
     let (ideal, ideal_values) = ideal_lengths(&lengths, options.variations);
 
     // unknowns: the free vertices
-    let free: Vec<bool> =
-        (0..n).map(|v| options.boundary == BoundaryMode::Free || !topo.is_boundary_vertex[v]).collect();
     let mut index = vec![usize::MAX; n];
     let mut unknowns = Vec::new();
     for v in 0..n {
-        if free[v] {
+        if options.boundary == BoundaryMode::Free || !topo.is_boundary_vertex[v] {
             index[v] = unknowns.len();
             unknowns.push(v);
         }
@@ -232,6 +248,7 @@ pub fn release(
         max_length_error_mm: 0.0,
         mean_length_error_mm: 0.0,
         fold_guard_steps: 0,
+        stalled_by_fold_guard: false,
         folded_panels: 0,
         free_nodes: unknowns.len(),
         acceleration_rejected: 0,
@@ -361,6 +378,7 @@ pub fn release(
             report.iterations = it + 1;
             on_iteration(it + 1, options.max_iterations);
             if !ok {
+                report.stalled_by_fold_guard = true;
                 break;
             }
             let max_move = unknowns.iter().map(|&v| candidate[v].distance(x[v])).fold(0.0, f64::max);
@@ -371,7 +389,9 @@ pub fn release(
                 }
             }
             if max_move < options.move_tolerance_mm {
-                report.converged = true;
+                // a step shortened by the fold guard is not convergence: the guard stalled it
+                report.converged = t == 1.0;
+                report.stalled_by_fold_guard = t < 1.0;
                 break;
             }
         }
@@ -400,100 +420,6 @@ pub fn release(
     report.max_length_error_mm = errors.iter().copied().fold(0.0, f64::max);
     report.mean_length_error_mm = errors.iter().sum::<f64>() / errors.len() as f64;
     Ok(report)
-}
-
-/// Iterates remembered by Anderson acceleration.
-const ANDERSON_DEPTH: usize = 5;
-
-/// Anderson acceleration of a fixed-point iteration `x ← G(x)`: from the last few residuals
-/// `f = G(x) − x` it extrapolates `G(x) − ΔG γ` with `γ` minimising `|f − ΔF γ|`. The caller
-/// guards every accelerated step by the energy and falls back to the plain one.
-struct Anderson {
-    depth: usize,
-    previous: Option<(Vec<f64>, Vec<f64>)>,
-    delta_f: Vec<Vec<f64>>,
-    delta_g: Vec<Vec<f64>>,
-}
-
-impl Anderson {
-    fn new(depth: usize) -> Self {
-        Self { depth, previous: None, delta_f: Vec::new(), delta_g: Vec::new() }
-    }
-
-    fn reset(&mut self) {
-        self.previous = None;
-        self.delta_f.clear();
-        self.delta_g.clear();
-    }
-
-    /// Records `x`, `g = G(x)` and returns the accelerated next iterate (None until there is
-    /// history).
-    fn step(&mut self, x: &[f64], g: &[f64]) -> Option<Vec<f64>> {
-        let f: Vec<f64> = g.iter().zip(x).map(|(a, b)| a - b).collect();
-        if let Some((pf, pg)) = self.previous.take() {
-            self.delta_f.push(f.iter().zip(&pf).map(|(a, b)| a - b).collect());
-            self.delta_g.push(g.iter().zip(&pg).map(|(a, b)| a - b).collect());
-            if self.delta_f.len() > self.depth {
-                self.delta_f.remove(0);
-                self.delta_g.remove(0);
-            }
-        }
-        self.previous = Some((f.clone(), g.to_vec()));
-        let k = self.delta_f.len();
-        if k == 0 {
-            return None;
-        }
-        // normal equations (ΔFᵀΔF + εI) γ = ΔFᵀ f, k ≤ depth
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let mut a = vec![vec![0.0; k]; k];
-        let mut rhs = vec![0.0; k];
-        for i in 0..k {
-            for j in 0..=i {
-                let v = dot(&self.delta_f[i], &self.delta_f[j]);
-                a[i][j] = v;
-                a[j][i] = v;
-            }
-            rhs[i] = dot(&self.delta_f[i], &f);
-        }
-        let trace: f64 = (0..k).map(|i| a[i][i]).sum();
-        for (i, row) in a.iter_mut().enumerate() {
-            row[i] += 1e-10 * trace.max(f64::MIN_POSITIVE);
-        }
-        let gamma = solve_dense(a, rhs)?;
-        let mut out = g.to_vec();
-        for (i, gi) in gamma.iter().enumerate() {
-            for (o, d) in out.iter_mut().zip(&self.delta_g[i]) {
-                *o -= gi * d;
-            }
-        }
-        out.iter().all(|v| v.is_finite()).then_some(out)
-    }
-}
-
-/// Gaussian elimination with partial pivoting for a small dense system.
-fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
-    let n = b.len();
-    for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[p][c].abs() < 1e-300 {
-            return None;
-        }
-        a.swap(c, p);
-        b.swap(c, p);
-        for r in c + 1..n {
-            let f = a[r][c] / a[c][c];
-            for k in c..n {
-                a[r][k] -= f * a[c][k];
-            }
-            b[r] -= f * b[c];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
-        x[r] = (b[r] - s) / a[r][r];
-    }
-    Some(x)
 }
 
 /// `Σ_e (l_e − ideal_e)² + W Σ_i d_i²`.
@@ -701,17 +627,20 @@ mod tests {
     use crate::tessellation::{grid, GridOptions};
 
     #[test]
-    fn anderson_solves_a_linear_fixed_point_in_a_few_steps() {
-        // x ← A x + b with a slow contraction: plain iteration needs hundreds of steps
-        let g = |x: &[f64]| vec![0.99 * x[0] + 0.01 * x[1] + 1.0, 0.02 * x[0] + 0.97 * x[1] - 2.0];
-        let fixed = solve_dense(vec![vec![0.01, -0.01], vec![-0.02, 0.03]], vec![1.0, -2.0]).unwrap();
-        let mut aa = Anderson::new(ANDERSON_DEPTH);
-        let mut x = vec![0.0, 0.0];
-        for _ in 0..4 {
-            let gx = g(&x);
-            x = aa.step(&x, &gx).unwrap_or(gx);
-        }
-        assert!((x[0] - fixed[0]).abs() < 1e-6 && (x[1] - fixed[1]).abs() < 1e-6, "{x:?} vs {fixed:?}");
+    fn bad_options_are_refused() {
+        let s = shapes::saddle();
+        let (mut m, t) = relaxed_saddle();
+        let mut run = |o: ReleaseOptions| release(&mut m, &t, &s, &o, &mut |_, _| {}).unwrap_err();
+        assert_eq!(run(ReleaseOptions { variations: 0, ..Default::default() }), ReleaseError::NoVariations(0));
+        assert_eq!(
+            run(ReleaseOptions { surface_weight: -1.0, ..Default::default() }),
+            ReleaseError::BadSurfaceWeight(-1.0)
+        );
+        assert!(matches!(run(ReleaseOptions { max_tilt_deg: 95.0, ..Default::default() }), ReleaseError::BadOption(_)));
+        assert!(matches!(
+            run(ReleaseOptions { move_tolerance_mm: 0.0, ..Default::default() }),
+            ReleaseError::BadOption(_)
+        ));
     }
 
     #[test]
