@@ -7,11 +7,16 @@ cd "$(dirname "$0")/.."
 
 # Python oracle environment (pinned), created on first use.
 VENV="${TESSERA_VENV:-$PWD/.venv}"
-if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import geomdl" 2>/dev/null; then
+if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import geomdl, trimesh, pymeshlab, pygltflib, numpy" 2>/dev/null; then
   python3 -m venv "$VENV"
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r scripts/requirements.txt
 fi
 export TESSERA_PYTHON="$VENV/bin/python"
+
+# Node tools (the Khronos glTF validator), pinned by tests/node/package-lock.json.
+if [ ! -d tests/node/node_modules/gltf-validator ]; then
+  npm ci --prefix tests/node --no-audit --no-fund
+fi
 
 cargo fmt --all -- --check
 cargo clippy --all-targets --locked -- -D warnings

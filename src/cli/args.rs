@@ -79,6 +79,21 @@ pub struct PanelizeArgs {
     pub tolerance: f64,
     #[command(flatten)]
     pub stages: StageArgs,
+    /// Do not write panels.glb.
+    #[arg(long)]
+    pub no_glb: bool,
+    /// Do not write the heat maps kink.glb and deviation.glb.
+    #[arg(long)]
+    pub no_heat_maps: bool,
+    /// Do not write panels.obj and panels.mtl.
+    #[arg(long)]
+    pub no_obj: bool,
+    /// Do not write panels.csv and types.csv.
+    #[arg(long)]
+    pub no_csv: bool,
+    /// Also write panels.ply (per-face colours, as MeshLab shows them).
+    #[arg(long)]
+    pub ply: bool,
     /// Print report.json to stdout.
     #[arg(long)]
     pub json: bool,

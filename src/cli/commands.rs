@@ -11,8 +11,8 @@ use super::args::{check_tolerance, check_variations, InfoArgs, PanelizeArgs, Swe
 use super::progress::Bars;
 use super::CliError;
 use crate::io::export::csv::write_sweep_file;
-use crate::io::export::obj::write_obj_files;
 use crate::io::export::report::write_report;
+use crate::io::export::set::{write_set, Outputs};
 use crate::pipeline::{load_surface, panelize, read_document, sweep, InputInfo, LoadedSurface, Report};
 use crate::tessellation::grid::iso_curve_lengths;
 
@@ -51,21 +51,27 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
     let result = panelize(loaded.surface(), &info, &options, &mut bars)?;
     create_dir(&args.output)?;
     let t = Instant::now();
-    let obj = args.output.join("panels.obj");
-    write_obj_files(&result.layout, crate::geometry::LengthUnit::Mm, &obj)
-        .map_err(crate::pipeline::PipelineError::from)?;
+    let outputs = Outputs {
+        glb: !args.no_glb,
+        heat_maps: !args.no_heat_maps,
+        obj: !args.no_obj,
+        csv: !args.no_csv,
+        ply: args.ply,
+    };
+    let mut written = write_set(&result, &args.output, outputs).map_err(crate::pipeline::PipelineError::from)?;
     let mut report = result.report;
     report.timings_s.export = t.elapsed().as_secs_f64();
     let report_path = args.output.join("report.json");
     write_report(&report, &report_path).map_err(crate::pipeline::PipelineError::from)?;
-    summarise(&report, &args.output);
+    written.insert(0, report_path);
+    summarise(&report, &written);
     if args.json {
         print_json(&report)?;
     }
     Ok(())
 }
 
-fn summarise(r: &Report, out: &Path) {
+fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     let e = &r.edge_lengths_mm;
     eprintln!("tessera: {} ({}, {})", r.input, r.input_format, r.surface);
     eprintln!(
@@ -96,7 +102,18 @@ fn summarise(r: &Report, out: &Path) {
         "  panel types    at {} mm: {} before -> {} after ({:+.1}%)",
         r.tolerance_mm, r.panel_types_before, r.panel_types_after, r.panel_types_change_percent
     );
-    eprintln!("  wrote          {}", out.display());
+    for (k, p) in written.iter().enumerate() {
+        let size = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+        eprintln!("  {:<14} {} ({})", if k == 0 { "wrote" } else { "" }, p.display(), human_size(size));
+    }
+}
+
+fn human_size(bytes: u64) -> String {
+    match bytes {
+        b if b >= 1 << 20 => format!("{:.1} MB", b as f64 / (1u64 << 20) as f64),
+        b if b >= 1 << 10 => format!("{:.1} kB", b as f64 / 1024.0),
+        b => format!("{b} B"),
+    }
 }
 
 /// `tessera sweep`.

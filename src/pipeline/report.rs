@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::analysis::{EdgeStats, Summary};
+use crate::analysis::{EdgeStats, HeatScale, Summary};
 use crate::optimise::{RelaxReport, ReleaseReport};
 
 /// Mean and maximum of a kink-angle sample, degrees.
@@ -66,6 +66,23 @@ pub struct MappingReport {
     pub flipped: usize,
 }
 
+/// Counts of the panel mesh, for checking it in other tools.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeshReport {
+    pub vertices: usize,
+    pub edges: usize,
+    pub boundary_edges: usize,
+    pub boundary_loops: usize,
+    pub non_manifold_edges: usize,
+}
+
+/// Range limits of the heat maps (kink.glb, deviation.glb): per-panel maxima in seven ranges.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeatMapReport {
+    pub kink_deg: HeatScale,
+    pub deviation_mm: HeatScale,
+}
+
 /// Everything measured in one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
@@ -92,8 +109,10 @@ pub struct Report {
     pub kink_deg: KinkReport,
     pub edge_lengths_mm: EdgeLengthReport,
     pub tessellation: TessellationReport,
+    pub mesh: MeshReport,
     pub relax: RelaxReport,
     pub release: ReleaseReport,
     pub mapping: MappingReport,
+    pub heat_maps: HeatMapReport,
     pub timings_s: Timings,
 }

@@ -7,8 +7,10 @@ use thiserror::Error;
 
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
-use super::report::{EdgeLengthReport, KinkReport, MappingReport, Report, TessellationReport, Timings};
-use crate::analysis::{deviations, kink_angles_deg, EdgeStats, Summary};
+use super::report::{
+    EdgeLengthReport, HeatMapReport, KinkReport, MappingReport, MeshReport, Report, TessellationReport, Timings,
+};
+use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
 use crate::geometry::{Mesh, NurbsSurface, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::{relax, release, RelaxError, ReleaseError, ReleaseOptions, ReleaseReport};
@@ -54,6 +56,12 @@ pub struct RunResult {
     pub relaxed: Mesh,
     pub layout: PanelLayout,
     pub report: Report,
+    /// Distance of every node of the released mesh to the design surface, mm.
+    pub node_deviation_mm: Vec<f64>,
+    /// Largest kink angle on each panel's interior edges after the release, degrees.
+    pub panel_kink_deg: Vec<f64>,
+    /// Largest node deviation of each panel, mm.
+    pub panel_deviation_mm: Vec<f64>,
 }
 
 /// What a run was given, for the report.
@@ -196,6 +204,14 @@ pub fn panelize(
 
     let c = costs(&prepared, &released.mesh, surface);
     let topo = &prepared.topology;
+    let mut edge_kink = vec![0.0; topo.edges.len()];
+    for (e, k) in topo.interior_edges().zip(&c.kink_after) {
+        edge_kink[e] = *k;
+    }
+    let panel_kink_deg: Vec<f64> =
+        topo.face_edges.iter().map(|fe| fe.iter().map(|e| edge_kink[*e as usize]).fold(0.0, f64::max)).collect();
+    let panel_deviation_mm: Vec<f64> =
+        released.mesh.faces.iter().map(|f| f.iter().map(|v| c.deviation[*v as usize]).fold(0.0, f64::max)).collect();
     let offsets: Vec<f64> = layout.placements.iter().map(|p| p.max_gap_mm).collect();
     let areas: Vec<f64> = layout.placements.iter().map(|p| p.area_difference_mm2).collect();
     let types_after = layout.types.len();
@@ -226,6 +242,18 @@ pub fn panelize(
             released: EdgeStats::of(&topo.edge_lengths(&released.mesh)),
         },
         tessellation: prepared.tessellation.clone(),
+        mesh: MeshReport {
+            vertices: released.mesh.vertex_count(),
+            edges: topo.edges.len(),
+            boundary_edges: topo.edges.len() - topo.interior_edges().count(),
+            boundary_loops: topo.boundary_loops.len(),
+            non_manifold_edges: released
+                .mesh
+                .validate()
+                .iter()
+                .filter(|d| matches!(d, crate::geometry::MeshDefect::NonManifoldEdge { .. }))
+                .count(),
+        },
         relax: prepared.relax,
         release: released.report,
         mapping: MappingReport {
@@ -233,9 +261,21 @@ pub fn panelize(
             area_difference_mm2: Summary::of(&areas),
             flipped: layout.placements.iter().filter(|p| p.flipped).count(),
         },
+        heat_maps: HeatMapReport {
+            kink_deg: HeatScale::from_values(&panel_kink_deg),
+            deviation_mm: HeatScale::from_values(&panel_deviation_mm),
+        },
         timings_s: timings,
     };
-    Ok(RunResult { initial: prepared.initial, relaxed: prepared.relaxed, layout, report })
+    Ok(RunResult {
+        initial: prepared.initial,
+        relaxed: prepared.relaxed,
+        layout,
+        report,
+        node_deviation_mm: c.deviation,
+        panel_kink_deg,
+        panel_deviation_mm,
+    })
 }
 
 /// (after − before) / before in percent.

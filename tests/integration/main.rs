@@ -2,5 +2,6 @@
 
 mod cli;
 mod corpus;
+mod fabrication;
 mod geomdl_oracle;
 mod nurbs_import;

@@ -1,10 +1,12 @@
-//! CSV tables: `sweep.csv`.
+//! CSV tables: `sweep.csv`, `panels.csv`, `types.csv`.
 
 use std::io::Write;
 use std::path::Path;
 
 use super::atomic::{write_atomic, WriteError};
-use crate::pipeline::SweepRow;
+use super::palette::{hex, type_colour};
+use crate::panels::panel_key;
+use crate::pipeline::{RunResult, SweepRow};
 
 /// Column names of `sweep.csv` (the first six fixed by DESIGN.md).
 pub const SWEEP_COLUMNS: &str = "variations,tolerance_mm,panel_types,deviation_mean_mm,deviation_max_mm,\
@@ -40,4 +42,57 @@ pub fn write_sweep_csv(rows: &[SweepRow], w: &mut dyn Write) -> std::io::Result<
 /// [`WriteError`] naming the file.
 pub fn write_sweep_file(rows: &[SweepRow], path: &Path) -> Result<(), WriteError> {
     write_atomic(path, |w| write_sweep_csv(rows, w))
+}
+
+/// Writes `panels.csv`: one row per panel with its type, vertices, sorted edge lengths, area,
+/// the offset of its mother panel and its largest node deviation.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_panels_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Result<()> {
+    let layout = &result.layout;
+    writeln!(w, "panel,type,v0,v1,v2,edge_short_mm,edge_medium_mm,edge_long_mm,area_mm2,offset_mm,max_deviation_mm")?;
+    for (p, face) in layout.mesh.faces.iter().enumerate() {
+        let t = layout.mesh.triangle(p);
+        let k = panel_key(t);
+        let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+        writeln!(
+            w,
+            "{p},{},{},{},{},{:.4},{:.4},{:.4},{:.2},{:.4},{:.4}",
+            layout.types[layout.panel_type[p] as usize].label,
+            face[0],
+            face[1],
+            face[2],
+            k[0],
+            k[1],
+            k[2],
+            area,
+            layout.placements[p].max_gap_mm,
+            result.panel_deviation_mm[p]
+        )?;
+    }
+    Ok(())
+}
+
+/// Writes `types.csv`: one row per type with its count, mother edge lengths and area, and colour.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_types_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Result<()> {
+    writeln!(w, "type,count,edge_short_mm,edge_medium_mm,edge_long_mm,mother_area_mm2,colour")?;
+    for (i, t) in result.layout.types.iter().enumerate() {
+        let e = t.mother.edges_mm;
+        writeln!(
+            w,
+            "{},{},{:.4},{:.4},{:.4},{:.2},{}",
+            t.label,
+            t.count,
+            e[0],
+            e[1],
+            e[2],
+            t.mother.area_mm2,
+            hex(type_colour(i))
+        )?;
+    }
+    Ok(())
 }

@@ -2,9 +2,12 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod gltf;
 pub mod nurbs_json;
 pub mod obj;
 pub mod palette;
+pub mod ply;
 pub mod report;
+pub mod set;
 
 pub use atomic::{write_atomic, WriteError};

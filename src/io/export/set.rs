@@ -1,0 +1,136 @@
+//! The fabrication set: every file `tessera panelize` writes into its output folder.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+
+use super::atomic::{write_atomic, WriteError};
+use super::csv::{write_panels_csv, write_types_csv};
+use super::gltf::{write_glb, Group};
+use super::obj::write_obj_files;
+use super::palette::type_colour;
+use super::ply::write_ply;
+use crate::analysis::HeatScale;
+use crate::geometry::LengthUnit;
+use crate::pipeline::RunResult;
+
+/// Which files to write (report.json is always written, by the caller).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Outputs {
+    /// panels.glb
+    pub glb: bool,
+    /// kink.glb and deviation.glb
+    pub heat_maps: bool,
+    /// panels.obj + panels.mtl
+    pub obj: bool,
+    /// panels.csv and types.csv
+    pub csv: bool,
+    /// panels.ply (off by default)
+    pub ply: bool,
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Self { glb: true, heat_maps: true, obj: true, csv: true, ply: false }
+    }
+}
+
+/// The groups of panels.glb: one per panel type, with its data in extras.
+pub fn type_groups(result: &RunResult) -> Vec<Group> {
+    let layout = &result.layout;
+    let mut faces: Vec<Vec<u32>> = vec![Vec::new(); layout.types.len()];
+    for (p, t) in layout.panel_type.iter().enumerate() {
+        faces[*t as usize].push(p as u32);
+    }
+    layout
+        .types
+        .iter()
+        .zip(faces)
+        .enumerate()
+        .map(|(i, (t, faces))| Group {
+            name: t.label.clone(),
+            colour: type_colour(i),
+            faces,
+            extras: json!({
+                "type": t.label,
+                "count": t.count,
+                "edges_mm": t.mother.edges_mm,
+                "reference_edges_mm": t.reference_mm,
+                "mother_area_mm2": t.mother.area_mm2,
+                "mother_panel": t.mother.panel,
+            }),
+        })
+        .collect()
+}
+
+/// The groups of a heat map: one per range of `scale` that holds a panel.
+pub fn heat_groups(values: &[f64], scale: &HeatScale, quantity: &str, unit: &str) -> Vec<Group> {
+    let mut faces: Vec<Vec<u32>> = vec![Vec::new(); crate::analysis::heat::HEAT_RANGES];
+    for (p, v) in values.iter().enumerate() {
+        faces[scale.range_of(*v)].push(p as u32);
+    }
+    faces
+        .into_iter()
+        .enumerate()
+        .map(|(k, faces)| Group {
+            name: format!("{quantity} {:.3}-{:.3} {unit}", scale.limits[k], scale.limits[k + 1]),
+            colour: HeatScale::colour(k),
+            faces,
+            extras: json!({ "range": k, "from": scale.limits[k], "to": scale.limits[k + 1], "unit": unit }),
+        })
+        .collect()
+}
+
+/// Writes the selected files into `dir` and returns their paths.
+///
+/// # Errors
+/// [`WriteError`] naming the first file that failed.
+pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec<PathBuf>, WriteError> {
+    let mut written = Vec::new();
+    let mesh = &result.layout.mesh;
+    let extras = json!({
+        "generator": "tessera",
+        "panels": result.layout.panel_count(),
+        "panel_types": result.layout.types.len(),
+        "tolerance_mm": result.layout.tolerance_mm,
+        "units_in_file": "m",
+        "up_axis": "+Y (tessera's +Z)",
+    });
+    if outputs.glb {
+        let p = dir.join("panels.glb");
+        write_glb(&p, mesh, &type_groups(result), &extras)?;
+        written.push(p);
+    }
+    if outputs.heat_maps {
+        let h = &result.report.heat_maps;
+        let p = dir.join("kink.glb");
+        let scale = json!({ "quantity": "kink angle (largest on the panel's edges)", "unit": "deg", "limits": h.kink_deg.limits });
+        write_glb(&p, mesh, &heat_groups(&result.panel_kink_deg, &h.kink_deg, "kink", "deg"), &scale)?;
+        written.push(p);
+        let p = dir.join("deviation.glb");
+        let scale = json!({ "quantity": "deviation from the design surface (largest of the panel's nodes)", "unit": "mm", "limits": h.deviation_mm.limits });
+        write_glb(&p, mesh, &heat_groups(&result.panel_deviation_mm, &h.deviation_mm, "deviation", "mm"), &scale)?;
+        written.push(p);
+    }
+    if outputs.obj {
+        let p = dir.join("panels.obj");
+        write_obj_files(&result.layout, LengthUnit::Mm, &p)?;
+        written.push(p.with_extension("mtl"));
+        written.push(p);
+    }
+    if outputs.csv {
+        let p = dir.join("panels.csv");
+        write_atomic(&p, |w| write_panels_csv(result, w))?;
+        written.push(p);
+        let p = dir.join("types.csv");
+        write_atomic(&p, |w| write_types_csv(result, w))?;
+        written.push(p);
+    }
+    if outputs.ply {
+        let p = dir.join("panels.ply");
+        let types = &result.layout.panel_type;
+        write_atomic(&p, |w| write_ply(mesh, &|f| type_colour(types[f] as usize), w))?;
+        written.push(p);
+    }
+    Ok(written)
+}

@@ -1,0 +1,157 @@
+"""Independent checks of a tessera output folder with trimesh, pymeshlab and plain Python.
+
+usage: check_outputs.py OUTDIR
+
+Reads report.json, types.csv, panels.obj/.mtl and panels.glb written by `tessera panelize` and
+checks them with tools tessera did not write. Prints one JSON line of what it measured; exits
+non-zero (AssertionError) at the first disagreement.
+"""
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pymeshlab
+import trimesh
+
+REL = 1e-6
+
+
+def read_obj(path):
+    """A minimal OBJ reader of our own: vertices, and faces per group."""
+    verts, groups, current = [], {}, None
+    for line in open(path):
+        parts = line.split()
+        if not parts:
+            continue
+        if parts[0] == "v":
+            verts.append([float(x) for x in parts[1:4]])
+        elif parts[0] == "g":
+            current = parts[1]
+            groups.setdefault(current, [])
+        elif parts[0] == "f":
+            groups[current].append([int(x.split("/")[0]) - 1 for x in parts[1:4]])
+    return np.array(verts), groups
+
+
+def sorted_edges(p):
+    a, b, c = p
+    d = lambda x, y: math.sqrt((x[0] - y[0]) ** 2 + (x[1] - y[1]) ** 2 + (x[2] - y[2]) ** 2)
+    return sorted([d(a, b), d(b, c), d(c, a)])
+
+
+def hex_rgb(h):
+    return [int(h[1:3], 16), int(h[3:5], 16), int(h[5:7], 16)]
+
+
+def main():
+    out = Path(sys.argv[1])
+    report = json.load(open(out / "report.json"))
+    tol = report["tolerance_mm"]
+    types = {r["type"]: r for r in csv.DictReader(open(out / "types.csv"))}
+    verts, groups = read_obj(out / "panels.obj")
+    n_faces = sum(len(f) for f in groups.values())
+    assert n_faces == report["panels"], f"OBJ has {n_faces} faces, report says {report['panels']}"
+    assert set(groups) == set(types), "OBJ groups differ from types.csv"
+    for t, faces in groups.items():
+        assert len(faces) == int(types[t]["count"]), f"{t}: {len(faces)} faces in OBJ, types.csv says {types[t]['count']}"
+
+    # --- independent binning: the paper's first-fit rule, recomputed from the OBJ's vertices
+    # panels in the mesh's face order, as panels.csv lists them
+    rows = list(csv.DictReader(open(out / "panels.csv")))
+    assert len(rows) == n_faces
+    refs, assign = [], []
+    worst_ref, worst_mother = 0.0, 0.0
+    for r in rows:
+        tri = [verts[int(r[k])] for k in ("v0", "v1", "v2")]
+        key = sorted_edges(tri)
+        found = None
+        for i, ref in enumerate(refs):
+            if all(abs(key[k] - ref[k]) <= tol for k in range(3)):
+                found = i
+                break
+        if found is None:
+            refs.append(key)
+            found = len(refs) - 1
+        assign.append(found)
+        mother = [float(types[r["type"]][k]) for k in ("edge_short_mm", "edge_medium_mm", "edge_long_mm")]
+        worst_mother = max(worst_mother, max(abs(key[k] - mother[k]) for k in range(3)))
+    # our type labels in order of foundation must be the same partition as the recomputed one
+    label_of = {}
+    for r, a in zip(rows, assign):
+        label_of.setdefault(a, r["type"])
+        assert label_of[a] == r["type"], f"panel {r['panel']}: recomputed type differs from {r['type']}"
+    assert len(refs) == len(types), f"recomputed {len(refs)} types, tessera wrote {len(types)}"
+    # members are within the tolerance of their reference, hence within twice of the mother
+    assert worst_mother <= 2 * tol + 1e-6, f"a panel is {worst_mother} mm from its mother"
+
+    # --- trimesh: panels.glb
+    scene = trimesh.load(out / "panels.glb", force="scene")
+    glb_faces = {}
+    for node in scene.graph.nodes_geometry:
+        transform, geom_name = scene.graph[node]
+        g = scene.geometry[geom_name]
+        glb_faces[node] = g
+    assert sum(len(g.faces) for g in glb_faces.values()) == report["panels"]
+    for name, g in glb_faces.items():
+        assert name in types, f"GLB node {name} is not a type"
+        assert len(g.faces) == int(types[name]["count"]), f"GLB {name}: {len(g.faces)} faces"
+        colour = np.asarray(g.visual.material.baseColorFactor)[:3]
+        if colour.dtype != np.uint8:
+            colour = np.round(colour * 255)
+        assert np.all(np.abs(colour.astype(int) - hex_rgb(types[name]["colour"])) <= 1), f"GLB {name} colour {colour}"
+        # positions: glTF frame (x, z, -y) in metres, back to mm +Z up
+        ours = sorted(tuple(sorted(tuple(np.round(verts[v], 6)) for v in f)) for f in groups[name])
+        theirs_v = np.column_stack([g.vertices[:, 0], -g.vertices[:, 2], g.vertices[:, 1]]) * 1000.0
+        scale = np.abs(verts).max()
+        theirs = [sorted(tuple(theirs_v[v]) for v in f) for f in g.faces]
+        ours_arr = np.array(sorted(ours))
+        theirs_arr = np.array(sorted(tuple(tuple(x) for x in t) for t in theirs))
+        assert ours_arr.shape == theirs_arr.shape
+        err = np.abs(ours_arr - theirs_arr).max() / scale
+        assert err < REL, f"GLB {name}: positions differ by {err} relative"
+
+    # --- trimesh: panels.obj (split by material)
+    obj_scene = trimesh.load(out / "panels.obj", force="scene", group_material=True)
+    obj_total = sum(len(g.faces) for g in obj_scene.geometry.values())
+    assert obj_total == report["panels"], f"trimesh reads {obj_total} OBJ faces"
+    for g in obj_scene.geometry.values():
+        name = g.visual.material.name
+        assert len(g.faces) == int(types[name]["count"]), f"OBJ {name}: {len(g.faces)} faces"
+        diffuse = np.asarray(g.visual.material.diffuse)[:3].astype(int)
+        assert np.all(np.abs(diffuse - hex_rgb(types[name]["colour"])) <= 1), f"OBJ {name} colour {diffuse}"
+
+    # --- pymeshlab: topology of the OBJ and the GLB after merging duplicate vertices
+    topo = {}
+    for fname in ("panels.obj", "panels.glb"):
+        ms = pymeshlab.MeshSet()
+        ms.load_new_mesh(str(out / fname))
+        if ms.mesh_number() > 1:
+            ms.generate_by_merging_visible_meshes()
+        ms.meshing_merge_close_vertices(threshold=pymeshlab.PercentageValue(0.0001))
+        m = ms.current_mesh()
+        t = ms.get_topological_measures()
+        topo[fname] = {
+            "faces": m.face_number(),
+            "non_two_manifold_edges": t["non_two_manifold_edges"],
+            "boundary_loops": t["number_holes"],
+        }
+        mesh_report = report["mesh"]
+        assert m.face_number() == report["panels"], f"{fname}: pymeshlab sees {m.face_number()} faces"
+        assert t["non_two_manifold_edges"] == mesh_report["non_manifold_edges"], f"{fname}: {t}"
+        assert t["number_holes"] == mesh_report["boundary_loops"], f"{fname}: {t['number_holes']} holes"
+
+    print(json.dumps({
+        "panels": report["panels"],
+        "types": len(types),
+        "trimesh_glb_faces": sum(len(g.faces) for g in glb_faces.values()),
+        "trimesh_obj_faces": obj_total,
+        "pymeshlab": topo,
+        "worst_gap_to_mother_mm": worst_mother,
+    }))
+
+
+if __name__ == "__main__":
+    main()
