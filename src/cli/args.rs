@@ -91,6 +91,12 @@ pub struct PanelizeArgs {
     /// Do not write panels.csv and types.csv.
     #[arg(long)]
     pub no_csv: bool,
+    /// Do not write schedule.png.
+    #[arg(long)]
+    pub no_schedule: bool,
+    /// Do not write the charts (edge lengths, kink, deviation).
+    #[arg(long)]
+    pub no_charts: bool,
     /// Also write panels.ply (per-face colours, as MeshLab shows them).
     #[arg(long)]
     pub ply: bool,

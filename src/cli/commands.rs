@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::args::{check_tolerance, check_variations, InfoArgs, PanelizeArgs, SweepArgs};
 use super::progress::Bars;
 use super::CliError;
+use crate::io::export::charts::write_sweep_charts;
 use crate::io::export::csv::write_sweep_file;
 use crate::io::export::report::write_report;
 use crate::io::export::set::{write_set, Outputs};
@@ -57,6 +58,8 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
         obj: !args.no_obj,
         csv: !args.no_csv,
         ply: args.ply,
+        schedule: !args.no_schedule,
+        charts: !args.no_charts,
     };
     let mut written = write_set(&result, &args.output, outputs).map_err(crate::pipeline::PipelineError::from)?;
     let mut report = result.report;
@@ -139,6 +142,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
     create_dir(&args.output)?;
     let path = args.output.join("sweep.csv");
     write_sweep_file(&rows, &path).map_err(crate::pipeline::PipelineError::from)?;
+    let charts = write_sweep_charts(&rows, &args.output).map_err(crate::pipeline::PipelineError::from)?;
     eprintln!("  {:>10} {:>12} {:>8} {:>8} {:>10}", "variations", "tolerance_mm", "before", "after", "dev_max_mm");
     for r in &rows {
         eprintln!(
@@ -147,6 +151,9 @@ pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
         );
     }
     eprintln!("  wrote {}", path.display());
+    for c in charts {
+        eprintln!("        {}", c.display());
+    }
     if args.json {
         print_json(&rows)?;
     }

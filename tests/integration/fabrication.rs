@@ -95,3 +95,66 @@ fn validator_catches_a_broken_glb() {
     assert!(v[0]["errors"].as_u64().unwrap() > 0, "{}", v[0]);
     assert!(!dir.path().join("kink.glb").exists(), "--no-heat-maps still wrote kink.glb");
 }
+
+/// Width, height and RGB(A) pixels of a PNG.
+fn decode_png(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    let pixels = buf[..info.buffer_size()].chunks(channels).map(|c| [c[0], c[1], c[2]]).collect();
+    (info.width, info.height, pixels)
+}
+
+/// Checks a rendered image: its size, that it is not blank, and that its title strip (where only
+/// text is drawn) holds dark text pixels.
+fn check_image(path: &Path, size: (u32, u32), title_rows: u32) {
+    let (w, h, px) = decode_png(path);
+    assert_eq!((w, h), size, "{}", path.display());
+    let inked = px.iter().filter(|p| p.iter().any(|c| *c < 245)).count();
+    assert!(inked as f64 > 0.02 * px.len() as f64, "{} is nearly blank", path.display());
+    let mut colours: Vec<[u8; 3]> = px.clone();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 8, "{} has only {} colours", path.display(), colours.len());
+    let dark_text = px[..(w * title_rows) as usize].iter().filter(|p| p.iter().all(|c| *c < 90)).count();
+    assert!(dark_text > 150, "{}: no title text rendered ({dark_text} dark pixels)", path.display());
+}
+
+#[test]
+fn schedule_and_charts_render_with_the_embedded_font() {
+    let dir = tempfile::tempdir().unwrap();
+    panelize("saddle.json", dir.path(), &["--no-glb", "--no-heat-maps", "--no-obj"]);
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    let types = report["panel_types_after"].as_u64().unwrap() as usize;
+    let pages = types.div_ceil(48);
+    for k in 0..pages {
+        let name = if k == 0 { "schedule.png".to_string() } else { format!("schedule-{}.png", k + 1) };
+        check_image(&dir.path().join(name), (1800, 60 + 8 * 250), 40);
+    }
+    assert!(!dir.path().join(format!("schedule-{}.png", pages + 1)).exists());
+    for chart in ["chart_edge_lengths.png", "chart_kink.png", "chart_deviation.png"] {
+        check_image(&dir.path().join(chart), (1000, 700), 45);
+    }
+    // the sweep's charts
+    let input = root().join("fixtures/saddle.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args([
+            "sweep",
+            input.to_str().unwrap(),
+            "-o",
+            dir.path().to_str().unwrap(),
+            "--variations",
+            "6,8",
+            "--tolerances",
+            "0.5,1,2",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for chart in ["chart_sweep_types.png", "chart_sweep_deviation.png"] {
+        check_image(&dir.path().join(chart), (1000, 700), 45);
+    }
+}

@@ -1,13 +1,16 @@
 //! Exporters: every file is written atomically ([`atomic`]).
 
 pub mod atomic;
+pub mod charts;
 pub mod csv;
 pub mod gltf;
 pub mod nurbs_json;
 pub mod obj;
 pub mod palette;
 pub mod ply;
+pub mod png;
 pub mod report;
+pub mod schedule;
 pub mod set;
 
 pub use atomic::{write_atomic, WriteError};

@@ -5,11 +5,13 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use super::atomic::{write_atomic, WriteError};
+use super::charts::write_run_charts;
 use super::csv::{write_panels_csv, write_types_csv};
 use super::gltf::{write_glb, Group};
 use super::obj::write_obj_files;
 use super::palette::type_colour;
 use super::ply::write_ply;
+use super::schedule::write_schedule;
 use crate::analysis::HeatScale;
 use crate::geometry::LengthUnit;
 use crate::pipeline::RunResult;
@@ -27,11 +29,15 @@ pub struct Outputs {
     pub csv: bool,
     /// panels.ply (off by default)
     pub ply: bool,
+    /// schedule.png (and further pages)
+    pub schedule: bool,
+    /// charts: edge-length, kink and deviation distributions
+    pub charts: bool,
 }
 
 impl Default for Outputs {
     fn default() -> Self {
-        Self { glb: true, heat_maps: true, obj: true, csv: true, ply: false }
+        Self { glb: true, heat_maps: true, obj: true, csv: true, ply: false, schedule: true, charts: true }
     }
 }
 
@@ -125,6 +131,12 @@ pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec
         let p = dir.join("types.csv");
         write_atomic(&p, |w| write_types_csv(result, w))?;
         written.push(p);
+    }
+    if outputs.schedule {
+        written.extend(write_schedule(&result.layout, dir)?);
+    }
+    if outputs.charts {
+        written.extend(write_run_charts(result, dir)?);
     }
     if outputs.ply {
         let p = dir.join("panels.ply");
