@@ -100,6 +100,9 @@ pub struct PanelizeArgs {
     /// Also write panels.ply (per-face colours, as MeshLab shows them).
     #[arg(long)]
     pub ply: bool,
+    /// Also write panels.gltf with its buffer panels.bin.
+    #[arg(long)]
+    pub gltf: bool,
     /// Print report.json to stdout.
     #[arg(long)]
     pub json: bool,

@@ -58,6 +58,7 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
         obj: !args.no_obj,
         csv: !args.no_csv,
         ply: args.ply,
+        gltf: args.gltf,
         schedule: !args.no_schedule,
         charts: !args.no_charts,
     };

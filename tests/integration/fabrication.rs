@@ -13,7 +13,7 @@ fn root() -> PathBuf {
 
 fn panelize(fixture: &str, out: &Path, extra: &[&str]) {
     let input = root().join("fixtures").join(fixture);
-    let mut args = vec!["panelize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--ply"];
+    let mut args = vec!["panelize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--ply", "--gltf"];
     args.extend_from_slice(extra);
     let o = Command::new(env!("CARGO_BIN_EXE_tessera")).args(&args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -60,7 +60,8 @@ fn check_folder(fixture: &str, extra: &[&str]) {
     let measured = python_checks(dir.path());
     assert_eq!(measured["trimesh_glb_faces"], report["panels"]);
     assert_eq!(measured["trimesh_obj_faces"], report["panels"]);
-    let glbs: Vec<PathBuf> = ["panels.glb", "kink.glb", "deviation.glb"].iter().map(|f| dir.path().join(f)).collect();
+    let glbs: Vec<PathBuf> =
+        ["panels.glb", "kink.glb", "deviation.glb", "panels.gltf"].iter().map(|f| dir.path().join(f)).collect();
     for v in validate(&glbs) {
         assert_eq!((v["errors"].as_u64(), v["warnings"].as_u64()), (Some(0), Some(0)), "{fixture}: validator: {v}");
     }

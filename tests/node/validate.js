@@ -10,7 +10,14 @@ async function main() {
     const report = await validator.validateBytes(data, {
       uri: path.basename(file),
       maxIssues: 50,
-      externalResourceFunction: () => Promise.reject(new Error('external resources are not expected')),
+      // external buffers resolve beside the file, and nowhere else
+      externalResourceFunction: (uri) => {
+        const target = path.resolve(path.dirname(file), decodeURIComponent(uri));
+        if (path.dirname(target) !== path.resolve(path.dirname(file))) {
+          return Promise.reject(new Error(`refusing to read ${uri} outside the file's folder`));
+        }
+        return Promise.resolve(new Uint8Array(fs.readFileSync(target)));
+      },
     });
     const issues = report.issues;
     console.log(JSON.stringify({

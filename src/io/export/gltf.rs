@@ -34,11 +34,9 @@ fn raw(v: &Value) -> gj::Extras {
     serde_json::value::to_raw_value(v).ok()
 }
 
-/// The GLB bytes of `mesh` drawn in `groups` (empty groups are left out).
-///
-/// # Errors
-/// A serialisation error as `std::io::Error`.
-pub fn glb_bytes(mesh: &Mesh, groups: &[Group], scene_extras: &Value) -> std::io::Result<Vec<u8>> {
+/// The glTF document and its binary buffer for `mesh` drawn in `groups` (empty groups are left
+/// out). `buffer_uri` names an external buffer file (for `.gltf`); `None` for GLB.
+pub fn document(mesh: &Mesh, groups: &[Group], scene_extras: &Value, buffer_uri: Option<&str>) -> (gj::Root, Vec<u8>) {
     let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| to_gltf_frame(*p)).collect();
     let mut min = [f32::INFINITY; 3];
     let mut max = [f32::NEG_INFINITY; 3];
@@ -59,8 +57,13 @@ pub fn glb_bytes(mesh: &Mesh, groups: &[Group], scene_extras: &Value) -> std::io
         asset: gj::Asset { generator: Some(format!("tessera {}", env!("CARGO_PKG_VERSION"))), ..Default::default() },
         ..Default::default()
     };
-    let buffer =
-        root.push(gj::Buffer { byte_length: USize64(0), name: None, uri: None, extensions: None, extras: None });
+    let buffer = root.push(gj::Buffer {
+        byte_length: USize64(0),
+        name: None,
+        uri: buffer_uri.map(str::to_string),
+        extensions: None,
+        extras: None,
+    });
     let position_view = root.push(gj::buffer::View {
         buffer,
         byte_length: USize64::from(positions_len),
@@ -165,6 +168,15 @@ pub fn glb_bytes(mesh: &Mesh, groups: &[Group], scene_extras: &Value) -> std::io
         bin.push(0);
     }
     root.buffers[0].byte_length = USize64::from(bin.len());
+    (root, bin)
+}
+
+/// The GLB bytes of `mesh` drawn in `groups`.
+///
+/// # Errors
+/// A serialisation error as `std::io::Error`.
+pub fn glb_bytes(mesh: &Mesh, groups: &[Group], scene_extras: &Value) -> std::io::Result<Vec<u8>> {
+    let (root, bin) = document(mesh, groups, scene_extras, None);
     let json = gj::serialize::to_vec(&root).map_err(std::io::Error::other)?;
     let glb = gltf::binary::Glb {
         header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
@@ -172,6 +184,20 @@ pub fn glb_bytes(mesh: &Mesh, groups: &[Group], scene_extras: &Value) -> std::io
         bin: Some(bin.into()),
     };
     glb.to_vec().map_err(|e| std::io::Error::other(e.to_string()))
+}
+
+/// Writes `path` (`.gltf`, JSON) and its buffer beside it (same stem, `.bin`), atomically.
+///
+/// # Errors
+/// [`WriteError`] naming the file that failed.
+pub fn write_gltf(path: &Path, mesh: &Mesh, groups: &[Group], scene_extras: &Value) -> Result<(), WriteError> {
+    let bin_path = path.with_extension("bin");
+    let bin_name = bin_path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let (root, bin) = document(mesh, groups, scene_extras, Some(&bin_name));
+    let json = gj::serialize::to_vec_pretty(&root)
+        .map_err(|e| WriteError { file: path.to_path_buf(), source: std::io::Error::other(e) })?;
+    write_atomic(&bin_path, |w| w.write_all(&bin))?;
+    write_atomic(path, |w| w.write_all(&json))
 }
 
 /// Writes a GLB atomically.

@@ -7,7 +7,7 @@ use serde_json::json;
 use super::atomic::{write_atomic, WriteError};
 use super::charts::write_run_charts;
 use super::csv::{write_panels_csv, write_types_csv};
-use super::gltf::{write_glb, Group};
+use super::gltf::{write_glb, write_gltf, Group};
 use super::obj::write_obj_files;
 use super::palette::type_colour;
 use super::ply::write_ply;
@@ -29,6 +29,8 @@ pub struct Outputs {
     pub csv: bool,
     /// panels.ply (off by default)
     pub ply: bool,
+    /// panels.gltf + panels.bin (off by default)
+    pub gltf: bool,
     /// schedule.png (and further pages)
     pub schedule: bool,
     /// charts: edge-length, kink and deviation distributions
@@ -37,7 +39,7 @@ pub struct Outputs {
 
 impl Default for Outputs {
     fn default() -> Self {
-        Self { glb: true, heat_maps: true, obj: true, csv: true, ply: false, schedule: true, charts: true }
+        Self { glb: true, heat_maps: true, obj: true, csv: true, ply: false, gltf: false, schedule: true, charts: true }
     }
 }
 
@@ -105,6 +107,12 @@ pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec
     if outputs.glb {
         let p = dir.join("panels.glb");
         write_glb(&p, mesh, &type_groups(result), &extras)?;
+        written.push(p);
+    }
+    if outputs.gltf {
+        let p = dir.join("panels.gltf");
+        write_gltf(&p, mesh, &type_groups(result), &extras)?;
+        written.push(p.with_extension("bin"));
         written.push(p);
     }
     if outputs.heat_maps {
