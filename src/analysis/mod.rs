@@ -2,6 +2,7 @@
 //! and statistics of samples.
 
 pub mod deviation;
+pub mod frame;
 pub mod heat;
 pub mod kink;
 pub mod stats;
