@@ -55,5 +55,18 @@ fn stages(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, stages);
+fn frame(c: &mut Criterion) {
+    use tessera::analysis::frame::{frame_from_mesh, solve_frame, FrameOptions};
+    let s = shapes::saddle();
+    // 182 × 182 quads: 33k nodes, ~100k members
+    let mesh = grid(&s, &GridOptions { density: Density::Grid { u: 182, v: 182 }, ..Default::default() }).unwrap();
+    let topo = mesh.topology();
+    let model = frame_from_mesh(&mesh, &topo, &FrameOptions::default());
+    let mut g = c.benchmark_group(format!("frame/{}_members", topo.edges.len()));
+    g.sample_size(10);
+    g.bench_function("assemble_and_solve", |b| b.iter(|| black_box(solve_frame(&model).unwrap())));
+    g.finish();
+}
+
+criterion_group!(benches, stages, frame);
 criterion_main!(benches);

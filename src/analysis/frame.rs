@@ -102,6 +102,18 @@ pub enum SupportMode {
     Fixed,
 }
 
+impl std::str::FromStr for SupportMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "pinned" => Ok(Self::Pinned),
+            "fixed" => Ok(Self::Fixed),
+            _ => Err(format!("unknown support '{s}' (expected pinned or fixed)")),
+        }
+    }
+}
+
 /// Options of [`frame_from_mesh`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -362,7 +374,7 @@ pub fn solve_frame(model: &FrameModel) -> Result<FrameResult, FrameError> {
         .map(|(m, ([a, b], up))| {
             let (xi, xj) = (model.nodes[*a as usize], model.nodes[*b as usize]);
             let l = xi.distance(xj);
-            if !(l > 0.0) {
+            if l.is_nan() || l <= 0.0 {
                 return Err(FrameError::ZeroLength { member: m });
             }
             let r = local_axes(xi, xj, *up);

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::analysis::frame::{FrameOptions, Section, SupportMode};
 use crate::geometry::LengthUnit;
 use crate::optimise::BoundaryMode;
 use crate::pipeline::PanelizeOptions;
@@ -61,6 +62,32 @@ pub struct StageArgs {
     /// Which surface of a multi-surface file (0 = the first).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub surface: usize,
+    /// Check the released grid as a steel frame under self-weight (members on the edges).
+    #[arg(long)]
+    pub structure: bool,
+    /// Member section for --structure: rectangular hollow WIDTHxDEPTHxWALL in mm (depth along
+    /// the surface normal).
+    #[arg(long, default_value = "60x100x5", value_parser = parse_section, value_name = "BxHxT")]
+    pub section: (f64, f64, f64),
+    /// Supports of the boundary nodes for --structure: pinned or fixed.
+    #[arg(long, default_value = "pinned")]
+    pub supports: SupportMode,
+    /// Glass thickness for --structure, mm.
+    #[arg(long, default_value_t = 10.0, value_name = "MM")]
+    pub glass_thickness: f64,
+}
+
+fn parse_section(s: &str) -> Result<(f64, f64, f64), String> {
+    let parts: Vec<&str> = s.split(['x', 'X']).collect();
+    let [b, h, t] = parts.as_slice() else {
+        return Err(format!("'{s}' is not a section like 60x100x5 (width x depth x wall, mm)"));
+    };
+    let num = |v: &str| v.trim().parse::<f64>().map_err(|_| format!("'{v}' in '{s}' is not a number"));
+    let (b, h, t) = (num(b)?, num(h)?, num(t)?);
+    if !(b > 0.0 && h > 0.0 && t > 0.0 && 2.0 * t < b.min(h)) {
+        return Err(format!("section '{s}' needs positive sizes and a wall thinner than half the width and depth"));
+    }
+    Ok((b, h, t))
 }
 
 #[derive(Debug, Args)]
@@ -185,6 +212,18 @@ impl StageArgs {
         }
         o.release.surface_weight = self.surface_weight;
         o.release.boundary = self.boundary;
+        if self.structure {
+            if !(self.glass_thickness.is_finite() && self.glass_thickness >= 0.0) {
+                return Err(ArgError(format!("--glass-thickness must be >= 0 mm, got {}", self.glass_thickness)));
+            }
+            let (width_mm, depth_mm, wall_mm) = self.section;
+            o.structure = Some(FrameOptions {
+                section: Section { width_mm, depth_mm, wall_mm, ..Default::default() },
+                glass_thickness_mm: self.glass_thickness,
+                supports: self.supports,
+                ..Default::default()
+            });
+        }
         Ok(o)
     }
 }

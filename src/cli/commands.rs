@@ -102,6 +102,12 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
         "  cost           deviation mean {:.2} / max {:.2} mm; kink change mean {:.3} / max {:.3} deg",
         r.deviation_mm.mean, r.deviation_mm.max, r.kink_deg.change.mean, r.kink_deg.change.max
     );
+    if let Some(s) = &r.structure {
+        eprintln!(
+            "  structure      {} members, {} supports: stress {:.1} .. {:.1} MPa, max displacement {:.2} mm, weight {:.1} kN (reactions {:.1} kN)",
+            s.members, s.supports, s.min_stress_mpa, s.max_stress_mpa, s.max_displacement_mm, s.total_weight_kn, s.reaction_sum_kn
+        );
+    }
     eprintln!(
         "  panel types    at {} mm: {} before -> {} after ({:+.1}%)",
         r.tolerance_mm, r.panel_types_before, r.panel_types_after, r.panel_types_change_percent

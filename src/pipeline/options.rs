@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::frame::FrameOptions;
 use crate::geometry::LengthUnit;
 use crate::optimise::{RelaxOptions, ReleaseOptions};
 use crate::tessellation::GridOptions;
@@ -22,6 +23,8 @@ pub struct PanelizeOptions {
     pub release: ReleaseOptions,
     /// Binning tolerance per sorted edge, mm (default 1.0).
     pub tolerance_mm: f64,
+    /// The structural check of the released panel grid (default off).
+    pub structure: Option<FrameOptions>,
 }
 
 impl Default for PanelizeOptions {
@@ -33,6 +36,7 @@ impl Default for PanelizeOptions {
             relax: RelaxOptions::default(),
             release: ReleaseOptions::default(),
             tolerance_mm: 1.0,
+            structure: None,
         }
     }
 }

@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::analysis::frame::StructureReport;
 use crate::analysis::{EdgeStats, HeatScale, Summary};
 use crate::optimise::{RelaxReport, ReleaseReport};
 
@@ -81,6 +82,9 @@ pub struct MeshReport {
 pub struct HeatMapReport {
     pub kink_deg: HeatScale,
     pub deviation_mm: HeatScale,
+    /// Largest absolute member stress per panel, MPa (with `--structure`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stress_mpa: Option<HeatScale>,
 }
 
 /// Everything measured in one run.
@@ -114,5 +118,8 @@ pub struct Report {
     pub release: ReleaseReport,
     pub mapping: MappingReport,
     pub heat_maps: HeatMapReport,
+    /// The structural check (with `--structure`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureReport>,
     pub timings_s: Timings,
 }

@@ -10,6 +10,7 @@ use super::progress::{Progress, Stage};
 use super::report::{
     EdgeLengthReport, HeatMapReport, KinkReport, MappingReport, MeshReport, Report, TessellationReport, Timings,
 };
+use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
 use crate::geometry::{Mesh, NurbsSurface, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
@@ -30,6 +31,8 @@ pub enum PipelineError {
     Release(#[from] ReleaseError),
     #[error("binning: {0}")]
     Bin(#[from] BinError),
+    #[error("structure: {0}")]
+    Frame(#[from] FrameError),
     #[error("the tessellated mesh is invalid: {0}")]
     InvalidMesh(String),
     #[error(transparent)]
@@ -42,6 +45,7 @@ impl PipelineError {
     pub fn is_user_error(&self) -> bool {
         match self {
             Self::Import(_) | Self::Grid(_) | Self::Bin(_) => true,
+            Self::Frame(e) => !matches!(e, FrameError::Solver(_)),
             Self::Relax(e) => !matches!(e, RelaxError::NoEdges),
             Self::Release(e) => !matches!(e, ReleaseError::Factorisation(_)),
             Self::InvalidMesh(_) | Self::Write(_) => false,
@@ -62,6 +66,8 @@ pub struct RunResult {
     pub panel_kink_deg: Vec<f64>,
     /// Largest node deviation of each panel, mm.
     pub panel_deviation_mm: Vec<f64>,
+    /// Largest absolute member stress on each panel's edges, MPa (with `--structure`).
+    pub panel_stress_mpa: Option<Vec<f64>>,
 }
 
 /// What a run was given, for the report.
@@ -215,6 +221,13 @@ pub fn panelize(
     let offsets: Vec<f64> = layout.placements.iter().map(|p| p.max_gap_mm).collect();
     let areas: Vec<f64> = layout.placements.iter().map(|p| p.area_difference_mm2).collect();
     let types_after = layout.types.len();
+    let (structure, panel_stress_mpa) = match &options.structure {
+        Some(frame_options) => {
+            let (summary, stress) = structure_check(&released.mesh, topo, frame_options)?;
+            (Some(summary), Some(stress))
+        }
+        None => (None, None),
+    };
     let report = Report {
         input: input.path.clone(),
         input_format: input.format.clone(),
@@ -264,7 +277,9 @@ pub fn panelize(
         heat_maps: HeatMapReport {
             kink_deg: HeatScale::from_values(&panel_kink_deg),
             deviation_mm: HeatScale::from_values(&panel_deviation_mm),
+            stress_mpa: panel_stress_mpa.as_deref().map(HeatScale::from_values),
         },
+        structure,
         timings_s: timings,
     };
     Ok(RunResult {
@@ -275,7 +290,27 @@ pub fn panelize(
         node_deviation_mm: c.deviation,
         panel_kink_deg,
         panel_deviation_mm,
+        panel_stress_mpa,
     })
+}
+
+/// Solves the frame of `mesh` under self-weight; returns the summary and, per panel, the largest
+/// absolute member stress on its edges.
+///
+/// # Errors
+/// [`FrameError`] for a mechanism or a bad section.
+pub fn structure_check(
+    mesh: &Mesh,
+    topo: &Topology,
+    options: &FrameOptions,
+) -> Result<(StructureReport, Vec<f64>), FrameError> {
+    let model = frame_from_mesh(mesh, topo, options);
+    let result = solve_frame(&model)?;
+    let member_abs: Vec<f64> =
+        result.members.iter().map(|m| m.max_stress_mpa.abs().max(m.min_stress_mpa.abs())).collect();
+    let per_panel =
+        topo.face_edges.iter().map(|fe| fe.iter().map(|e| member_abs[*e as usize]).fold(0.0, f64::max)).collect();
+    Ok((result.summary(&model), per_panel))
 }
 
 /// (after − before) / before in percent.

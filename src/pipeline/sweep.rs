@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::options::PanelizeOptions;
 use super::progress::NoProgress;
-use super::run::{costs, prepare, release_stage, type_count, PipelineError};
+use super::run::{costs, prepare, release_stage, structure_check, type_count, PipelineError};
 use crate::analysis::Summary;
 use crate::geometry::NurbsSurface;
 use crate::optimise::ReleaseOptions;
@@ -27,6 +27,11 @@ pub struct SweepRow {
     pub panels: usize,
     /// Edges within the release's length tolerance of their ideal length.
     pub edges_within_tolerance: usize,
+    /// Largest and smallest member stress, MPa (with `--structure`).
+    pub max_stress_mpa: Option<f64>,
+    pub min_stress_mpa: Option<f64>,
+    /// Largest node displacement of the frame, mm (with `--structure`).
+    pub max_frame_displacement_mm: Option<f64>,
 }
 
 /// Runs the sweep over `variations` × `tolerances_mm`; rows come ordered by variations, then
@@ -55,6 +60,10 @@ pub fn sweep(
             let released = release_stage(&prepared, surface, &opts, &mut NoProgress)?;
             let c = costs(&prepared, &released.mesh, surface);
             let dev = Summary::of(&c.deviation);
+            let stress = match &options.structure {
+                Some(f) => Some(structure_check(&released.mesh, &prepared.topology, f)?.0),
+                None => None,
+            };
             let kink = Summary::of(&c.kink_change);
             tolerances_mm
                 .iter()
@@ -70,6 +79,9 @@ pub fn sweep(
                         panel_types_before: b,
                         panels: released.mesh.faces.len(),
                         edges_within_tolerance: released.report.edges_within_tolerance,
+                        max_stress_mpa: stress.map(|s| s.max_stress_mpa),
+                        min_stress_mpa: stress.map(|s| s.min_stress_mpa),
+                        max_frame_displacement_mm: stress.map(|s| s.max_displacement_mm),
                     })
                 })
                 .collect()

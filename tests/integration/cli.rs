@@ -119,7 +119,8 @@ fn sweep_reduces_types_for_every_variation_count() {
     let header = lines.next().unwrap();
     assert!(header
         .starts_with("variations,tolerance_mm,panel_types,deviation_mean_mm,deviation_max_mm,kink_change_mean_deg"));
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    // the stress columns stay empty without --structure
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').take(9).map(|x| x.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 8);
     for r in &rows {
         let (n, tol, after, before) = (r[0], r[1], r[2], r[6]);

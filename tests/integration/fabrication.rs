@@ -80,6 +80,38 @@ fn saddle_fabrication_set_passes_trimesh_pymeshlab_and_the_validator() {
 }
 
 #[test]
+fn structure_report_and_stress_map() {
+    let dir = tempfile::tempdir().unwrap();
+    panelize("saddle.json", dir.path(), &["--structure", "--no-schedule", "--no-charts", "--no-csv", "--no-obj"]);
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    let s = &report["structure"];
+    for key in [
+        "max_stress_mpa",
+        "min_stress_mpa",
+        "max_displacement_mm",
+        "total_weight_kn",
+        "reaction_sum_kn",
+        "equilibrium_residual",
+    ] {
+        assert!(s[key].is_number(), "structure.{key} missing");
+    }
+    assert!(s["equilibrium_residual"].as_f64().unwrap() < 1e-9);
+    let (w, r) = (s["total_weight_kn"].as_f64().unwrap(), s["reaction_sum_kn"].as_f64().unwrap());
+    assert!((w - r).abs() < 1e-6 * w);
+    assert!(s["max_stress_mpa"].as_f64().unwrap() > 0.0 && s["min_stress_mpa"].as_f64().unwrap() < 0.0);
+    let v = validate(&[dir.path().join("stress.glb")]);
+    assert_eq!((v[0]["errors"].as_u64(), v[0]["warnings"].as_u64()), (Some(0), Some(0)), "{}", v[0]);
+    // without --structure there is neither
+    let plain = tempfile::tempdir().unwrap();
+    panelize("saddle.json", plain.path(), &["--no-schedule", "--no-charts", "--no-csv", "--no-obj"]);
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(plain.path().join("report.json")).unwrap()).unwrap();
+    assert!(report.get("structure").is_none());
+    assert!(!plain.path().join("stress.glb").exists());
+}
+
+#[test]
 fn dome_fabrication_set_passes_trimesh_pymeshlab_and_the_validator() {
     check_folder("dome.json", &["--edge-length", "1500", "--surface-weight", "0.5"]);
 }

@@ -5,3 +5,4 @@ mod corpus;
 mod fabrication;
 mod geomdl_oracle;
 mod nurbs_import;
+mod structure;

@@ -10,7 +10,7 @@ use crate::pipeline::{RunResult, SweepRow};
 
 /// Column names of `sweep.csv` (the first six fixed by DESIGN.md).
 pub const SWEEP_COLUMNS: &str = "variations,tolerance_mm,panel_types,deviation_mean_mm,deviation_max_mm,\
-kink_change_mean_deg,panel_types_before,panels,edges_within_tolerance";
+kink_change_mean_deg,panel_types_before,panels,edges_within_tolerance,max_stress_mpa,min_stress_mpa,max_frame_displacement_mm";
 
 /// Writes sweep rows as CSV to `w`.
 ///
@@ -21,7 +21,7 @@ pub fn write_sweep_csv(rows: &[SweepRow], w: &mut dyn Write) -> std::io::Result<
     for r in rows {
         writeln!(
             w,
-            "{},{},{},{:.6},{:.6},{:.6},{},{},{}",
+            "{},{},{},{:.6},{:.6},{:.6},{},{},{},{},{},{}",
             r.variations,
             r.tolerance_mm,
             r.panel_types,
@@ -30,7 +30,10 @@ pub fn write_sweep_csv(rows: &[SweepRow], w: &mut dyn Write) -> std::io::Result<
             r.kink_change_mean_deg,
             r.panel_types_before,
             r.panels,
-            r.edges_within_tolerance
+            r.edges_within_tolerance,
+            r.max_stress_mpa.map(|x| format!("{x:.4}")).unwrap_or_default(),
+            r.min_stress_mpa.map(|x| format!("{x:.4}")).unwrap_or_default(),
+            r.max_frame_displacement_mm.map(|x| format!("{x:.4}")).unwrap_or_default()
         )?;
     }
     Ok(())

@@ -126,6 +126,14 @@ pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec
         write_glb(&p, mesh, &heat_groups(&result.panel_deviation_mm, &h.deviation_mm, "deviation", "mm"), &scale)?;
         written.push(p);
     }
+    if let (true, Some(stress), Some(scale)) =
+        (outputs.heat_maps, &result.panel_stress_mpa, &result.report.heat_maps.stress_mpa)
+    {
+        let p = dir.join("stress.glb");
+        let extras = json!({ "quantity": "largest absolute member stress on the panel's edges", "unit": "MPa", "limits": scale.limits });
+        write_glb(&p, mesh, &heat_groups(stress, scale, "stress", "MPa"), &extras)?;
+        written.push(p);
+    }
     if outputs.obj {
         let p = dir.join("panels.obj");
         write_obj_files(&result.layout, LengthUnit::Mm, &p)?;
