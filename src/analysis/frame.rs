@@ -115,7 +115,7 @@ impl std::str::FromStr for SupportMode {
 }
 
 /// Options of [`frame_from_mesh`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FrameOptions {
     pub section: Section,
@@ -123,8 +123,10 @@ pub struct FrameOptions {
     pub glass_thickness_mm: f64,
     /// Glass density, kg/m³ (default 2,500).
     pub glass_density_kg_m3: f64,
-    /// Supports at every boundary node (default pinned).
+    /// How the supported nodes are held (default pinned).
     pub supports: SupportMode,
+    /// The supported nodes; empty (default) supports every boundary node.
+    pub support_nodes: Vec<u32>,
 }
 
 impl Default for FrameOptions {
@@ -134,6 +136,7 @@ impl Default for FrameOptions {
             glass_thickness_mm: 10.0,
             glass_density_kg_m3: 2_500.0,
             supports: SupportMode::Pinned,
+            support_nodes: Vec::new(),
         }
     }
 }
@@ -155,6 +158,8 @@ pub struct FrameModel {
 /// Why a frame could not be solved.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FrameError {
+    #[error("support node {node} does not exist (the mesh has {count} nodes)")]
+    NoSuchNode { node: u32, count: usize },
     #[error("the frame has no supports: it would fly away")]
     NoSupports,
     #[error("the frame is a mechanism (the stiffness matrix is singular): add supports or fix rotations")]
@@ -241,7 +246,14 @@ pub fn frame_from_mesh(mesh: &Mesh, topo: &Topology, options: &FrameOptions) -> 
         SupportMode::Pinned => PINNED,
         SupportMode::Fixed => FIXED,
     };
-    let supports = (0..n).filter(|v| topo.is_boundary_vertex[*v]).map(|v| (v as u32, restraint)).collect();
+    let supports = if options.support_nodes.is_empty() {
+        (0..n).filter(|v| topo.is_boundary_vertex[*v]).map(|v| (v as u32, restraint)).collect()
+    } else {
+        let mut nodes: Vec<u32> = options.support_nodes.iter().copied().filter(|v| (*v as usize) < n).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        nodes.into_iter().map(|v| (v, restraint)).collect()
+    };
     FrameModel {
         nodes: mesh.positions.clone(),
         members: topo.edges.clone(),

@@ -72,6 +72,10 @@ pub struct StageArgs {
     /// Supports of the boundary nodes for --structure: pinned or fixed.
     #[arg(long, default_value = "pinned")]
     pub supports: SupportMode,
+    /// Supported nodes for --structure (vertex ids, as in panels.csv), comma-separated; default:
+    /// every boundary node.
+    #[arg(long, value_delimiter = ',', value_name = "ID,...")]
+    pub support_nodes: Vec<u32>,
     /// Glass thickness for --structure, mm.
     #[arg(long, default_value_t = 10.0, value_name = "MM")]
     pub glass_thickness: f64,
@@ -221,6 +225,7 @@ impl StageArgs {
                 section: Section { width_mm, depth_mm, wall_mm, ..Default::default() },
                 glass_thickness_mm: self.glass_thickness,
                 supports: self.supports,
+                support_nodes: self.support_nodes.clone(),
                 ..Default::default()
             });
         }

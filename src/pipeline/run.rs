@@ -304,6 +304,9 @@ pub fn structure_check(
     topo: &Topology,
     options: &FrameOptions,
 ) -> Result<(StructureReport, Vec<f64>), FrameError> {
+    if let Some(&node) = options.support_nodes.iter().find(|v| **v as usize >= mesh.vertex_count()) {
+        return Err(FrameError::NoSuchNode { node, count: mesh.vertex_count() });
+    }
     let model = frame_from_mesh(mesh, topo, options);
     let result = solve_frame(&model)?;
     let member_abs: Vec<f64> =

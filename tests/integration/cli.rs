@@ -191,6 +191,15 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
         (vec!["panelize", "roof.obj", "-o", out], "not read yet"),
         (vec!["panelize", saddle.to_str().unwrap()], "--output"),
         (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--tolerances", "1,x"], "invalid value"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--structure", "--support-nodes", "0"], "mechanism"),
+        (
+            vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--structure", "--support-nodes", "99999"],
+            "does not exist",
+        ),
+        (
+            vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--structure", "--section", "60x100x40"],
+            "wall thinner",
+        ),
     ];
     for (args, needle) in cases {
         let o = tessera(&args, None);
