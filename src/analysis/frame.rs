@@ -293,40 +293,19 @@ fn local_stiffness(p: &SectionProperties, e: f64, g: f64, l: f64) -> [[f64; 12];
     set(3, 3, gj);
     set(9, 9, gj);
     set(3, 9, -gj);
-    // bending in the x–y plane (about z): uy 1, rz 5, uy 7, rz 11
-    let (a, b, c, d) = (
-        12.0 * e * p.iz_mm4 / l.powi(3),
-        6.0 * e * p.iz_mm4 / l.powi(2),
-        4.0 * e * p.iz_mm4 / l,
-        2.0 * e * p.iz_mm4 / l,
-    );
-    set(1, 1, a);
-    set(1, 5, b);
-    set(1, 7, -a);
-    set(1, 11, b);
-    set(5, 5, c);
-    set(5, 7, -b);
-    set(5, 11, d);
-    set(7, 7, a);
-    set(7, 11, -b);
-    set(11, 11, c);
-    // bending in the x–z plane (about y): uz 2, ry 4, uz 8, ry 10
-    let (a, b, c, d) = (
-        12.0 * e * p.iy_mm4 / l.powi(3),
-        6.0 * e * p.iy_mm4 / l.powi(2),
-        4.0 * e * p.iy_mm4 / l,
-        2.0 * e * p.iy_mm4 / l,
-    );
-    set(2, 2, a);
-    set(2, 4, -b);
-    set(2, 8, -a);
-    set(2, 10, -b);
-    set(4, 4, c);
-    set(4, 8, b);
-    set(4, 10, d);
-    set(8, 8, a);
-    set(8, 10, b);
-    set(10, 10, c);
+    // bending in the x–y plane (about z) and in the x–z plane (about y), whose rotation couples
+    // with the opposite sign
+    let mut bending = |[v1, r1, v2, r2]: [usize; 4], i: f64, sign: f64| {
+        let (a, b, c, d) = (12.0 * e * i / l.powi(3), sign * 6.0 * e * i / l.powi(2), 4.0 * e * i / l, 2.0 * e * i / l);
+        for (x, y, v) in [(v1, v1, a), (v1, r1, b), (v1, v2, -a), (v1, r2, b), (r1, r1, c)] {
+            set(x, y, v);
+        }
+        for (x, y, v) in [(r1, v2, -b), (r1, r2, d), (v2, v2, a), (v2, r2, -b), (r2, r2, c)] {
+            set(x, y, v);
+        }
+    };
+    bending([1, 5, 7, 11], p.iz_mm4, 1.0);
+    bending([2, 4, 8, 10], p.iy_mm4, -1.0);
     k
 }
 
