@@ -79,6 +79,18 @@ pub struct StageArgs {
     /// Glass thickness for --structure, mm.
     #[arg(long, default_value_t = 10.0, value_name = "MM")]
     pub glass_thickness: f64,
+    /// Glass density for --structure, kg/m³.
+    #[arg(long, default_value_t = 2_500.0, value_name = "KG_M3")]
+    pub glass_density: f64,
+    /// Young's modulus of the members for --structure, MPa.
+    #[arg(long, default_value_t = 210_000.0, value_name = "MPA")]
+    pub member_e: f64,
+    /// Shear modulus of the members for --structure, MPa.
+    #[arg(long, default_value_t = 81_000.0, value_name = "MPA")]
+    pub member_g: f64,
+    /// Density of the members for --structure, kg/m³.
+    #[arg(long, default_value_t = 7_850.0, value_name = "KG_M3")]
+    pub member_density: f64,
 }
 
 fn parse_section(s: &str) -> Result<(f64, f64, f64), String> {
@@ -217,16 +229,35 @@ impl StageArgs {
         o.release.surface_weight = self.surface_weight;
         o.release.boundary = self.boundary;
         if self.structure {
-            if !(self.glass_thickness.is_finite() && self.glass_thickness >= 0.0) {
-                return Err(ArgError(format!("--glass-thickness must be >= 0 mm, got {}", self.glass_thickness)));
+            let non_negative = [
+                ("--glass-thickness", self.glass_thickness),
+                ("--glass-density", self.glass_density),
+                ("--member-density", self.member_density),
+            ];
+            for (flag, v) in non_negative {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(ArgError(format!("{flag} must be >= 0, got {v}")));
+                }
+            }
+            for (flag, v) in [("--member-e", self.member_e), ("--member-g", self.member_g)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(ArgError(format!("{flag} must be > 0 MPa, got {v}")));
+                }
             }
             let (width_mm, depth_mm, wall_mm) = self.section;
             o.structure = Some(FrameOptions {
-                section: Section { width_mm, depth_mm, wall_mm, ..Default::default() },
+                section: Section {
+                    width_mm,
+                    depth_mm,
+                    wall_mm,
+                    e_mpa: self.member_e,
+                    g_mpa: self.member_g,
+                    density_kg_m3: self.member_density,
+                },
                 glass_thickness_mm: self.glass_thickness,
+                glass_density_kg_m3: self.glass_density,
                 supports: self.supports,
                 support_nodes: self.support_nodes.clone(),
-                ..Default::default()
             });
         }
         Ok(o)
