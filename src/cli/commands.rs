@@ -14,6 +14,7 @@ use crate::io::export::charts::write_sweep_charts;
 use crate::io::export::csv::write_sweep_file;
 use crate::io::export::report::write_report;
 use crate::io::export::set::{write_set, Outputs};
+use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
 use crate::pipeline::{load_surface, panelize, read_document, sweep, InputInfo, LoadedSurface, Report};
 use crate::tessellation::grid::iso_curve_lengths;
 
@@ -190,8 +191,72 @@ struct FileInfo {
     surfaces: Vec<SurfaceInfo>,
 }
 
+#[derive(Serialize)]
+struct MeshInfo {
+    input: String,
+    format: &'static str,
+    units: String,
+    vertices: usize,
+    triangles: usize,
+    polygons: usize,
+    groups: Vec<String>,
+    welded_vertices: usize,
+    degenerate_faces_dropped: usize,
+    lines_and_points_skipped: usize,
+    boundary_loops: usize,
+    defects: Vec<String>,
+}
+
+fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
+    let m = read_obj_file(&args.input, args.units, DEFAULT_WELD_MM)?;
+    let topo = m.mesh.topology();
+    let info = MeshInfo {
+        input: args.input.display().to_string(),
+        format: "Wavefront OBJ",
+        units: args.units.symbol().into(),
+        vertices: m.mesh.vertex_count(),
+        triangles: m.mesh.faces.len(),
+        polygons: m.polygons,
+        groups: m.groups.clone(),
+        welded_vertices: m.welded,
+        degenerate_faces_dropped: m.degenerate_dropped,
+        lines_and_points_skipped: m.lines_and_points,
+        boundary_loops: topo.boundary_loops.len(),
+        defects: m.mesh.validate().iter().take(20).map(ToString::to_string).collect(),
+    };
+    if args.json {
+        return print_json(&info);
+    }
+    let mut text = format!(
+        "{}: {}, units {} (--units)\n  {} vertices, {} triangles from {} polygons, {} groups ({})\n  welded {} vertices, dropped {} degenerate faces, skipped {} lines/points; {} boundary loops\n",
+        info.input,
+        info.format,
+        info.units,
+        info.vertices,
+        info.triangles,
+        info.polygons,
+        info.groups.len(),
+        info.groups.join(", "),
+        info.welded_vertices,
+        info.degenerate_faces_dropped,
+        info.lines_and_points_skipped,
+        info.boundary_loops
+    );
+    for d in &info.defects {
+        text += &format!("  defect: {d}\n");
+    }
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output(format!("stdout: {e}"))),
+        _ => Ok(()),
+    }
+}
+
 /// `tessera info`.
 pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
+    if args.input.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+        return mesh_info(args);
+    }
     let doc = read_document(&args.input, args.units)?;
     let surfaces = doc
         .surfaces

@@ -30,7 +30,9 @@ pub fn read_document(path: &Path, units: LengthUnit) -> Result<NurbsDocument, Im
         "json" => read_nurbs_json_file(path, units),
         "obj" | "gltf" | "glb" => Err(ImportError::Unsupported {
             file: path.to_path_buf(),
-            message: format!("{ext} meshes are not read yet; tessera reads NURBS surfaces as JSON"),
+            message: format!(
+                "{ext} meshes cannot be panelised yet (`tessera info` reads OBJ); tessera panelises NURBS surfaces as JSON"
+            ),
         }),
         _ => Err(ImportError::Unsupported {
             file: path.to_path_buf(),

@@ -171,6 +171,12 @@ fn info_describes_the_input() {
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["surfaces"].as_array().unwrap().len(), 3);
     assert_eq!(v["units_declared"], false);
+    let o =
+        tessera(&["info", "--json", corpus::file("compas_tna/data/tutorial/rhinomesh.obj").to_str().unwrap()], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["format"], "Wavefront OBJ");
+    assert!(v["triangles"].as_u64().unwrap() > 0 && v["boundary_loops"].as_u64().unwrap() >= 1, "{v}");
 }
 
 #[test]
@@ -188,7 +194,7 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--variations", "0"], "--variations"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--edge-length", "0.001"], "more than"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--surface", "3"], "surface 3"),
-        (vec!["panelize", "roof.obj", "-o", out], "not read yet"),
+        (vec!["panelize", "roof.obj", "-o", out], "cannot be panelised yet"),
         (vec!["panelize", saddle.to_str().unwrap()], "--output"),
         (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--tolerances", "1,x"], "invalid value"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--structure", "--support-nodes", "0"], "mechanism"),

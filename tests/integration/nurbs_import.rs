@@ -189,3 +189,83 @@ fn wrong_kinds_of_json_are_refused_with_what_they_are() {
     let msg = read_str(&NATIVE.replace("[1, 1, 1]]]", "[1, 1, NaN]]]")).unwrap_err().to_string();
     assert!(msg.starts_with("test.json:5:") && msg.contains("not valid JSON"), "{msg}");
 }
+
+mod obj {
+    use std::path::PathBuf;
+
+    use tessera::geometry::LengthUnit;
+    use tessera::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
+    use tessera::io::import::ImportError;
+
+    use crate::corpus;
+
+    #[test]
+    fn every_corpus_obj_loads_or_is_refused_by_name_and_line() {
+        let mut files: Vec<PathBuf> = Vec::new();
+        for dir in ["tinyobjloader/models", "compas", "compas_fd", "compas_tna"] {
+            let mut stack = vec![corpus::root().join(dir)];
+            while let Some(d) = stack.pop() {
+                for e in std::fs::read_dir(&d).unwrap() {
+                    let p = e.unwrap().path();
+                    if p.is_dir() {
+                        stack.push(p);
+                    } else if p.extension().is_some_and(|x| x == "obj") {
+                        files.push(p);
+                    }
+                }
+            }
+        }
+        files.sort();
+        assert!(files.len() > 30, "only {} OBJ files found", files.len());
+        let mut loaded = 0;
+        for f in &files {
+            match read_obj_file(f, LengthUnit::Mm, DEFAULT_WELD_MM) {
+                Ok(m) => {
+                    loaded += 1;
+                    assert!(!m.mesh.faces.is_empty());
+                    let defects = m.mesh.validate();
+                    assert!(
+                        defects.iter().all(|d| !matches!(d, tessera::geometry::MeshDefect::FaceIndexOutOfRange { .. })),
+                        "{}: {defects:?}",
+                        f.display()
+                    );
+                }
+                Err(e) => {
+                    let msg = e.to_string();
+                    assert!(msg.starts_with(&f.display().to_string()), "error does not name the file: {msg}");
+                }
+            }
+        }
+        assert!(loaded > 20, "only {loaded} of {} OBJ files loaded", files.len());
+    }
+
+    #[test]
+    fn known_corpus_files() {
+        let cube =
+            read_obj_file(&corpus::file("tinyobjloader/models/cube.obj"), LengthUnit::Mm, DEFAULT_WELD_MM).unwrap();
+        assert_eq!(cube.mesh.faces.len(), 12);
+        assert_eq!(cube.mesh.vertex_count(), 8);
+        for (name, needle) in [
+            ("tinyobjloader/models/line-prim.obj", "no faces"),
+            ("tinyobjloader/models/points-prim.obj", "no faces"),
+            ("tinyobjloader/models/issue-140-zero-face-idx.obj", "index 0"),
+            ("tinyobjloader/models/test-nan.obj", "not"),
+            ("compas/src/compas/data/samples/saddle.obj", "no faces"),
+        ] {
+            let f = corpus::file(name);
+            let err = read_obj_file(&f, LengthUnit::Mm, DEFAULT_WELD_MM).unwrap_err();
+            let msg = err.to_string();
+            assert!(msg.contains(needle), "{name}: {msg}");
+            if let ImportError::Invalid { path, .. } = &err {
+                assert!(path.starts_with("line "), "{name}: {path}");
+            }
+        }
+        // CRLF line endings (Rhino export) read like LF
+        let crlf = read_obj_file(&corpus::file("compas_fd/data/hypar.obj"), LengthUnit::Mm, DEFAULT_WELD_MM).unwrap();
+        let lf =
+            read_obj_file(&corpus::file("compas/src/compas/data/samples/hypar.obj"), LengthUnit::Mm, DEFAULT_WELD_MM)
+                .unwrap();
+        assert_eq!(crlf.mesh, lf.mesh);
+        assert!(crlf.mesh.validate().is_empty(), "{:?}", crlf.mesh.validate());
+    }
+}

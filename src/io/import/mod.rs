@@ -4,6 +4,7 @@
 
 pub mod json_path;
 pub mod nurbs_json;
+pub mod obj;
 
 use std::path::{Path, PathBuf};
 
