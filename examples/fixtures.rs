@@ -1,23 +1,119 @@
-//! Writes the project's fixtures from their exact constructions in `tessera::geometry::shapes`:
+//! Writes the project's fixtures from their exact constructions:
 //!
 //! ```text
-//! cargo run --example fixtures            # writes fixtures/saddle.json and fixtures/dome.json
+//! cargo run --example fixtures            # writes every file in fixtures/
 //! ```
 //!
 //! - `saddle.json`: the paper-like freeform roof, about 30 × 24 m with a saddle point, bicubic,
-//!   rational, non-uniform knots; about 1,500 triangles at the default 1,000 mm edge length.
+//!   rational, non-uniform knots; about 1,500 triangles at the default 1,000 mm edge length
+//!   (`tessera::geometry::shapes::saddle`).
 //! - `dome.json`: an exact rational sphere patch (radius 25 m, latitudes 15°–60°, a quarter turn).
+//! - `roof.obj` and `roof.glb`: a designer's mesh of a 48 × 36 m roof around a 14 m circular
+//!   courtyard (a disc with one hole), a smooth height field up to 5.3 m high with slopes up to
+//!   about 20°, triangulated irregularly at about 1,300 mm; the same triangles in both files (mm
+//!   in the OBJ, metres in the GLB).
 
+use std::io::Write;
 use std::path::Path;
 
-use tessera::geometry::shapes;
+use glam::{DVec2, DVec3};
+use serde_json::json;
+use tessera::geometry::{shapes, ClosestPoint, Mesh, ReferenceSurface, UvRect, UvRegion};
+use tessera::io::export::gltf::{write_glb, Group};
 use tessera::io::export::nurbs_json::write_native_json;
+use tessera::tessellation::{delaunay, DelaunayOptions};
+
+/// The horizontal plane z = 0, parametrised by x and y in mm.
+struct Plan;
+
+impl ReferenceSurface for Plan {
+    fn domain(&self) -> UvRect {
+        UvRect { min: DVec2::splat(-1e9), max: DVec2::splat(1e9) }
+    }
+    fn point(&self, uv: DVec2) -> DVec3 {
+        uv.extend(0.0)
+    }
+    fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3) {
+        (uv.extend(0.0), DVec3::X, DVec3::Y)
+    }
+    fn closest_point(&self, target: DVec3, _hint: Option<DVec2>) -> ClosestPoint {
+        ClosestPoint { uv: target.truncate(), point: target.truncate().extend(0.0), distance: target.z.abs() }
+    }
+}
+
+/// Height of the roof over plan point (x, y), mm.
+fn roof_height(p: DVec2) -> f64 {
+    let (x, y) = (p.x / 26_000.0, p.y / 20_000.0);
+    5_000.0 * (1.0 - x * x) * (1.0 - 0.6 * y * y) + 600.0 * (p.x / 7_000.0).sin() * (p.y / 9_000.0).cos()
+}
+
+fn roof_mesh() -> anyhow::Result<Mesh> {
+    let outer = vec![
+        DVec2::new(-24_000.0, -18_000.0),
+        DVec2::new(24_000.0, -18_000.0),
+        DVec2::new(24_000.0, 18_000.0),
+        DVec2::new(-24_000.0, 18_000.0),
+    ];
+    let centre = DVec2::new(4_000.0, 2_000.0);
+    let hole: Vec<DVec2> = (0..40)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / 40.0;
+            centre + 7_000.0 * DVec2::new(t.cos(), t.sin())
+        })
+        .collect();
+    let region = UvRegion::new(vec![outer, hole])?;
+    let (mut mesh, _) = delaunay(&Plan, &region, &DelaunayOptions { edge_length_mm: 1_300.0, ..Default::default() })?;
+    // a designer's mesh is irregular: jitter the interior vertices in plan by up to 300 mm
+    // (a fixed hash, so the fixture is reproducible), keeping every triangle the right way up
+    let boundary = mesh.topology().is_boundary_vertex;
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        if !boundary[v] {
+            let h = |k: u64| {
+                ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0
+            };
+            p.x += 600.0 * (h(1) - 0.5);
+            p.y += 600.0 * (h(2) - 0.5);
+        }
+    }
+    let up = |f: &[u32; 3], pos: &[DVec3]| {
+        let [a, b, c] = f.map(|i| pos[i as usize].truncate());
+        (b - a).perp_dot(c - a) > 0.0
+    };
+    anyhow::ensure!(mesh.faces.iter().all(|f| up(f, &mesh.positions)), "the jitter turned a triangle over");
+    for p in &mut mesh.positions {
+        p.z = roof_height(p.truncate());
+    }
+    mesh.uvs = None;
+    Ok(mesh)
+}
+
+fn write_obj(mesh: &Mesh, path: &Path) -> anyhow::Result<()> {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(w, "# tessera fixture: a 48 x 36 m roof around a circular courtyard, mm")?;
+    writeln!(w, "o roof")?;
+    for p in &mesh.positions {
+        writeln!(w, "v {:.3} {:.3} {:.3}", p.x, p.y, p.z)?;
+    }
+    for f in &mesh.faces {
+        writeln!(w, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1)?;
+    }
+    Ok(())
+}
 
 fn main() -> anyhow::Result<()> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
     std::fs::create_dir_all(&dir)?;
     write_native_json(&shapes::saddle(), "saddle", &dir.join("saddle.json"))?;
     write_native_json(&shapes::dome(), "dome", &dir.join("dome.json"))?;
-    println!("wrote {}", dir.display());
+    let roof = roof_mesh()?;
+    write_obj(&roof, &dir.join("roof.obj"))?;
+    let group = Group {
+        name: "roof".into(),
+        colour: [0.7, 0.75, 0.8],
+        faces: (0..roof.faces.len() as u32).collect(),
+        extras: json!({}),
+    };
+    write_glb(&dir.join("roof.glb"), &roof, &[group], &json!({"fixture": "roof around a courtyard"}))?;
+    println!("wrote {} ({} vertices, {} triangles in the roof)", dir.display(), roof.vertex_count(), roof.faces.len());
     Ok(())
 }

@@ -37,6 +37,10 @@ pub struct StageArgs {
     /// Target edge length along the surface, mm [default: 1000].
     #[arg(long, value_name = "MM")]
     pub edge_length: Option<f64>,
+    /// For a mesh input: keep its own triangles and only move their vertices (instead of
+    /// retriangulating at --edge-length).
+    #[arg(long)]
+    pub keep_topology: bool,
     /// Diagonal pattern of the grid: alternating or uniform.
     #[arg(long, default_value = "alternating")]
     pub pattern: DiagonalPattern,
@@ -59,8 +63,8 @@ pub struct StageArgs {
     /// Unit of inputs that declare none: mm, cm, m, in, ft.
     #[arg(long, default_value = "mm")]
     pub units: LengthUnit,
-    /// Which surface of a multi-surface file (0 = the first).
-    #[arg(long, default_value_t = 0, value_name = "N")]
+    /// Which surface (or face of a trimmed B-rep) of a multi-surface file (0 = the first).
+    #[arg(long, visible_alias = "face", default_value_t = 0, value_name = "N")]
     pub surface: usize,
     /// Check the released grid as a steel frame under self-weight (members on the edges).
     #[arg(long)]
@@ -109,7 +113,7 @@ fn parse_section(s: &str) -> Result<(f64, f64, f64), String> {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct PanelizeArgs {
-    /// The design surface (NURBS JSON).
+    /// The design surface: NURBS JSON, or a mesh (.obj, .gltf, .glb).
     pub input: PathBuf,
     /// Output folder (created if missing).
     #[arg(short, long, value_name = "OUTDIR")]
@@ -154,7 +158,7 @@ pub struct PanelizeArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
-    /// The design surface (NURBS JSON).
+    /// The design surface: NURBS JSON, or a mesh (.obj, .gltf, .glb).
     pub input: PathBuf,
     /// Output folder (created if missing).
     #[arg(short, long, value_name = "OUTDIR")]
@@ -217,6 +221,7 @@ impl StageArgs {
             (None, None) => Density::default(),
         };
         o.grid.pattern = self.pattern;
+        o.keep_topology = self.keep_topology;
         o.relax.max_iterations = self.relax_iterations;
         if !(self.rest_length_factor.is_finite() && self.rest_length_factor >= 0.0) {
             return Err(ArgError(format!("--rest-length-factor must be >= 0, got {}", self.rest_length_factor)));

@@ -14,20 +14,21 @@ use crate::io::export::charts::write_sweep_charts;
 use crate::io::export::csv::write_sweep_file;
 use crate::io::export::report::write_report;
 use crate::io::export::set::{write_set, Outputs};
+use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
-use crate::pipeline::{load_surface, panelize, read_document, sweep, InputInfo, LoadedSurface, Report};
+use crate::pipeline::input::extension;
+use crate::pipeline::{load_design, panelize, read_document, sweep, Design, InputInfo, Report};
 use crate::tessellation::grid::iso_curve_lengths;
 
 fn create_dir(dir: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::Output(format!("{}: cannot create folder: {e}", dir.display())))
 }
 
-fn input_info(path: &Path, loaded: &LoadedSurface) -> InputInfo {
-    let doc = &loaded.document;
+fn input_info(path: &Path, design: &Design) -> InputInfo {
     InputInfo {
         path: path.display().to_string(),
-        format: doc.format.name().to_string(),
-        surface: doc.surfaces[loaded.index].name.clone(),
+        format: design.format().to_string(),
+        surface: design.name().to_string(),
         units: "mm".into(),
     }
 }
@@ -47,10 +48,10 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
     let mut options = args.stages.options()?;
     options.tolerance_mm = check_tolerance(args.tolerance)?;
     options.release.variations = check_variations(args.variations)?;
-    let loaded = load_surface(&args.input, options.units, options.surface_index)?;
-    let info = input_info(&args.input, &loaded);
+    let design = load_design(&args.input, options.units, options.surface_index)?;
+    let info = input_info(&args.input, &design);
     let mut bars = Bars::default();
-    let result = panelize(loaded.surface(), &info, &options, &mut bars)?;
+    let result = panelize(&design, &info, &options, &mut bars)?;
     create_dir(&args.output)?;
     let t = Instant::now();
     let outputs = Outputs {
@@ -79,10 +80,20 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
 fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     let e = &r.edge_lengths_mm;
     eprintln!("tessera: {} ({}, {})", r.input, r.input_format, r.surface);
-    eprintln!(
-        "  tessellation   {} x {} quads ({}), {} panels, {} nodes",
-        r.tessellation.quads_u, r.tessellation.quads_v, r.tessellation.pattern, r.panels, r.tessellation.vertices
-    );
+    if let Some(m) = &r.mesh_input {
+        let p = &m.parametrisation;
+        eprintln!(
+            "  mesh           {} vertices, {} triangles ({} welded, {} degenerate dropped); flattened by {:?}, {} hole(s), area ratio {:.3}..{:.3}",
+            m.vertices, m.triangles, m.vertices_welded, m.degenerate_faces_dropped, p.method, p.holes, p.area_ratio_min, p.area_ratio_max
+        );
+    }
+    let t = &r.tessellation;
+    let how = match (t.quads_u, t.quads_v, &t.pattern, &t.delaunay) {
+        (Some(u), Some(v), Some(p), _) => format!("{u} x {v} quads ({p})"),
+        (_, _, _, Some(d)) => format!("constrained Delaunay at {} mm", d.target_edge_mm),
+        _ => "the mesh's own triangles".to_string(),
+    };
+    eprintln!("  tessellation   {how}, {} panels, {} nodes", r.panels, t.vertices);
     eprintln!(
         "  relaxation     {} iterations: edge length range {:.1} -> {:.1} mm, std {:.1} -> {:.1} mm",
         r.relax.iterations,
@@ -139,14 +150,14 @@ pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
     for &t in &args.tolerances {
         check_tolerance(t)?;
     }
-    let loaded = load_surface(&args.input, options.units, options.surface_index)?;
+    let design = load_design(&args.input, options.units, options.surface_index)?;
     eprintln!(
         "tessera: sweeping {} variation counts x {} tolerances on {}",
         args.variations.len(),
         args.tolerances.len(),
         args.input.display()
     );
-    let rows = sweep(loaded.surface(), &options, &args.variations, &args.tolerances)?;
+    let rows = sweep(&design, &options, &args.variations, &args.tolerances)?;
     create_dir(&args.output)?;
     let path = args.output.join("sweep.csv");
     write_sweep_file(&rows, &path).map_err(crate::pipeline::PipelineError::from)?;
@@ -208,21 +219,38 @@ struct MeshInfo {
 }
 
 fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
-    let m = read_obj_file(&args.input, args.units, DEFAULT_WELD_MM)?;
-    let topo = m.mesh.topology();
-    let info = MeshInfo {
-        input: args.input.display().to_string(),
-        format: "Wavefront OBJ",
-        units: args.units.symbol().into(),
-        vertices: m.mesh.vertex_count(),
-        triangles: m.mesh.faces.len(),
-        polygons: m.polygons,
-        groups: m.groups.clone(),
-        welded_vertices: m.welded,
-        degenerate_faces_dropped: m.degenerate_dropped,
-        lines_and_points_skipped: m.lines_and_points,
-        boundary_loops: topo.boundary_loops.len(),
-        defects: m.mesh.validate().iter().take(20).map(ToString::to_string).collect(),
+    let info = if extension(&args.input) == "obj" {
+        let m = read_obj_file(&args.input, args.units, DEFAULT_WELD_MM)?;
+        MeshInfo {
+            input: args.input.display().to_string(),
+            format: "Wavefront OBJ",
+            units: args.units.symbol().into(),
+            vertices: m.mesh.vertex_count(),
+            triangles: m.mesh.faces.len(),
+            polygons: m.polygons,
+            groups: m.groups.clone(),
+            welded_vertices: m.welded,
+            degenerate_faces_dropped: m.degenerate_dropped,
+            lines_and_points_skipped: m.lines_and_points,
+            boundary_loops: m.mesh.topology().boundary_loops.len(),
+            defects: m.mesh.validate().iter().take(20).map(ToString::to_string).collect(),
+        }
+    } else {
+        let m = read_gltf_file(&args.input, DEFAULT_WELD_MM)?;
+        MeshInfo {
+            input: args.input.display().to_string(),
+            format: "glTF 2.0",
+            units: "m (read as mm)".into(),
+            vertices: m.mesh.vertex_count(),
+            triangles: m.mesh.faces.len(),
+            polygons: m.primitives,
+            groups: m.groups.clone(),
+            welded_vertices: m.welded,
+            degenerate_faces_dropped: m.degenerate_dropped,
+            lines_and_points_skipped: m.skipped_primitives,
+            boundary_loops: m.mesh.topology().boundary_loops.len(),
+            defects: m.mesh.validate().iter().take(20).map(ToString::to_string).collect(),
+        }
     };
     if args.json {
         return print_json(&info);
@@ -254,7 +282,7 @@ fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
 
 /// `tessera info`.
 pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
-    if args.input.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+    if matches!(extension(&args.input).as_str(), "obj" | "gltf" | "glb") {
         return mesh_info(args);
     }
     let doc = read_document(&args.input, args.units)?;

@@ -1,14 +1,21 @@
-//! Geometry: NURBS surfaces, meshes and the reference-surface abstraction. Depends on nothing
-//! else in the crate.
+//! Geometry: NURBS surfaces, meshes, parameter-plane regions and the reference-surface
+//! abstraction. Depends on nothing else in the crate.
 
 pub mod knots;
 pub mod mesh;
+pub mod mesh_surface;
 pub mod nurbs;
+pub mod param;
+pub mod region;
 pub mod shapes;
 pub mod surface;
 pub mod units;
+mod uv_grid;
 
 pub use mesh::{Mesh, MeshDefect, Topology, NO_FACE};
+pub use mesh_surface::MeshSurface;
 pub use nurbs::{ClosestPoint, NurbsError, NurbsSurface};
+pub use param::{ParametrisationError, ParametrisationMethod, ParametrisationReport};
+pub use region::{RegionError, UvRegion};
 pub use surface::{ReferenceSurface, UvRect};
 pub use units::LengthUnit;

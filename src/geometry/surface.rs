@@ -8,6 +8,7 @@
 use glam::{DVec2, DVec3};
 
 use super::nurbs::{ClosestPoint, NurbsSurface};
+use super::region::UvRegion;
 
 /// Axis-aligned box in parameter space.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +58,27 @@ pub trait ReferenceSurface: Sync {
     /// Projects a parameter pair onto the domain (for a rectangular domain: clamping).
     fn clamp_to_domain(&self, uv: DVec2) -> DVec2 {
         self.domain().clamp(uv)
+    }
+
+    /// The nearest point of the domain's boundary (for a rectangular domain: of its nearest
+    /// side). Boundary nodes are kept on the boundary with it.
+    fn snap_to_boundary(&self, uv: DVec2) -> DVec2 {
+        let d = self.domain();
+        let p = d.clamp(uv);
+        let gaps = [p.x - d.min.x, d.max.x - p.x, p.y - d.min.y, d.max.y - p.y];
+        let side = (0..4).min_by(|a, b| gaps[*a].total_cmp(&gaps[*b])).unwrap_or(0);
+        match side {
+            0 => DVec2::new(d.min.x, p.y),
+            1 => DVec2::new(d.max.x, p.y),
+            2 => DVec2::new(p.x, d.min.y),
+            _ => DVec2::new(p.x, d.max.y),
+        }
+    }
+
+    /// The domain as a polygonal region, when it is not the whole rectangle [`Self::domain`]
+    /// (trimmed surfaces, flattened meshes).
+    fn region(&self) -> Option<&UvRegion> {
+        None
     }
 }
 

@@ -241,7 +241,15 @@ pub fn relax(
             }
             previous_energy = energy;
         }
-        let mut candidate: Vec<DVec2> = (0..n).map(|v| surface.clamp_to_domain(uvs[v] + velocity[v])).collect();
+        // free nodes stay in the domain; sliding nodes stay on its boundary
+        let mut candidate: Vec<DVec2> = (0..n)
+            .into_par_iter()
+            .map(|v| match constraints[v] {
+                NodeConstraint::Fixed => uvs[v],
+                NodeConstraint::Slide(_) => surface.snap_to_boundary(uvs[v] + velocity[v]),
+                NodeConstraint::Free => surface.clamp_to_domain(uvs[v] + velocity[v]),
+            })
+            .collect();
         // 3. refuse moves that flip a triangle in (u, v)
         let refused = refuse_flips(mesh, &vertex_faces, &area_floor, &uvs, &mut candidate);
         for &v in &refused {

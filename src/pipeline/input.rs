@@ -1,57 +1,152 @@
-//! Opening an input file as a reference surface, by its extension.
+//! Opening an input file as a design surface, by its extension: a NURBS document (JSON) or a
+//! designer's mesh (OBJ, glTF, GLB) flattened into a mesh reference surface.
 
 use std::path::Path;
 
-use crate::geometry::{LengthUnit, NurbsSurface};
+use serde::Serialize;
+
+use crate::geometry::{LengthUnit, Mesh, MeshSurface, NurbsSurface, ParametrisationReport, ReferenceSurface};
+use crate::io::import::gltf::read_gltf_file;
+use crate::io::import::obj::read_obj_file;
 use crate::io::import::{read_nurbs_json_file, ImportError, NurbsDocument};
 
-/// A design surface read from a file.
-#[derive(Debug, Clone)]
-pub struct LoadedSurface {
-    pub document: NurbsDocument,
-    /// Index of the chosen surface in the document.
-    pub index: usize,
+/// Vertices of a mesh input closer than this (mm) are welded into one.
+pub const WELD_MM: f64 = crate::io::import::obj::DEFAULT_WELD_MM;
+
+/// What was read from a mesh file, for the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeshInputReport {
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Object / group / node names of the file.
+    pub groups: Vec<String>,
+    pub degenerate_faces_dropped: usize,
+    pub vertices_welded: usize,
+    pub parametrisation: ParametrisationReport,
 }
 
-impl LoadedSurface {
-    /// The chosen surface.
-    pub fn surface(&self) -> &NurbsSurface {
-        &self.document.surfaces[self.index].surface
+/// A design surface read from a file.
+#[derive(Debug)]
+pub enum Design {
+    /// A NURBS document and the index of the chosen surface.
+    Nurbs { document: NurbsDocument, index: usize },
+    /// A flattened mesh.
+    Mesh { surface: Box<MeshSurface>, format: &'static str, name: String, input: MeshInputReport },
+}
+
+impl Design {
+    /// The reference surface every stage measures against.
+    pub fn surface(&self) -> &dyn ReferenceSurface {
+        match self {
+            Self::Nurbs { document, index } => &document.surfaces[*index].surface,
+            Self::Mesh { surface, .. } => surface.as_ref(),
+        }
+    }
+
+    /// The NURBS surface, when the design is one.
+    pub fn nurbs(&self) -> Option<&NurbsSurface> {
+        match self {
+            Self::Nurbs { document, index } => Some(&document.surfaces[*index].surface),
+            Self::Mesh { .. } => None,
+        }
+    }
+
+    /// The format's name.
+    pub fn format(&self) -> &str {
+        match self {
+            Self::Nurbs { document, .. } => document.format.name(),
+            Self::Mesh { format, .. } => format,
+        }
+    }
+
+    /// The surface's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Self::Nurbs { document, index } => &document.surfaces[*index].name,
+            Self::Mesh { name, .. } => name,
+        }
+    }
+
+    /// What the mesh reader found, for mesh inputs.
+    pub fn mesh_input(&self) -> Option<&MeshInputReport> {
+        match self {
+            Self::Mesh { input, .. } => Some(input),
+            Self::Nurbs { .. } => None,
+        }
     }
 }
 
-/// Reads every surface of `path`.
+/// The lowercase extension of `path`.
+pub fn extension(path: &Path) -> String {
+    path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default()
+}
+
+/// Reads every surface of a NURBS JSON file.
 ///
 /// # Errors
 /// [`ImportError`] for an unreadable, malformed or unsupported file.
 pub fn read_document(path: &Path, units: LengthUnit) -> Result<NurbsDocument, ImportError> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-    match ext.as_str() {
+    match extension(path).as_str() {
         "json" => read_nurbs_json_file(path, units),
-        "obj" | "gltf" | "glb" => Err(ImportError::Unsupported {
-            file: path.to_path_buf(),
-            message: format!(
-                "{ext} meshes cannot be panelised yet (`tessera info` reads OBJ); tessera panelises NURBS surfaces as JSON"
-            ),
-        }),
-        _ => Err(ImportError::Unsupported {
-            file: path.to_path_buf(),
-            message: "unknown file type: tessera reads NURBS surfaces as .json".into(),
-        }),
+        _ => Err(ImportError::unsupported(path, "not a NURBS surface file: tessera reads NURBS surfaces as .json")),
     }
 }
 
-/// Reads `path` and picks surface `index`.
+/// Reads a mesh file (OBJ in `units`; glTF in metres by specification) into mm.
 ///
 /// # Errors
-/// [`ImportError`] as [`read_document`], or when the file has fewer surfaces than `index + 1`.
-pub fn load_surface(path: &Path, units: LengthUnit, index: usize) -> Result<LoadedSurface, ImportError> {
-    let document = read_document(path, units)?;
-    if index >= document.surfaces.len() {
-        return Err(ImportError::Unsupported {
-            file: path.to_path_buf(),
-            message: format!("surface {index} was asked for but the file holds {}", document.surfaces.len()),
-        });
+/// [`ImportError`] for an unreadable, malformed or unsupported file.
+pub fn read_mesh(path: &Path, units: LengthUnit) -> Result<(Mesh, Vec<String>, usize, usize), ImportError> {
+    match extension(path).as_str() {
+        "obj" => {
+            let m = read_obj_file(path, units, WELD_MM)?;
+            Ok((m.mesh, m.groups, m.degenerate_dropped, m.welded))
+        }
+        "gltf" | "glb" => {
+            let m = read_gltf_file(path, WELD_MM)?;
+            Ok((m.mesh, m.groups, m.degenerate_dropped, m.welded))
+        }
+        _ => Err(ImportError::unsupported(path, "not a mesh file: tessera reads meshes as .obj, .gltf or .glb")),
     }
-    Ok(LoadedSurface { document, index })
+}
+
+/// Reads `path` as a design surface: surface `index` of a NURBS file, or a mesh.
+///
+/// # Errors
+/// [`ImportError`] for an unreadable, malformed or unsupported file, a surface index beyond the
+/// file's, or a mesh that cannot be flattened (closed, several pieces, handles).
+pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Design, ImportError> {
+    match extension(path).as_str() {
+        "json" => {
+            let document = read_document(path, units)?;
+            if index >= document.surfaces.len() {
+                return Err(ImportError::unsupported(
+                    path,
+                    format!("surface {index} was asked for but the file holds {}", document.surfaces.len()),
+                ));
+            }
+            Ok(Design::Nurbs { document, index })
+        }
+        "obj" | "gltf" | "glb" => {
+            let (mesh, groups, degenerate, welded) = read_mesh(path, units)?;
+            let (vertices, triangles) = (mesh.vertex_count(), mesh.faces.len());
+            let surface = MeshSurface::new(mesh)
+                .map_err(|e| ImportError::unsupported(path, format!("cannot panelise this mesh: {e}")))?;
+            let input = MeshInputReport {
+                vertices,
+                triangles,
+                groups,
+                degenerate_faces_dropped: degenerate,
+                vertices_welded: welded,
+                parametrisation: *surface.report(),
+            };
+            let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let format = if extension(path) == "obj" { "obj" } else { "gltf" };
+            Ok(Design::Mesh { surface: Box::new(surface), format, name, input })
+        }
+        _ => Err(ImportError::unsupported(
+            path,
+            "unknown file type: tessera reads NURBS surfaces as .json and meshes as .obj, .gltf or .glb",
+        )),
+    }
 }

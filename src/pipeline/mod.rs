@@ -8,7 +8,7 @@ pub mod report;
 pub mod run;
 pub mod sweep;
 
-pub use input::{load_surface, read_document, LoadedSurface};
+pub use input::{load_design, read_document, read_mesh, Design, MeshInputReport};
 pub use options::PanelizeOptions;
 pub use progress::{NoProgress, Progress, Stage};
 pub use report::Report;

@@ -15,8 +15,10 @@ pub struct PanelizeOptions {
     pub units: LengthUnit,
     /// Which surface of a multi-surface file (default 0, the first).
     pub surface_index: usize,
-    /// Tessellation.
+    /// Tessellation (for meshes: only the edge length of `density` applies).
     pub grid: GridOptions,
+    /// Keep a mesh input's own triangles and only move its vertices (default false: retriangulate).
+    pub keep_topology: bool,
     /// Dynamic relaxation.
     pub relax: RelaxOptions,
     /// Spring release.
@@ -33,6 +35,7 @@ impl Default for PanelizeOptions {
             units: LengthUnit::Mm,
             surface_index: 0,
             grid: GridOptions::default(),
+            keep_topology: false,
             relax: RelaxOptions::default(),
             release: ReleaseOptions::default(),
             tolerance_mm: 1.0,

@@ -2,9 +2,11 @@
 
 use serde::Serialize;
 
+use super::input::MeshInputReport;
 use crate::analysis::frame::StructureReport;
 use crate::analysis::{EdgeStats, HeatScale, Summary};
 use crate::optimise::{RelaxReport, ReleaseReport};
+use crate::tessellation::DelaunayReport;
 
 /// Mean and maximum of a kink-angle sample, degrees.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -52,10 +54,14 @@ pub struct Timings {
 /// The tessellation that was used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TessellationReport {
-    pub quads_u: usize,
-    pub quads_v: usize,
-    pub pattern: String,
+    /// `grid` (NURBS patch), `delaunay` (mesh or trimmed domain) or `source` (the mesh's own
+    /// triangles, `--keep-topology`).
+    pub method: String,
+    pub quads_u: Option<usize>,
+    pub quads_v: Option<usize>,
+    pub pattern: Option<String>,
     pub vertices: usize,
+    pub delaunay: Option<DelaunayReport>,
 }
 
 /// Cost of substituting mother panels: corner gaps and area differences over all slots.
@@ -113,6 +119,8 @@ pub struct Report {
     pub kink_deg: KinkReport,
     pub edge_lengths_mm: EdgeLengthReport,
     pub tessellation: TessellationReport,
+    /// What the mesh reader and the parametrisation found (mesh inputs).
+    pub mesh_input: Option<MeshInputReport>,
     pub mesh: MeshReport,
     pub relax: RelaxReport,
     pub release: ReleaseReport,

@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use thiserror::Error;
 
+use super::input::Design;
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
 use super::report::{
@@ -12,11 +13,11 @@ use super::report::{
 };
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
-use crate::geometry::{Mesh, NurbsSurface, ReferenceSurface, Topology};
+use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::{relax, release, RelaxError, ReleaseError, ReleaseOptions, ReleaseReport};
 use crate::panels::{bin, panel_key, BinError, PanelLayout};
-use crate::tessellation::{grid, quad_counts, GridError};
+use crate::tessellation::{delaunay, grid, quad_counts, DelaunayError, DelaunayOptions, Density, GridError};
 
 /// Why a run failed.
 #[derive(Debug, Error)]
@@ -25,6 +26,10 @@ pub enum PipelineError {
     Import(#[from] ImportError),
     #[error("tessellation: {0}")]
     Grid(#[from] GridError),
+    #[error("tessellation: {0}")]
+    Delaunay(#[from] DelaunayError),
+    #[error("{0}")]
+    Options(String),
     #[error("relaxation: {0}")]
     Relax(#[from] RelaxError),
     #[error("release: {0}")]
@@ -44,7 +49,8 @@ impl PipelineError {
     /// internal one (exit code 1).
     pub fn is_user_error(&self) -> bool {
         match self {
-            Self::Import(_) | Self::Grid(_) | Self::Bin(_) => true,
+            Self::Import(_) | Self::Grid(_) | Self::Bin(_) | Self::Options(_) => true,
+            Self::Delaunay(e) => !matches!(e, DelaunayError::Spade(_)),
             Self::Frame(e) => !matches!(e, FrameError::Solver(_)),
             Self::Relax(e) => !matches!(e, RelaxError::NoEdges),
             Self::Release(e) => !matches!(e, ReleaseError::Factorisation(_)),
@@ -90,20 +96,69 @@ pub struct Prepared {
     pub timings: Timings,
 }
 
+/// The initial triangulation of the design: a grid over a NURBS patch; for a mesh, a
+/// constrained Delaunay triangulation of its flattened domain at the target edge length, or the
+/// designer's own triangles with `keep_topology`.
+///
+/// # Errors
+/// [`PipelineError`] from the tessellation, or `--grid` asked of a mesh.
+pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<(Mesh, TessellationReport), PipelineError> {
+    match design {
+        Design::Nurbs { .. } => {
+            let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
+            let (quads_u, quads_v) = quad_counts(surface, options.grid.density)?;
+            let mesh = grid(surface, &options.grid)?;
+            let report = TessellationReport {
+                method: "grid".into(),
+                quads_u: Some(quads_u),
+                quads_v: Some(quads_v),
+                pattern: Some(format!("{:?}", options.grid.pattern).to_lowercase()),
+                vertices: mesh.vertex_count(),
+                delaunay: None,
+            };
+            Ok((mesh, report))
+        }
+        Design::Mesh { surface, .. } => {
+            let (mesh, delaunay_report, method) = if options.keep_topology {
+                (surface.source_with_uvs(), None, "source")
+            } else {
+                let Density::EdgeLength { mm } = options.grid.density else {
+                    return Err(PipelineError::Options(
+                        "--grid applies to NURBS surfaces: a mesh is retriangulated at --edge-length MM (or kept with --keep-topology)".into(),
+                    ));
+                };
+                let region = surface.region().expect("a mesh surface has a region");
+                let (mesh, r) =
+                    delaunay(surface.as_ref(), region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
+                (mesh, Some(r), "delaunay")
+            };
+            let report = TessellationReport {
+                method: method.into(),
+                quads_u: None,
+                quads_v: None,
+                pattern: None,
+                vertices: mesh.vertex_count(),
+                delaunay: delaunay_report,
+            };
+            Ok((mesh, report))
+        }
+    }
+}
+
 /// Tessellates and relaxes.
 ///
 /// # Errors
 /// [`PipelineError`] from the tessellation or the relaxation.
 pub fn prepare(
-    surface: &NurbsSurface,
+    design: &Design,
     options: &PanelizeOptions,
     progress: &mut dyn Progress,
 ) -> Result<Prepared, PipelineError> {
+    let surface = design.surface();
     let mut timings = Timings::default();
     let t = Instant::now();
     progress.start(Stage::Tessellate, 0);
-    let (quads_u, quads_v) = quad_counts(surface, options.grid.density)?;
-    let initial = grid(surface, &options.grid)?;
+    let (initial, tessellation) = tessellate(design, options)?;
     let defects = initial.validate();
     if !defects.is_empty() {
         let list: Vec<String> = defects.iter().take(5).map(ToString::to_string).collect();
@@ -119,12 +174,6 @@ pub fn prepare(
     let relax_report = relax(&mut relaxed, &topology, surface, &options.relax, &mut |done, _| progress.advance(done))?;
     progress.finish();
     timings.relax = t.elapsed().as_secs_f64();
-    let tessellation = TessellationReport {
-        quads_u,
-        quads_v,
-        pattern: format!("{:?}", options.grid.pattern).to_lowercase(),
-        vertices: initial.vertex_count(),
-    };
     Ok(Prepared { initial, relaxed, topology, tessellation, relax: relax_report, timings })
 }
 
@@ -187,7 +236,7 @@ pub fn costs(prepared: &Prepared, released: &Mesh, surface: &dyn ReferenceSurfac
 /// # Errors
 /// [`PipelineError`] from any stage.
 pub fn panelize(
-    surface: &NurbsSurface,
+    design: &Design,
     input: &InputInfo,
     options: &PanelizeOptions,
     progress: &mut dyn Progress,
@@ -195,7 +244,8 @@ pub fn panelize(
     if !(options.tolerance_mm.is_finite() && options.tolerance_mm >= 0.0) {
         return Err(BinError::BadTolerance(options.tolerance_mm).into());
     }
-    let prepared = prepare(surface, options, progress)?;
+    let surface = design.surface();
+    let prepared = prepare(design, options, progress)?;
     let released = release_stage(&prepared, surface, &options.release, progress)?;
     let mut timings = prepared.timings;
     timings.release = released.seconds;
@@ -255,6 +305,7 @@ pub fn panelize(
             released: EdgeStats::of(&topo.edge_lengths(&released.mesh)),
         },
         tessellation: prepared.tessellation.clone(),
+        mesh_input: design.mesh_input().cloned(),
         mesh: MeshReport {
             vertices: released.mesh.vertex_count(),
             edges: topo.edges.len(),

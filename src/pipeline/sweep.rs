@@ -5,11 +5,11 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::input::Design;
 use super::options::PanelizeOptions;
 use super::progress::NoProgress;
 use super::run::{costs, prepare, release_stage, structure_check, type_count, PipelineError};
 use crate::analysis::Summary;
-use crate::geometry::NurbsSurface;
 use crate::optimise::ReleaseOptions;
 use crate::panels::BinError;
 
@@ -40,7 +40,7 @@ pub struct SweepRow {
 /// # Errors
 /// [`PipelineError`] from any stage, or a bad tolerance.
 pub fn sweep(
-    surface: &NurbsSurface,
+    design: &Design,
     options: &PanelizeOptions,
     variations: &[usize],
     tolerances_mm: &[f64],
@@ -50,7 +50,8 @@ pub fn sweep(
             return Err(BinError::BadTolerance(t).into());
         }
     }
-    let prepared = prepare(surface, options, &mut NoProgress)?;
+    let surface = design.surface();
+    let prepared = prepare(design, options, &mut NoProgress)?;
     let before: Vec<usize> =
         tolerances_mm.iter().map(|t| type_count(&prepared.initial, *t)).collect::<Result<_, _>>()?;
     let per_variation: Vec<Result<Vec<SweepRow>, PipelineError>> = variations

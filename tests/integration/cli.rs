@@ -186,6 +186,9 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
     let zero =
         corpus::file("kratos-examples/iga/use_cases/external_boundary_circle_with_nurbs/nurbs_files/circle_nurbs.json");
     let saddle = fixture("saddle.json");
+    let roof = fixture("roof.obj");
+    let closed = dir.path().join("tetrahedron.obj");
+    std::fs::write(&closed, "v 0 0 0\nv 1000 0 0\nv 0 1000 0\nv 0 0 1000\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n").unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["panelize", "no/such/file.json", "-o", out], "no/such/file.json"),
         (vec!["panelize", zero.to_str().unwrap(), "-o", out], "Surfaces[0].Weights[0]"),
@@ -194,7 +197,8 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--variations", "0"], "--variations"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--edge-length", "0.001"], "more than"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--surface", "3"], "surface 3"),
-        (vec!["panelize", "roof.obj", "-o", out], "cannot be panelised yet"),
+        (vec!["panelize", closed.to_str().unwrap(), "-o", out], "the mesh is closed"),
+        (vec!["panelize", roof.to_str().unwrap(), "-o", out, "--grid", "10x10"], "--grid applies to NURBS"),
         (vec!["panelize", saddle.to_str().unwrap()], "--output"),
         (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--tolerances", "1,x"], "invalid value"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--structure", "--support-nodes", "0"], "mechanism"),

@@ -2,9 +2,11 @@
 //! walked with its path) and validation into a domain type — and says which file and where when
 //! it refuses.
 
+pub mod gltf;
 pub mod json_path;
 pub mod nurbs_json;
 pub mod obj;
+mod weld;
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,228 @@
+//! A designer's triangle mesh as a reference surface.
+//!
+//! The mesh is flattened once ([`parametrise`]); a point at (u, v) is then found by locating the
+//! (u, v) triangle that holds it and interpolating its corners barycentrically, so lifted points
+//! lie exactly on the source mesh. Location goes through a uniform grid of the (u, v) triangles —
+//! a constant-time lookup per query on average, stateless and therefore safe to run for every
+//! node in parallel. The closest point to a 3D point is a BVH query on the source triangles
+//! (parry's `TriMesh`), mapped back to (u, v) through the same barycentric coordinates.
+
+use glam::{DVec2, DVec3};
+use parry3d_f64::query::PointQueryWithLocation;
+use parry3d_f64::shape::TriMesh;
+
+use super::mesh::Mesh;
+use super::nurbs::ClosestPoint;
+use super::param::{parametrise, ParametrisationError, ParametrisationReport};
+use super::region::UvRegion;
+use super::surface::{ReferenceSurface, UvRect};
+use super::uv_grid::UvGrid;
+
+/// A triangle mesh with a (u, v) parametrisation.
+pub struct MeshSurface {
+    mesh: Mesh,
+    uvs: Vec<DVec2>,
+    region: UvRegion,
+    /// ∂P/∂u and ∂P/∂v of every (u, v) triangle (the map is linear on each).
+    frames: Vec<(DVec3, DVec3)>,
+    locator: UvGrid,
+    bvh: TriMesh,
+    report: ParametrisationReport,
+}
+
+impl std::fmt::Debug for MeshSurface {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MeshSurface")
+            .field("vertices", &self.mesh.vertex_count())
+            .field("faces", &self.mesh.faces.len())
+            .field("parametrisation", &self.report)
+            .finish()
+    }
+}
+
+impl MeshSurface {
+    /// Flattens `mesh` and builds its lookup structures.
+    ///
+    /// # Errors
+    /// [`ParametrisationError`] when the mesh is not a disc (with holes) or cannot be flattened.
+    pub fn new(mesh: Mesh) -> Result<Self, ParametrisationError> {
+        let mesh = without_unused_vertices(mesh);
+        let p = parametrise(&mesh)?;
+        let frames = mesh
+            .faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|v| mesh.positions[v as usize]);
+                let [ua, ub, uc] = f.map(|v| p.uvs[v as usize]);
+                let (e1, e2) = (ub - ua, uc - ua);
+                let det = e1.perp_dot(e2);
+                // [du dv] · [e1 e2] = [b − a, c − a]
+                let (pa, pb) = (b - a, c - a);
+                let du = (pa * e2.y - pb * e1.y) / det;
+                let dv = (pb * e1.x - pa * e2.x) / det;
+                (du, dv)
+            })
+            .collect();
+        let boxes: Vec<_> = mesh
+            .faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|v| p.uvs[v as usize]);
+                (a.min(b).min(c), a.max(b).max(c))
+            })
+            .collect();
+        // about one triangle per cell
+        let locator = UvGrid::with_cell_count(p.region.bounds(), mesh.faces.len(), &boxes);
+        let bvh = TriMesh::new(mesh.positions.clone(), mesh.faces.clone())
+            .map_err(|e| ParametrisationError::Defects(format!("{e:?}")))?;
+        Ok(Self { mesh, uvs: p.uvs, region: p.region, frames, locator, bvh, report: p.report })
+    }
+
+    /// The source mesh (without parameters).
+    pub fn source(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// (u, v) of every source vertex.
+    pub fn source_uvs(&self) -> &[DVec2] {
+        &self.uvs
+    }
+
+    /// How the mesh was flattened.
+    pub fn report(&self) -> &ParametrisationReport {
+        &self.report
+    }
+
+    /// The source mesh with its (u, v) parameters, for keeping the designer's triangulation.
+    pub fn source_with_uvs(&self) -> Mesh {
+        Mesh { uvs: Some(self.uvs.clone()), ..self.mesh.clone() }
+    }
+
+    /// The source triangle holding `uv` (or nearest to it) and the barycentric coordinates of
+    /// `uv` in it, clamped into the triangle.
+    pub fn locate(&self, uv: DVec2) -> (usize, [f64; 3]) {
+        let tri = |f: u32| self.mesh.faces[f as usize].map(|v| self.uvs[v as usize]);
+        let g = &self.locator;
+        let centre = g.cell_of(uv);
+        let mut best: Option<(f64, usize)> = None;
+        for r in 0..=g.ring_count() {
+            for (i, j) in g.ring(centre, r) {
+                for &f in g.items(i, j) {
+                    let b = barycentric(tri(f), uv);
+                    if b.iter().all(|x| *x >= 0.0) {
+                        return (f as usize, b);
+                    }
+                    let d = clamped_distance(tri(f), uv);
+                    if best.is_none_or(|(bd, bf)| d < bd || (d == bd && (f as usize) < bf)) {
+                        best = Some((d, f as usize));
+                    }
+                }
+            }
+            // a triangle in a further ring is farther than the best one found
+            if best.is_some_and(|(d, _)| d <= g.ring_clearance(r)) {
+                break;
+            }
+        }
+        let (_, f) = best.expect("a mesh surface has triangles");
+        let t = tri(f as u32);
+        (f, barycentric(t, closest_in_triangle(t, uv)).map(|x| x.max(0.0)))
+    }
+
+    fn lift(&self, f: usize, b: [f64; 3]) -> DVec3 {
+        let [p, q, r] = self.mesh.faces[f].map(|v| self.mesh.positions[v as usize]);
+        p * b[0] + q * b[1] + r * b[2]
+    }
+}
+
+impl ReferenceSurface for MeshSurface {
+    fn domain(&self) -> UvRect {
+        self.region.bounds()
+    }
+
+    fn point(&self, uv: DVec2) -> DVec3 {
+        let (f, b) = self.locate(uv);
+        self.lift(f, b)
+    }
+
+    fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3) {
+        let (f, b) = self.locate(uv);
+        let (du, dv) = self.frames[f];
+        (self.lift(f, b), du, dv)
+    }
+
+    fn closest_point(&self, target: DVec3, _hint: Option<DVec2>) -> ClosestPoint {
+        let (proj, (f, _)) = self.bvh.project_local_point_and_get_location(target, false);
+        let f = f as usize;
+        let [p, q, r] = self.mesh.faces[f].map(|v| self.mesh.positions[v as usize]);
+        let b = barycentric_3d([p, q, r], proj.point);
+        let [a, bb, c] = self.mesh.faces[f].map(|v| self.uvs[v as usize]);
+        let uv = a * b[0] + bb * b[1] + c * b[2];
+        ClosestPoint { uv, point: proj.point, distance: proj.point.distance(target) }
+    }
+
+    fn clamp_to_domain(&self, uv: DVec2) -> DVec2 {
+        self.region.clamp(uv)
+    }
+
+    fn snap_to_boundary(&self, uv: DVec2) -> DVec2 {
+        self.region.nearest_boundary_point(uv).point
+    }
+
+    fn region(&self) -> Option<&UvRegion> {
+        Some(&self.region)
+    }
+}
+
+/// `mesh` without parameters and without vertices that no face uses (renumbered in order).
+fn without_unused_vertices(mesh: Mesh) -> Mesh {
+    let n = mesh.vertex_count();
+    let mut used = vec![false; n];
+    mesh.faces.iter().flatten().filter(|v| (**v as usize) < n).for_each(|v| used[*v as usize] = true);
+    let mut order = vec![u32::MAX; n];
+    let mut positions = Vec::with_capacity(n);
+    for k in (0..n).filter(|k| used[*k]) {
+        order[k] = positions.len() as u32;
+        positions.push(mesh.positions[k]);
+    }
+    // out-of-range indices stay out of range, for validation to report
+    let faces = mesh.faces.iter().map(|f| f.map(|v| order.get(v as usize).copied().unwrap_or(v))).collect();
+    Mesh { positions, uvs: None, faces }
+}
+
+/// Barycentric coordinates of `p` in the (u, v) triangle `t`.
+pub(crate) fn barycentric(t: [DVec2; 3], p: DVec2) -> [f64; 3] {
+    let (e1, e2, d) = (t[1] - t[0], t[2] - t[0], p - t[0]);
+    let det = e1.perp_dot(e2);
+    let b1 = d.perp_dot(e2) / det;
+    let b2 = e1.perp_dot(d) / det;
+    [1.0 - b1 - b2, b1, b2]
+}
+
+/// Barycentric coordinates of a point `p` of the plane of the 3D triangle `t`.
+fn barycentric_3d(t: [DVec3; 3], p: DVec3) -> [f64; 3] {
+    let (e1, e2, d) = (t[1] - t[0], t[2] - t[0], p - t[0]);
+    let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (d1, d2) = (d.dot(e1), d.dot(e2));
+    let det = d11 * d22 - d12 * d12;
+    if det <= 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let b1 = ((d22 * d1 - d12 * d2) / det).clamp(0.0, 1.0);
+    let b2 = ((d11 * d2 - d12 * d1) / det).clamp(0.0, 1.0 - b1);
+    [1.0 - b1 - b2, b1, b2]
+}
+
+fn closest_in_triangle(t: [DVec2; 3], p: DVec2) -> DVec2 {
+    let b = barycentric(t, p);
+    if b.iter().all(|x| *x >= 0.0) {
+        return p;
+    }
+    (0..3)
+        .map(|k| super::region::closest_on_segment(p, t[k], t[(k + 1) % 3]))
+        .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+        .unwrap_or(p)
+}
+
+fn clamped_distance(t: [DVec2; 3], p: DVec2) -> f64 {
+    closest_in_triangle(t, p).distance(p)
+}

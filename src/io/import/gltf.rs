@@ -1,0 +1,472 @@
+//! glTF 2.0 surface meshes (`.gltf` with external or data-URI buffers, and `.glb`).
+//!
+//! Every triangle primitive of the default scene (of all scenes when none is set) is read with its
+//! node transforms applied, indexed or not, sparse accessors included (the gltf crate's reader),
+//! strips and fans unrolled, and converted from glTF's metres, +Y up, to tessera's millimetres,
+//! +Z up. Vertices are welded, so split normals and texture seams do not cut the surface.
+//!
+//! The reader only opens what the input legitimately owns: a buffer URI must be relative, must
+//! not leave the input file's folder (also through a symbolic link) and must not name a scheme
+//! (`http:`, `file:`, …); image URIs are checked by the same rule although images are never
+//! read. Draco and meshopt compression, other required extensions that change geometry, glTF 1.0
+//! and point or line primitives are refused with the reason.
+
+use std::path::{Component, Path, PathBuf};
+
+use base64::Engine;
+use glam::{DMat4, DVec3};
+use gltf::mesh::Mode;
+
+use super::weld::weld;
+use super::ImportError;
+use crate::geometry::Mesh;
+
+/// A mesh read from a glTF file, in mm, +Z up.
+#[derive(Debug, Clone)]
+pub struct GltfMesh {
+    pub mesh: Mesh,
+    /// Name of every mesh instance read (node name, else mesh name, else `mesh N`).
+    pub groups: Vec<String>,
+    /// Group of every triangle.
+    pub face_group: Vec<u32>,
+    /// Triangle primitives read.
+    pub primitives: usize,
+    /// Point and line primitives skipped (a file with nothing else is refused).
+    pub skipped_primitives: usize,
+    pub degenerate_dropped: usize,
+    pub welded: usize,
+}
+
+/// Required extensions that only change appearance, so reading geometry may ignore them.
+const APPEARANCE_EXTENSIONS: &[&str] =
+    &["KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_lights_punctual", "KHR_materials_variants", "EXT_lights_"];
+
+/// Reads a `.gltf` or `.glb` file, welding within `weld_mm`.
+///
+/// # Errors
+/// [`ImportError`] naming the file: unreadable or malformed, glTF 1.0, compressed, an unsupported
+/// required extension, a buffer that is missing, too short or outside the file's folder, or no
+/// triangles.
+pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
+    let bytes = std::fs::read(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
+    let unsupported = |m: String| ImportError::unsupported(path, m);
+    let (json_bytes, blob) = if bytes.starts_with(b"glTF") {
+        if bytes.len() >= 8 {
+            let version = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
+            if version != 2 {
+                return Err(unsupported(format!("GLB version {version} (glTF 1.0): tessera reads glTF 2.0")));
+            }
+        }
+        let glb = gltf::Glb::from_slice(&bytes).map_err(|e| unsupported(format!("not a valid GLB container: {e}")))?;
+        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+    } else {
+        (bytes, None)
+    };
+    let mut value: serde_json::Value = serde_json::from_slice(&json_bytes).map_err(|e| ImportError::Json {
+        file: path.to_path_buf(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })?;
+    check_version_and_extensions(path, &value)?;
+    // the required extensions were checked above; the gltf crate would refuse the appearance
+    // ones it was built without
+    if let Some(obj) = value.as_object_mut() {
+        obj.remove("extensionsRequired");
+    }
+    let root: gltf::json::Root =
+        serde_json::from_value(value).map_err(|e| unsupported(format!("not a valid glTF 2.0 document: {e}")))?;
+    let document =
+        gltf::Document::from_json(root).map_err(|e| unsupported(format!("invalid glTF: {}", first_line(&e))))?;
+    let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    for image in document.images() {
+        if let gltf::image::Source::Uri { uri, .. } = image.source() {
+            if !uri.starts_with("data:") {
+                resolve_relative(path, &folder, uri, "image")?;
+            }
+        }
+    }
+    let buffers = load_buffers(path, &folder, &document, blob)?;
+    check_accessors(path, &document, &buffers)?;
+    read_meshes(path, &document, &buffers, weld_mm)
+}
+
+fn first_line(e: &dyn std::fmt::Display) -> String {
+    e.to_string().lines().next().unwrap_or_default().to_string()
+}
+
+fn check_version_and_extensions(path: &Path, value: &serde_json::Value) -> Result<(), ImportError> {
+    let unsupported = |m: String| ImportError::unsupported(path, m);
+    let version = value.pointer("/asset/version").and_then(|v| v.as_str());
+    match version {
+        Some(v) if v.starts_with("2.") => {}
+        Some(v) => return Err(unsupported(format!("glTF version {v}: tessera reads glTF 2.0"))),
+        None => return Err(unsupported("asset.version is missing: not a glTF 2.0 file (glTF 1.0?)".into())),
+    }
+    let list = |key: &str| -> Vec<String> {
+        value
+            .get(key)
+            .and_then(|v| v.as_array())
+            .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
+            .unwrap_or_default()
+    };
+    for ext in list("extensionsRequired") {
+        match ext.as_str() {
+            "KHR_draco_mesh_compression" | "EXT_meshopt_compression" | "KHR_meshopt_compression" => {
+                return Err(unsupported(format!(
+                    "the geometry is compressed ({ext}), which tessera does not decode; export it uncompressed"
+                )))
+            }
+            e if APPEARANCE_EXTENSIONS.iter().any(|p| e.starts_with(p)) => {}
+            _ => return Err(unsupported(format!("required extension {ext} is not supported"))),
+        }
+    }
+    // compressed primitives without a required flag still carry no plain geometry to read
+    if let Some(meshes) = value.get("meshes").and_then(|m| m.as_array()) {
+        for (m, mesh) in meshes.iter().enumerate() {
+            let prims = mesh.get("primitives").and_then(|p| p.as_array()).map_or(&[][..], Vec::as_slice);
+            for (p, prim) in prims.iter().enumerate() {
+                if prim.pointer("/extensions/KHR_draco_mesh_compression").is_some()
+                    && prim.pointer("/attributes/POSITION").is_none()
+                {
+                    return Err(unsupported(format!(
+                        "meshes[{m}].primitives[{p}] is Draco-compressed without a fallback; export it uncompressed"
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Resolves a relative URI inside `folder`, refusing anything absolute, remote or escaping.
+fn resolve_relative(file: &Path, folder: &Path, uri: &str, what: &str) -> Result<PathBuf, ImportError> {
+    let refuse = |why: &str| ImportError::unsupported(file, format!("{what} URI '{uri}' refused: {why}"));
+    let decoded = percent_encoding::percent_decode_str(uri)
+        .decode_utf8()
+        .map_err(|_| refuse("it is not valid percent-encoded UTF-8"))?
+        .into_owned();
+    if let Some(colon) = decoded.find(':') {
+        let scheme = &decoded[..colon];
+        if !scheme.contains('/') && !scheme.contains('\\') {
+            return Err(refuse("tessera reads no URL scheme or drive path (only files beside the input)"));
+        }
+    }
+    if decoded.starts_with('/') || decoded.starts_with('\\') {
+        return Err(refuse("absolute paths are not allowed"));
+    }
+    let relative = Path::new(&decoded);
+    let mut depth: i64 = 0;
+    for c in relative.components() {
+        match c {
+            Component::Normal(_) => depth += 1,
+            Component::CurDir => {}
+            Component::ParentDir => {
+                depth -= 1;
+                if depth < 0 {
+                    return Err(refuse("it leads outside the input file's folder"));
+                }
+            }
+            Component::RootDir | Component::Prefix(_) => return Err(refuse("absolute paths are not allowed")),
+        }
+    }
+    let joined = folder.join(relative);
+    // a symbolic link inside the folder could still point outside it
+    if let (Ok(real), Ok(base)) =
+        (joined.canonicalize(), folder.canonicalize().or_else(|_| Path::new(".").canonicalize()))
+    {
+        if !real.starts_with(&base) {
+            return Err(refuse("it resolves (through a link) outside the input file's folder"));
+        }
+    }
+    Ok(joined)
+}
+
+fn load_buffers(
+    path: &Path,
+    folder: &Path,
+    document: &gltf::Document,
+    mut blob: Option<Vec<u8>>,
+) -> Result<Vec<Vec<u8>>, ImportError> {
+    let mut out = Vec::new();
+    for buffer in document.buffers() {
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                ImportError::unsupported(
+                    path,
+                    format!("buffer {} refers to a GLB binary chunk that is missing", buffer.index()),
+                )
+            })?,
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => decode_data_uri(uri).ok_or_else(|| {
+                ImportError::unsupported(path, format!("buffer {}: malformed data URI", buffer.index()))
+            })?,
+            gltf::buffer::Source::Uri(uri) => {
+                let file = resolve_relative(path, folder, uri, "buffer")?;
+                std::fs::read(&file).map_err(|source| ImportError::Io { file, source })?
+            }
+        };
+        if data.len() < buffer.length() {
+            return Err(ImportError::unsupported(
+                path,
+                format!("buffer {} declares {} bytes but holds {}", buffer.index(), buffer.length(), data.len()),
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+fn decode_data_uri(uri: &str) -> Option<Vec<u8>> {
+    let (head, data) = uri.strip_prefix("data:")?.split_once(',')?;
+    if head.ends_with(";base64") {
+        base64::engine::general_purpose::STANDARD.decode(data.trim()).ok()
+    } else {
+        Some(percent_encoding::percent_decode_str(data).collect())
+    }
+}
+
+/// Checks that every accessor the meshes use lies inside its buffer view and buffer, so the reader
+/// never indexes out of range.
+fn check_accessors(path: &Path, document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), ImportError> {
+    let bad = |m: String| ImportError::unsupported(path, m);
+    let view_ok = |view: &gltf::buffer::View| -> Result<(), ImportError> {
+        let end = view.offset().checked_add(view.length());
+        let len = buffers[view.buffer().index()].len().min(view.buffer().length());
+        match end {
+            Some(end) if end <= len => Ok(()),
+            _ => Err(bad(format!("bufferViews[{}] runs past the end of its buffer", view.index()))),
+        }
+    };
+    let span_ok = |view: &gltf::buffer::View, offset: usize, count: usize, elem: usize, what: String| {
+        view_ok(view)?;
+        let stride = view.stride().unwrap_or(elem).max(elem);
+        let need = if count == 0 { Some(0) } else { (count - 1).checked_mul(stride).and_then(|s| s.checked_add(elem)) };
+        match need.and_then(|n| n.checked_add(offset)) {
+            Some(end) if end <= view.length() => Ok(()),
+            _ => Err(bad(format!("{what} runs past the end of bufferViews[{}]", view.index()))),
+        }
+    };
+    for mesh in document.meshes() {
+        for prim in mesh.primitives() {
+            let accessors = prim.get(&gltf::Semantic::Positions).into_iter().chain(prim.indices());
+            for a in accessors {
+                let what = format!("accessors[{}]", a.index());
+                if let Some(view) = a.view() {
+                    span_ok(&view, a.offset(), a.count(), a.size(), what.clone())?;
+                }
+                if let Some(sparse) = a.sparse() {
+                    let n = sparse.count();
+                    let iv = sparse.indices();
+                    span_ok(&iv.view(), iv.offset(), n, iv.index_type().size(), format!("{what} sparse indices"))?;
+                    let vv = sparse.values();
+                    span_ok(&vv.view(), vv.offset(), n, a.size(), format!("{what} sparse values"))?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn read_meshes(
+    path: &Path,
+    document: &gltf::Document,
+    buffers: &[Vec<u8>],
+    weld_mm: f64,
+) -> Result<GltfMesh, ImportError> {
+    let mut raw: Vec<DVec3> = Vec::new();
+    let mut triangles: Vec<([usize; 3], u32)> = Vec::new();
+    let mut groups = Vec::new();
+    let (mut primitives, mut skipped) = (0, 0);
+    let mut skipped_modes: Vec<&'static str> = Vec::new();
+    let scenes: Vec<gltf::Scene> = match document.default_scene() {
+        Some(s) => vec![s],
+        None => document.scenes().collect(),
+    };
+    // nodes to visit with their parent transforms; a node reached twice (not allowed by the
+    // spec, but possible in a malformed file) is read once per path, bounded by the depth guard
+    let mut stack: Vec<(gltf::Node, DMat4, usize)> = Vec::new();
+    for scene in &scenes {
+        for node in scene.nodes() {
+            stack.push((node, DMat4::IDENTITY, 0));
+        }
+    }
+    // without scenes, every root node (a node nobody lists as a child)
+    if scenes.is_empty() {
+        let mut is_child = vec![false; document.nodes().len()];
+        for n in document.nodes() {
+            for c in n.children() {
+                is_child[c.index()] = true;
+            }
+        }
+        for n in document.nodes() {
+            if !is_child[n.index()] {
+                stack.push((n, DMat4::IDENTITY, 0));
+            }
+        }
+    }
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > 256 {
+            return Err(ImportError::unsupported(path, "the node hierarchy is deeper than 256 levels (a cycle?)"));
+        }
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let world = parent * local;
+        if let Some(mesh) = node.mesh() {
+            let name =
+                node.name().or(mesh.name()).map(str::to_string).unwrap_or_else(|| format!("mesh {}", mesh.index()));
+            let group = groups.len() as u32;
+            groups.push(name);
+            let flip = world.determinant() < 0.0;
+            for prim in mesh.primitives() {
+                let mode = prim.mode();
+                if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                    skipped += 1;
+                    skipped_modes.push(mode_name(mode));
+                    continue;
+                }
+                let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+                let Some(positions) = reader.read_positions() else {
+                    return Err(ImportError::unsupported(
+                        path,
+                        format!("meshes[{}].primitives[{}] has no POSITION attribute", mesh.index(), prim.index()),
+                    ));
+                };
+                let base = raw.len();
+                for p in positions {
+                    // glTF: metres, +Y up → tessera: mm, +Z up
+                    let q = world.transform_point3(DVec3::new(p[0].into(), p[1].into(), p[2].into()));
+                    raw.push(DVec3::new(q.x, -q.z, q.y) * 1_000.0);
+                }
+                let count = raw.len() - base;
+                let indices: Vec<usize> = match reader.read_indices() {
+                    Some(i) => i.into_u32().map(|i| i as usize).collect(),
+                    None => (0..count).collect(),
+                };
+                if let Some(&i) = indices.iter().find(|i| **i >= count) {
+                    return Err(ImportError::unsupported(
+                        path,
+                        format!(
+                            "meshes[{}].primitives[{}]: index {i} but only {count} vertices",
+                            mesh.index(),
+                            prim.index()
+                        ),
+                    ));
+                }
+                for t in unroll(mode, &indices) {
+                    let t = if flip { [t[0], t[2], t[1]] } else { t };
+                    triangles.push((t.map(|i| base + i), group));
+                }
+                primitives += 1;
+            }
+        }
+        for child in node.children() {
+            stack.push((child, world, depth + 1));
+        }
+    }
+    if primitives == 0 {
+        let message = if skipped > 0 {
+            skipped_modes.sort_unstable();
+            skipped_modes.dedup();
+            format!(
+                "the glTF has no triangles, only {} primitives: tessera needs a surface mesh",
+                skipped_modes.join(" and ")
+            )
+        } else {
+            "the glTF has no mesh in its scene: tessera needs a surface mesh".to_string()
+        };
+        return Err(ImportError::unsupported(path, message));
+    }
+    if let Some(i) = raw.iter().position(|p| !p.is_finite()) {
+        return Err(ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate")));
+    }
+    let (positions, remap, welded) = weld(&raw, weld_mm);
+    let mut faces = Vec::with_capacity(triangles.len());
+    let mut face_group = Vec::with_capacity(triangles.len());
+    let mut degenerate_dropped = 0;
+    for (t, g) in triangles {
+        let [a, b, c] = t.map(|i| remap[i]);
+        let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
+        if a == b || b == c || a == c || area == 0.0 {
+            degenerate_dropped += 1;
+            continue;
+        }
+        faces.push([a as u32, b as u32, c as u32]);
+        face_group.push(g);
+    }
+    if faces.is_empty() {
+        return Err(ImportError::unsupported(path, "every triangle of the glTF is degenerate (zero area)"));
+    }
+    Ok(GltfMesh {
+        mesh: Mesh { positions, uvs: None, faces },
+        groups,
+        face_group,
+        primitives,
+        skipped_primitives: skipped,
+        degenerate_dropped,
+        welded,
+    })
+}
+
+fn mode_name(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        Mode::Triangles => "TRIANGLES",
+        Mode::TriangleStrip => "TRIANGLE_STRIP",
+        Mode::TriangleFan => "TRIANGLE_FAN",
+    }
+}
+
+/// Triangles of a triangle-list, strip or fan index sequence (counter-clockwise kept).
+fn unroll(mode: Mode, idx: &[usize]) -> Vec<[usize; 3]> {
+    match mode {
+        Mode::TriangleStrip => (2..idx.len())
+            .map(|k| if k % 2 == 0 { [idx[k - 2], idx[k - 1], idx[k]] } else { [idx[k - 1], idx[k - 2], idx[k]] })
+            .collect(),
+        Mode::TriangleFan => (2..idx.len()).map(|k| [idx[0], idx[k - 1], idx[k]]).collect(),
+        _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strips_and_fans_unroll_counter_clockwise() {
+        assert_eq!(unroll(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
+        assert_eq!(unroll(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(unroll(Mode::Triangles, &[0, 1, 2, 3]), vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn uris_outside_the_folder_are_refused_before_any_file_is_opened() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("a.gltf");
+        for uri in [
+            "../../etc/passwd",
+            "/etc/passwd",
+            "file:///etc/passwd",
+            "http://example.com/a.bin",
+            "https://x/y.bin",
+            "a/../../b.bin",
+            "C:/Windows/x.bin",
+            "%2e%2e/%2e%2e/etc/passwd",
+        ] {
+            let e = resolve_relative(&file, dir.path(), uri, "buffer").unwrap_err().to_string();
+            assert!(e.contains("refused") && e.contains("a.gltf"), "{uri}: {e}");
+        }
+        assert_eq!(
+            resolve_relative(&file, dir.path(), "sub/../b%20c.bin", "buffer").unwrap(),
+            dir.path().join("sub/../b c.bin")
+        );
+    }
+
+    #[test]
+    fn data_uris_decode() {
+        assert_eq!(decode_data_uri("data:application/octet-stream;base64,AAEC").unwrap(), vec![0, 1, 2]);
+        assert_eq!(decode_data_uri("data:,a%20b").unwrap(), b"a b".to_vec());
+        assert!(decode_data_uri("data:application/octet-stream;base64,@@@").is_none());
+    }
+}

@@ -1,0 +1,386 @@
+//! Triangulating a polygonal (u, v) region — a flattened mesh or a trimmed surface — at a target
+//! edge length in 3D, with spade's constrained Delaunay triangulation.
+//!
+//! The (u, v) plane is first flattened so that lengths in it approach lengths on the surface: each
+//! axis is reparametrised by the mean arc length along it (which absorbs uneven parameter speed,
+//! such as a NURBS patch's knot spacing), then mapped linearly by the Cholesky factor of the mean
+//! remaining metric (which absorbs shear and anisotropy). In that plane
+//! the boundary loops are resampled at the target length measured on the surface (keeping their
+//! corners), the interior is filled with an equilateral lattice of that spacing kept clear of the
+//! boundary, the boundary runs are constraint edges, and spade's Delaunay refinement removes
+//! slivers. Faces outside the outer loop and inside holes are dropped, so holes stay holes. New
+//! vertices are lifted through the reference surface, so they lie on it exactly.
+
+use glam::{DVec2, DVec3};
+use serde::Serialize;
+use spade::{AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation};
+use thiserror::Error;
+
+use crate::geometry::{Mesh, ReferenceSurface, RegionError, UvRegion};
+
+/// Options of [`delaunay`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DelaunayOptions {
+    /// Target edge length on the surface, mm.
+    pub edge_length_mm: f64,
+    /// Smallest interior angle the refinement aims for, degrees (default 25).
+    pub min_angle_deg: f64,
+}
+
+impl Default for DelaunayOptions {
+    fn default() -> Self {
+        Self { edge_length_mm: 1_000.0, min_angle_deg: 25.0 }
+    }
+}
+
+/// What the triangulation did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DelaunayReport {
+    pub target_edge_mm: f64,
+    pub boundary_vertices: usize,
+    pub lattice_vertices: usize,
+    /// Vertices the refinement added against slivers.
+    pub refinement_vertices: usize,
+    pub holes: usize,
+}
+
+/// Why a region could not be triangulated.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DelaunayError {
+    #[error("edge length must be finite and > 0 mm, got {0}")]
+    BadEdgeLength(f64),
+    #[error("the surface's metric is degenerate over its domain (zero or non-finite derivatives)")]
+    DegenerateMetric,
+    #[error("{0} vertices at this edge length is more than tessera handles in one run; raise --edge-length")]
+    TooMany(usize),
+    #[error("the boundary resampled at this edge length crosses itself ({0}); lower --edge-length")]
+    Boundary(RegionError),
+    #[error("spade could not triangulate: {0}")]
+    Spade(String),
+}
+
+/// Most vertices of one triangulation.
+const MAX_VERTICES: usize = 10_000_000;
+
+/// Triangulates `region` on `surface` at `options.edge_length_mm`.
+///
+/// # Errors
+/// [`DelaunayError`] for a bad edge length, a degenerate surface or a boundary too fine for the
+/// edge length.
+///
+/// # Complexity
+/// O(n log n) in the number of vertices (spade's bulk load and refinement); the lattice and the
+/// clearance test are O(1) per candidate through the region's boundary grid.
+pub fn delaunay(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+) -> Result<(Mesh, DelaunayReport), DelaunayError> {
+    let h = options.edge_length_mm;
+    if !(h.is_finite() && h > 0.0) {
+        return Err(DelaunayError::BadEdgeLength(h));
+    }
+    let metric = Flattening::of(surface, region)?;
+    let estimate = region.area() * metric.area_scale / (0.433 * h * h);
+    if estimate.is_nan() || estimate >= MAX_VERTICES as f64 {
+        return Err(DelaunayError::TooMany(estimate as usize));
+    }
+    // boundary loops resampled on the surface: (u, v) on the original loop, and the same points
+    // in the flattened plane
+    let resampled: Vec<Vec<(DVec2, DVec2)>> =
+        region.loops().iter().map(|lp| resample_loop(surface, &metric, lp, h)).collect();
+    let boundary = UvRegion::new(resampled.iter().map(|lp| lp.iter().map(|q| q.1).collect()).collect())
+        .map_err(DelaunayError::Boundary)?;
+    let mut vertices: Vec<Point2<f64>> = Vec::new();
+    let mut known_uv: Vec<DVec2> = Vec::new();
+    let mut edges = Vec::new();
+    for lp in &resampled {
+        let first = vertices.len();
+        for (k, (uv, p)) in lp.iter().enumerate() {
+            vertices.push(Point2::new(p.x, p.y));
+            known_uv.push(*uv);
+            edges.push([first + k, first + (k + 1) % lp.len()]);
+        }
+    }
+    let boundary_vertices = vertices.len();
+    // equilateral lattice, clear of the boundary
+    let b = boundary.bounds();
+    let row = h * 3f64.sqrt() / 2.0;
+    let rows = ((b.size().y / row).ceil() as usize) + 1;
+    let cols = ((b.size().x / h).ceil() as usize) + 2;
+    for j in 0..rows {
+        let y = b.min.y + j as f64 * row;
+        let shift = if j % 2 == 1 { 0.5 * h } else { 0.0 };
+        for i in 0..cols {
+            let p = DVec2::new(b.min.x + shift + i as f64 * h, y);
+            if boundary.contains(p) && boundary.nearest_boundary_point(p).distance >= CLEARANCE * h {
+                vertices.push(Point2::new(p.x, p.y));
+                known_uv.push(metric.to_uv(p));
+            }
+        }
+    }
+    let lattice_vertices = vertices.len() - boundary_vertices;
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::bulk_load_cdt(vertices, edges)
+        .map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
+    let before_refinement = cdt.num_vertices();
+    // spade keeps the input order (it would only drop duplicates, which there are none of): the
+    // boundary points keep their exact (u, v) on the original loops
+    if before_refinement != known_uv.len() {
+        known_uv.clear();
+    }
+    let params = RefinementParameters::<f64>::new()
+        .exclude_outer_faces(true)
+        .keep_constraint_edges()
+        .with_angle_limit(AngleLimit::from_deg(options.min_angle_deg))
+        .with_max_additional_vertices(before_refinement / 2 + 16);
+    let result = cdt.refine(params);
+    let mut excluded = vec![false; cdt.num_all_faces()];
+    for f in &result.excluded_faces {
+        excluded[f.index()] = true;
+    }
+    let mut index = vec![u32::MAX; cdt.num_vertices()];
+    let mut uvs = Vec::with_capacity(cdt.num_vertices());
+    let mut faces = Vec::with_capacity(cdt.num_inner_faces());
+    for face in cdt.inner_faces() {
+        if excluded[face.fix().index()] {
+            continue;
+        }
+        let corners = face.vertices().map(|v| {
+            let k = v.fix().index();
+            if index[k] == u32::MAX {
+                index[k] = uvs.len() as u32;
+                let p = v.position();
+                uvs.push(known_uv.get(k).copied().unwrap_or_else(|| metric.to_uv(DVec2::new(p.x, p.y))));
+            }
+            index[k]
+        });
+        faces.push(corners);
+    }
+    let positions: Vec<DVec3> = {
+        use rayon::prelude::*;
+        uvs.par_iter().map(|uv| surface.point(*uv)).collect()
+    };
+    let report = DelaunayReport {
+        target_edge_mm: h,
+        boundary_vertices,
+        lattice_vertices,
+        refinement_vertices: cdt.num_vertices() - before_refinement,
+        holes: region.hole_count(),
+    };
+    Ok((Mesh { positions, uvs: Some(uvs), faces }, report))
+}
+
+/// Lattice points closer to the boundary than this fraction of the edge length are dropped.
+const CLEARANCE: f64 = 0.6;
+
+/// Corners sharper than this turn (degrees) are kept when a boundary loop is resampled.
+const CORNER_DEG: f64 = 25.0;
+
+/// The flattening of the (u, v) plane: per-axis mean arc length, then a linear map.
+struct Flattening {
+    /// Parameter values of the samples along u, and the mean arc length from the first one.
+    u_at: Vec<f64>,
+    u_len: Vec<f64>,
+    v_at: Vec<f64>,
+    v_len: Vec<f64>,
+    /// Upper-triangular factor [[a, b], [0, c]] of the mean remaining metric.
+    a: f64,
+    b: f64,
+    c: f64,
+    /// Surface area per unit of (u, v) area, on average.
+    area_scale: f64,
+}
+
+/// Samples per axis of the flattening.
+const SAMPLES: usize = 64;
+
+impl Flattening {
+    fn of(surface: &dyn ReferenceSurface, region: &UvRegion) -> Result<Self, DelaunayError> {
+        let bounds = region.bounds();
+        let size = bounds.size();
+        let at = |i: usize, lo: f64, d: f64| lo + d * (i as f64 + 0.5) / SAMPLES as f64;
+        let mut frames = Vec::with_capacity(SAMPLES * SAMPLES);
+        for j in 0..SAMPLES {
+            for i in 0..SAMPLES {
+                let uv = DVec2::new(at(i, bounds.min.x, size.x), at(j, bounds.min.y, size.y));
+                let (_, du, dv) = surface.jacobian(uv);
+                frames.push((du, dv, region.contains(uv)));
+            }
+        }
+        // parameter speed per column and per row (over the samples inside, or all of them)
+        let speed = |along_u: bool, k: usize| -> f64 {
+            let pick = |m: usize| if along_u { frames[m * SAMPLES + k] } else { frames[k * SAMPLES + m] };
+            let mean = |inside_only: bool| {
+                let (sum, n) = (0..SAMPLES)
+                    .map(pick)
+                    .filter(|f| f.2 || !inside_only)
+                    .fold((0.0, 0), |(s, n), f| (s + if along_u { f.0.length() } else { f.1.length() }, n + 1));
+                (n > 0).then(|| sum / n as f64)
+            };
+            mean(true).or_else(|| mean(false)).unwrap_or(0.0)
+        };
+        let speeds_u: Vec<f64> = (0..SAMPLES).map(|k| speed(true, k)).collect();
+        let speeds_v: Vec<f64> = (0..SAMPLES).map(|k| speed(false, k)).collect();
+        let floor = |s: &[f64]| 1e-9 * s.iter().sum::<f64>() / s.len() as f64;
+        let cumulative = |speeds: &[f64], lo: f64, d: f64| -> Option<(Vec<f64>, Vec<f64>)> {
+            let f = floor(speeds);
+            if !(f.is_finite() && f > 0.0) {
+                return None;
+            }
+            let step = d / SAMPLES as f64;
+            let mut at = vec![lo];
+            let mut len = vec![0.0];
+            for (k, s) in speeds.iter().enumerate() {
+                at.push(lo + step * (k + 1) as f64);
+                len.push(len[k] + s.max(f) * step);
+            }
+            Some((at, len))
+        };
+        let (u_at, u_len) = cumulative(&speeds_u, bounds.min.x, size.x).ok_or(DelaunayError::DegenerateMetric)?;
+        let (v_at, v_len) = cumulative(&speeds_v, bounds.min.y, size.y).ok_or(DelaunayError::DegenerateMetric)?;
+        // the metric left after the reparametrisation
+        let (mut g00, mut g01, mut g11, mut n) = (0.0, 0.0, 0.0, 0.0);
+        let (mut area, mut count) = (0.0, 0.0);
+        for j in 0..SAMPLES {
+            for i in 0..SAMPLES {
+                let (du, dv, inside) = frames[j * SAMPLES + i];
+                area += du.cross(dv).length();
+                count += 1.0;
+                if !inside {
+                    continue;
+                }
+                let (su, sv) = (speeds_u[i].max(floor(&speeds_u)), speeds_v[j].max(floor(&speeds_v)));
+                let (a, b) = (du / su, dv / sv);
+                g00 += a.dot(a);
+                g01 += a.dot(b);
+                g11 += b.dot(b);
+                n += 1.0;
+            }
+        }
+        let (g00, g01, g11) = if n > 0.0 { (g00 / n, g01 / n, g11 / n) } else { (1.0, 0.0, 1.0) };
+        let a = g00.sqrt();
+        let b = g01 / a;
+        let c2 = g11 - b * b;
+        if !(a.is_finite() && a > 0.0 && c2.is_finite() && c2 > 0.0) {
+            return Err(DelaunayError::DegenerateMetric);
+        }
+        Ok(Self { u_at, u_len, v_at, v_len, a, b, c: c2.sqrt(), area_scale: area / count })
+    }
+
+    fn to_plane(&self, uv: DVec2) -> DVec2 {
+        let s = DVec2::new(interpolate(&self.u_at, &self.u_len, uv.x), interpolate(&self.v_at, &self.v_len, uv.y));
+        DVec2::new(self.a * s.x + self.b * s.y, self.c * s.y)
+    }
+
+    fn to_uv(&self, p: DVec2) -> DVec2 {
+        let y = p.y / self.c;
+        let x = (p.x - self.b * y) / self.a;
+        DVec2::new(interpolate(&self.u_len, &self.u_at, x), interpolate(&self.v_len, &self.v_at, y))
+    }
+}
+
+/// Piecewise-linear interpolation of the increasing table `xs → ys`, extended linearly past its
+/// ends.
+fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let n = xs.len();
+    let k = xs.partition_point(|v| *v <= x).clamp(1, n - 1);
+    let (x0, x1, y0, y1) = (xs[k - 1], xs[k], ys[k - 1], ys[k]);
+    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+}
+
+/// Resamples a closed (u, v) polyline at spacing `h` measured on the surface (chords between
+/// lifted loop points), keeping corners; returns each new point in (u, v) — on the original
+/// polyline — and in the flattened plane.
+fn resample_loop(surface: &dyn ReferenceSurface, metric: &Flattening, lp: &[DVec2], h: f64) -> Vec<(DVec2, DVec2)> {
+    let n = lp.len();
+    let plane: Vec<DVec2> = lp.iter().map(|p| metric.to_plane(*p)).collect();
+    let lifted: Vec<DVec3> = lp.iter().map(|p| surface.point(*p)).collect();
+    let seg_len: Vec<f64> = (0..n).map(|k| lifted[k].distance(lifted[(k + 1) % n])).collect();
+    let cos_corner = CORNER_DEG.to_radians().cos();
+    let mut corners: Vec<usize> = (0..n)
+        .filter(|&k| {
+            let a = (plane[k] - plane[(k + n - 1) % n]).normalize_or_zero();
+            let b = (plane[(k + 1) % n] - plane[k]).normalize_or_zero();
+            a.dot(b) < cos_corner
+        })
+        .collect();
+    if corners.is_empty() {
+        corners.push(0);
+    }
+    // arcs between consecutive corners, with the number of segments of each
+    let arcs: Vec<(usize, usize, f64)> = (0..corners.len())
+        .map(|c| {
+            let (start, end) = (corners[c], corners[(c + 1) % corners.len()]);
+            let count = if end > start { end - start } else { end + n - start };
+            let length: f64 = (0..count).map(|k| seg_len[(start + k) % n]).sum();
+            (start, count, length)
+        })
+        .collect();
+    let mut pieces: Vec<usize> = arcs.iter().map(|a| ((a.2 / h).round() as usize).max(1)).collect();
+    while pieces.iter().sum::<usize>() < 3 {
+        let longest = (0..arcs.len())
+            .max_by(|a, b| (arcs[*a].2 / pieces[*a] as f64).total_cmp(&(arcs[*b].2 / pieces[*b] as f64)));
+        pieces[longest.unwrap_or(0)] += 1;
+    }
+    let mut out = Vec::new();
+    for (&(start, count, length), &m) in arcs.iter().zip(&pieces) {
+        out.push((lp[start], plane[start]));
+        // walk the arc, dropping a point every length / m
+        let step = length / m as f64;
+        let mut next = step;
+        let mut walked = 0.0;
+        for k in 0..count {
+            let i = (start + k) % n;
+            let l = seg_len[i];
+            while next < walked + l && next < length - 0.5 * step {
+                let t = if l > 0.0 { (next - walked) / l } else { 0.0 };
+                let uv = lp[i].lerp(lp[(i + 1) % n], t);
+                out.push((uv, metric.to_plane(uv)));
+                next += step;
+            }
+            walked += l;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::stats::EdgeStats;
+    use crate::geometry::shapes;
+
+    #[test]
+    fn a_disc_with_a_hole_on_the_saddle_keeps_its_hole_and_the_edge_length() {
+        let s = shapes::saddle();
+        let (lo, hi) = s.domain();
+        let c = (lo + hi) * 0.5;
+        let r = (hi - lo) * 0.2;
+        let hole: Vec<DVec2> = (0..48)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 48.0;
+                c + r * DVec2::new(t.cos(), t.sin())
+            })
+            .collect();
+        let outer = vec![lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+        let region = UvRegion::new(vec![outer, hole]).unwrap();
+        let (m, report) =
+            delaunay(&s, &region, &DelaunayOptions { edge_length_mm: 1_000.0, ..Default::default() }).unwrap();
+        assert!(m.validate().is_empty(), "{:?}", &m.validate()[..3.min(m.validate().len())]);
+        let topo = m.topology();
+        assert_eq!(topo.boundary_loops.len(), 2, "one outer loop and one hole");
+        assert_eq!(report.holes, 1);
+        // on the surface exactly
+        for (p, uv) in m.positions.iter().zip(m.uvs.as_ref().unwrap()) {
+            assert!(p.distance(s.point(*uv)) < 1e-9);
+        }
+        // every vertex inside the region or on its boundary (none in the hole)
+        for uv in m.uvs.as_ref().unwrap() {
+            assert!(region.contains(*uv) || region.nearest_boundary_point(*uv).distance < 1e-9, "{uv}");
+        }
+        let lengths = topo.edge_lengths(&m);
+        let within = lengths.iter().filter(|l| (**l - 1_000.0).abs() <= 250.0).count();
+        let stats = EdgeStats::of(&lengths);
+        assert!(within as f64 >= 0.9 * lengths.len() as f64, "{within} of {} within ±25%: {stats:?}", lengths.len());
+    }
+}
