@@ -79,6 +79,13 @@ fn saddle_fabrication_set_passes_trimesh_pymeshlab_and_the_validator() {
     check_folder("saddle.json", &[]);
 }
 
+/// The designer's mesh of a roof around a courtyard: retriangulated, panelised, and the set
+/// checked the same way (pymeshlab sees the hole as a second boundary loop).
+#[test]
+fn roof_mesh_fabrication_set_passes_trimesh_pymeshlab_and_the_validator() {
+    check_folder("roof.obj", &[]);
+}
+
 #[test]
 fn structure_report_and_stress_map() {
     let dir = tempfile::tempdir().unwrap();

@@ -4,5 +4,6 @@ mod cli;
 mod corpus;
 mod fabrication;
 mod geomdl_oracle;
+mod mesh_input;
 mod nurbs_import;
 mod structure;

@@ -77,7 +77,7 @@ pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError
     let root: gltf::json::Root =
         serde_json::from_value(value).map_err(|e| unsupported(format!("not a valid glTF 2.0 document: {e}")))?;
     let document =
-        gltf::Document::from_json(root).map_err(|e| unsupported(format!("invalid glTF: {}", first_line(&e))))?;
+        gltf::Document::from_json(root).map_err(|e| unsupported(first_line(&e)))?;
     let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
     for image in document.images() {
         if let gltf::image::Source::Uri { uri, .. } = image.source() {
@@ -110,27 +110,55 @@ fn check_version_and_extensions(path: &Path, value: &serde_json::Value) -> Resul
             .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
             .unwrap_or_default()
     };
-    for ext in list("extensionsRequired") {
-        match ext.as_str() {
-            "KHR_draco_mesh_compression" | "EXT_meshopt_compression" | "KHR_meshopt_compression" => {
-                return Err(unsupported(format!(
-                    "the geometry is compressed ({ext}), which tessera does not decode; export it uncompressed"
-                )))
+    let required = list("extensionsRequired");
+    let compression = ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"];
+    if let Some(ext) = required.iter().find(|e| compression.contains(&e.as_str())) {
+        return Err(unsupported(format!(
+            "the geometry is compressed ({ext}), which tessera does not decode; export it uncompressed"
+        )));
+    }
+    if let Some(ext) = required.iter().find(|e| !APPEARANCE_EXTENSIONS.iter().any(|p| e.starts_with(p))) {
+        return Err(unsupported(format!("required extension {ext} is not supported (it changes the geometry)")));
+    }
+    let count = |key: &str| value.get(key).and_then(|v| v.as_array()).map_or(0, Vec::len);
+    let accessors = count("accessors");
+    let meshes = value.get("meshes").and_then(|m| m.as_array()).map_or(&[][..], Vec::as_slice);
+    for (m, mesh) in meshes.iter().enumerate() {
+        let prims = mesh.get("primitives").and_then(|p| p.as_array()).map_or(&[][..], Vec::as_slice);
+        for (p, prim) in prims.iter().enumerate() {
+            // attribute indices are checked here because the gltf crate's validation would index
+            // with them before checking them
+            let attributes = prim.get("attributes").and_then(|a| a.as_object());
+            for (name, index) in attributes.into_iter().flatten() {
+                if index.as_u64().is_none_or(|i| i as usize >= accessors) {
+                    return Err(unsupported(format!(
+                        "meshes[{m}].primitives[{p}].attributes.{name}: accessor {index} does not exist ({accessors} accessors)"
+                    )));
+                }
             }
-            e if APPEARANCE_EXTENSIONS.iter().any(|p| e.starts_with(p)) => {}
-            _ => return Err(unsupported(format!("required extension {ext} is not supported"))),
+            // compressed primitives whose accessors hold no plain data
+            if prim.pointer("/extensions/KHR_draco_mesh_compression").is_some() {
+                let position = prim.pointer("/attributes/POSITION").and_then(|i| i.as_u64());
+                let plain = position.is_some_and(|i| value.pointer(&format!("/accessors/{i}/bufferView")).is_some());
+                if !plain {
+                    return Err(unsupported(format!(
+                        "meshes[{m}].primitives[{p}] is compressed (KHR_draco_mesh_compression) without a fallback, which tessera does not decode; export it uncompressed"
+                    )));
+                }
+            }
         }
     }
-    // compressed primitives without a required flag still carry no plain geometry to read
-    if let Some(meshes) = value.get("meshes").and_then(|m| m.as_array()) {
-        for (m, mesh) in meshes.iter().enumerate() {
-            let prims = mesh.get("primitives").and_then(|p| p.as_array()).map_or(&[][..], Vec::as_slice);
-            for (p, prim) in prims.iter().enumerate() {
-                if prim.pointer("/extensions/KHR_draco_mesh_compression").is_some()
-                    && prim.pointer("/attributes/POSITION").is_none()
-                {
+    // meshopt-compressed views whose fallback buffer is only a placeholder (no data)
+    let views = value.get("bufferViews").and_then(|v| v.as_array()).map_or(&[][..], Vec::as_slice);
+    for (k, view) in views.iter().enumerate() {
+        for ext in ["EXT_meshopt_compression", "KHR_meshopt_compression"] {
+            if view.pointer(&format!("/extensions/{ext}")).is_some() {
+                let buffer = view.get("buffer").and_then(|b| b.as_u64()).unwrap_or(0);
+                let placeholder = value.pointer(&format!("/buffers/{buffer}/uri")).is_none()
+                    && value.pointer(&format!("/buffers/{buffer}/extensions/{ext}/fallback")).is_some();
+                if placeholder {
                     return Err(unsupported(format!(
-                        "meshes[{m}].primitives[{p}] is Draco-compressed without a fallback; export it uncompressed"
+                        "bufferViews[{k}] is compressed ({ext}) without a fallback, which tessera does not decode; export it uncompressed"
                     )));
                 }
             }
@@ -202,7 +230,9 @@ fn load_buffers(
             })?,
             gltf::buffer::Source::Uri(uri) => {
                 let file = resolve_relative(path, folder, uri, "buffer")?;
-                std::fs::read(&file).map_err(|source| ImportError::Io { file, source })?
+                std::fs::read(&file).map_err(|e| {
+                    ImportError::unsupported(path, format!("buffer {} ('{uri}') cannot be read: {e}", buffer.index()))
+                })?
             }
         };
         if data.len() < buffer.length() {
