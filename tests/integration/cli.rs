@@ -188,7 +188,8 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
     let saddle = fixture("saddle.json");
     let roof = fixture("roof.obj");
     let closed = dir.path().join("tetrahedron.obj");
-    std::fs::write(&closed, "v 0 0 0\nv 1000 0 0\nv 0 1000 0\nv 0 0 1000\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n").unwrap();
+    std::fs::write(&closed, "v 0 0 0\nv 1000 0 0\nv 0 1000 0\nv 0 0 1000\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n")
+        .unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["panelize", "no/such/file.json", "-o", out], "no/such/file.json"),
         (vec!["panelize", zero.to_str().unwrap(), "-o", out], "Surfaces[0].Weights[0]"),

@@ -41,7 +41,14 @@ fn mesh_files(dirs: &[&str]) -> Vec<PathBuf> {
 /// error that names it; none panics and none takes longer than the bound.
 #[test]
 fn every_corpus_mesh_loads_or_is_refused_by_name_within_a_time_bound() {
-    let files = mesh_files(&["tinyobjloader", "gltf-sample-assets", "gltf-transform", "gltf-pipeline", "tinygltf", "gltf-validator"]);
+    let files = mesh_files(&[
+        "tinyobjloader",
+        "gltf-sample-assets",
+        "gltf-transform",
+        "gltf-pipeline",
+        "tinygltf",
+        "gltf-validator",
+    ]);
     assert!(files.len() > 100, "only {} mesh files found", files.len());
     let (mut designs, mut refused) = (0, 0);
     for f in &files {
@@ -199,7 +206,11 @@ fn gltf_uris_outside_the_folder_are_refused() {
     let m = read_gltf_file(&path, 1e-3).unwrap();
     assert_eq!(m.mesh.faces.len(), 1);
     // metres → mm, +Y up → +Z up: glTF (0, 1, 0) is (0, 0, 1000) here
-    assert!(m.mesh.positions.iter().any(|p| (*p - DVec3::new(0.0, 0.0, 1000.0)).length() < 1e-6), "{:?}", m.mesh.positions);
+    assert!(
+        m.mesh.positions.iter().any(|p| (*p - DVec3::new(0.0, 0.0, 1000.0)).length() < 1e-6),
+        "{:?}",
+        m.mesh.positions
+    );
 }
 
 fn roof(name: &str) -> Design {
@@ -225,7 +236,10 @@ fn retriangulation_keeps_the_hole_lies_on_the_source_and_meets_the_edge_length()
     let Design::Mesh { surface, .. } = &design else { unreachable!() };
     for target in [1_000.0, 1_500.0] {
         let options = PanelizeOptions {
-            grid: tessera::tessellation::GridOptions { density: Density::EdgeLength { mm: target }, ..Default::default() },
+            grid: tessera::tessellation::GridOptions {
+                density: Density::EdgeLength { mm: target },
+                ..Default::default()
+            },
             ..Default::default()
         };
         let (mesh, report) = tessera::pipeline::run::tessellate(&design, &options).unwrap();

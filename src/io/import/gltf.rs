@@ -57,8 +57,7 @@ pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError
                 return Err(unsupported(format!("GLB version {version} (glTF 1.0): tessera reads glTF 2.0")));
             }
         }
-        let glb = gltf::Glb::from_slice(&bytes).map_err(|e| unsupported(format!("not a valid GLB container: {e}")))?;
-        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+        split_glb(&bytes).map_err(|e| unsupported(format!("not a valid GLB container: {e}")))?
     } else {
         (bytes, None)
     };
@@ -76,8 +75,7 @@ pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError
     }
     let root: gltf::json::Root =
         serde_json::from_value(value).map_err(|e| unsupported(format!("not a valid glTF 2.0 document: {e}")))?;
-    let document =
-        gltf::Document::from_json(root).map_err(|e| unsupported(first_line(&e)))?;
+    let document = gltf::Document::from_json(root).map_err(|e| unsupported(first_line(&e)))?;
     let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
     for image in document.images() {
         if let gltf::image::Source::Uri { uri, .. } = image.source() {
@@ -89,6 +87,38 @@ pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError
     let buffers = load_buffers(path, &folder, &document, blob)?;
     check_accessors(path, &document, &buffers)?;
     read_meshes(path, &document, &buffers, weld_mm)
+}
+
+/// The JSON and optional BIN chunks of a GLB container (header: magic, version, length; then
+/// chunks of length, type, data), with every length checked against the bytes present.
+fn split_glb(bytes: &[u8]) -> Result<(Vec<u8>, Option<Vec<u8>>), String> {
+    let word =
+        |at: usize| -> Option<u32> { bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])) };
+    let declared = word(8).ok_or("shorter than its 12-byte header")? as usize;
+    if declared > bytes.len() {
+        return Err(format!("the header declares {declared} bytes but the file has {}", bytes.len()));
+    }
+    let mut at = 12;
+    let (mut json, mut bin) = (None, None);
+    while at < declared {
+        let (Some(length), Some(kind)) = (word(at), word(at + 4)) else {
+            return Err(format!("a chunk header at byte {at} is cut off"));
+        };
+        let start = at + 8;
+        let end = start
+            .checked_add(length as usize)
+            .filter(|e| *e <= declared)
+            .ok_or_else(|| format!("the chunk at byte {at} declares {length} bytes, past the end of the container"))?;
+        let data = bytes[start..end].to_vec();
+        match kind {
+            0x4E4F534A if json.is_none() && at == 12 => json = Some(data),
+            0x004E4942 if bin.is_none() && json.is_some() => bin = Some(data),
+            0x4E4F534A | 0x004E4942 => return Err(format!("unexpected or repeated chunk at byte {at}")),
+            _ => {} // unknown chunks are skipped, as the specification says
+        }
+        at = end.next_multiple_of(4);
+    }
+    Ok((json.ok_or("there is no JSON chunk")?, bin))
 }
 
 fn first_line(e: &dyn std::fmt::Display) -> String {
