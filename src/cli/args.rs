@@ -64,8 +64,10 @@ pub struct StageArgs {
     #[arg(long, default_value = "mm")]
     pub units: LengthUnit,
     /// Which surface (or face of a trimmed B-rep) of a multi-surface file (0 = the first).
-    #[arg(long, visible_alias = "face", default_value_t = 0, value_name = "N")]
-    pub surface: usize,
+    /// Without it, `panelize` runs every surface of such a file, each into OUTDIR/surface-K;
+    /// `sweep` takes the first.
+    #[arg(long, visible_alias = "face", value_name = "N")]
+    pub surface: Option<usize>,
     /// Check the released grid as a steel frame under self-weight (members on the edges).
     #[arg(long)]
     pub structure: bool,
@@ -209,7 +211,8 @@ impl StageArgs {
     /// # Errors
     /// [`ArgError`] for a value out of range.
     pub fn options(&self) -> Result<PanelizeOptions, ArgError> {
-        let mut o = PanelizeOptions { units: self.units, surface_index: self.surface, ..Default::default() };
+        let mut o =
+            PanelizeOptions { units: self.units, surface_index: self.surface.unwrap_or(0), ..Default::default() };
         o.grid.density = match (self.grid, self.edge_length) {
             (Some((u, v)), _) => Density::Grid { u, v },
             (None, Some(mm)) => {

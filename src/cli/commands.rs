@@ -17,7 +17,7 @@ use crate::io::export::set::{write_set, Outputs};
 use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
 use crate::pipeline::input::extension;
-use crate::pipeline::{load_design, panelize, read_document, sweep, Design, InputInfo, Report};
+use crate::pipeline::{load_design, panelize, read_document, sweep, Design, InputInfo, PanelizeOptions, Report};
 use crate::tessellation::grid::iso_curve_lengths;
 
 fn create_dir(dir: &Path) -> Result<(), CliError> {
@@ -49,10 +49,34 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
     options.tolerance_mm = check_tolerance(args.tolerance)?;
     options.release.variations = check_variations(args.variations)?;
     let design = load_design(&args.input, options.units, options.surface_index)?;
-    let info = input_info(&args.input, &design);
+    let count = design.surface_count();
+    if args.stages.surface.is_some() || count == 1 {
+        return panelize_one(args, &design, &options, &args.output);
+    }
+    // every surface of a multi-surface file, each into its own folder
+    eprintln!(
+        "tessera: {} holds {count} surfaces; each goes to {}/surface-K",
+        args.input.display(),
+        args.output.display()
+    );
+    panelize_one(args, &design, &options, &args.output.join("surface-0"))?;
+    for k in 1..count {
+        let design = load_design(&args.input, options.units, k)?;
+        panelize_one(args, &design, &options, &args.output.join(format!("surface-{k}")))?;
+    }
+    Ok(())
+}
+
+fn panelize_one(
+    args: &PanelizeArgs,
+    design: &Design,
+    options: &PanelizeOptions,
+    output: &Path,
+) -> Result<(), CliError> {
+    let info = input_info(&args.input, design);
     let mut bars = Bars::default();
-    let result = panelize(&design, &info, &options, &mut bars)?;
-    create_dir(&args.output)?;
+    let result = panelize(design, &info, options, &mut bars)?;
+    create_dir(output)?;
     let t = Instant::now();
     let outputs = Outputs {
         glb: !args.no_glb,
@@ -64,10 +88,10 @@ pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
         schedule: !args.no_schedule,
         charts: !args.no_charts,
     };
-    let mut written = write_set(&result, &args.output, outputs).map_err(crate::pipeline::PipelineError::from)?;
+    let mut written = write_set(&result, output, outputs).map_err(crate::pipeline::PipelineError::from)?;
     let mut report = result.report;
     report.timings_s.export = t.elapsed().as_secs_f64();
-    let report_path = args.output.join("report.json");
+    let report_path = output.join("report.json");
     write_report(&report, &report_path).map_err(crate::pipeline::PipelineError::from)?;
     written.insert(0, report_path);
     summarise(&report, &written);
@@ -191,6 +215,8 @@ struct SurfaceInfo {
     domain_v: [f64; 2],
     bounding_box_mm: [[f64; 3]; 2],
     mean_iso_curve_length_mm: [f64; 2],
+    /// Trim loops of a B-rep face (outer and holes).
+    trim_loops: Option<usize>,
 }
 
 #[derive(Serialize)]
@@ -316,6 +342,7 @@ pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
                 domain_v: [lo.y, hi.y],
                 bounding_box_mm: bb,
                 mean_iso_curve_length_mm: [l.x, l.y],
+                trim_loops: ns.trim.as_ref().map(Vec::len),
             }
         })
         .collect();
@@ -353,6 +380,9 @@ pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
             s.mean_iso_curve_length_mm[0],
             s.mean_iso_curve_length_mm[1]
         );
+        if let Some(n) = s.trim_loops {
+            text += &format!("      trimmed: {n} boundary loop(s) ({} hole(s))\n", n.saturating_sub(1));
+        }
     }
     match out.write_all(text.as_bytes()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output(format!("stdout: {e}"))),

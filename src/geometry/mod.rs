@@ -1,6 +1,7 @@
 //! Geometry: NURBS surfaces, meshes, parameter-plane regions and the reference-surface
 //! abstraction. Depends on nothing else in the crate.
 
+pub mod curve;
 pub mod knots;
 pub mod mesh;
 pub mod mesh_surface;
@@ -9,6 +10,7 @@ pub mod param;
 pub mod region;
 pub mod shapes;
 pub mod surface;
+pub mod trimmed;
 pub mod units;
 mod uv_grid;
 
@@ -18,4 +20,5 @@ pub use nurbs::{ClosestPoint, NurbsError, NurbsSurface};
 pub use param::{ParametrisationError, ParametrisationMethod, ParametrisationReport};
 pub use region::{RegionError, UvRegion};
 pub use surface::{ReferenceSurface, UvRect};
+pub use trimmed::TrimmedSurface;
 pub use units::LengthUnit;

@@ -5,7 +5,9 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::geometry::{LengthUnit, Mesh, MeshSurface, NurbsSurface, ParametrisationReport, ReferenceSurface};
+use crate::geometry::{
+    LengthUnit, Mesh, MeshSurface, NurbsSurface, ParametrisationReport, ReferenceSurface, TrimmedSurface, UvRegion,
+};
 use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::read_obj_file;
 use crate::io::import::{read_nurbs_json_file, ImportError, NurbsDocument};
@@ -30,6 +32,8 @@ pub struct MeshInputReport {
 pub enum Design {
     /// A NURBS document and the index of the chosen surface.
     Nurbs { document: NurbsDocument, index: usize },
+    /// A face of a trimmed B-rep: surface `index` of the document with its trim region.
+    Trimmed { document: NurbsDocument, index: usize, surface: Box<TrimmedSurface> },
     /// A flattened mesh.
     Mesh { surface: Box<MeshSurface>, format: &'static str, name: String, input: MeshInputReport },
 }
@@ -39,6 +43,7 @@ impl Design {
     pub fn surface(&self) -> &dyn ReferenceSurface {
         match self {
             Self::Nurbs { document, index } => &document.surfaces[*index].surface,
+            Self::Trimmed { surface, .. } => surface.as_ref(),
             Self::Mesh { surface, .. } => surface.as_ref(),
         }
     }
@@ -47,14 +52,14 @@ impl Design {
     pub fn nurbs(&self) -> Option<&NurbsSurface> {
         match self {
             Self::Nurbs { document, index } => Some(&document.surfaces[*index].surface),
-            Self::Mesh { .. } => None,
+            Self::Trimmed { .. } | Self::Mesh { .. } => None,
         }
     }
 
     /// The format's name.
     pub fn format(&self) -> &str {
         match self {
-            Self::Nurbs { document, .. } => document.format.name(),
+            Self::Nurbs { document, .. } | Self::Trimmed { document, .. } => document.format.name(),
             Self::Mesh { format, .. } => format,
         }
     }
@@ -62,8 +67,16 @@ impl Design {
     /// The surface's name.
     pub fn name(&self) -> &str {
         match self {
-            Self::Nurbs { document, index } => &document.surfaces[*index].name,
+            Self::Nurbs { document, index } | Self::Trimmed { document, index, .. } => &document.surfaces[*index].name,
             Self::Mesh { name, .. } => name,
+        }
+    }
+
+    /// Number of surfaces (faces) the file holds.
+    pub fn surface_count(&self) -> usize {
+        match self {
+            Self::Nurbs { document, .. } | Self::Trimmed { document, .. } => document.surfaces.len(),
+            Self::Mesh { .. } => 1,
         }
     }
 
@@ -71,7 +84,7 @@ impl Design {
     pub fn mesh_input(&self) -> Option<&MeshInputReport> {
         match self {
             Self::Mesh { input, .. } => Some(input),
-            Self::Nurbs { .. } => None,
+            Self::Nurbs { .. } | Self::Trimmed { .. } => None,
         }
     }
 }
@@ -125,7 +138,20 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
                     format!("surface {index} was asked for but the file holds {}", document.surfaces.len()),
                 ));
             }
-            Ok(Design::Nurbs { document, index })
+            let named = &document.surfaces[index];
+            match &named.trim {
+                None => Ok(Design::Nurbs { document, index }),
+                Some(loops) => {
+                    let region = UvRegion::new(loops.clone()).map_err(|e| {
+                        ImportError::unsupported(
+                            path,
+                            format!("{}: its trim loops do not bound a region: {e}", named.name),
+                        )
+                    })?;
+                    let surface = Box::new(TrimmedSurface { surface: named.surface.clone(), region });
+                    Ok(Design::Trimmed { document, index, surface })
+                }
+            }
         }
         "obj" | "gltf" | "glb" => {
             let (mesh, groups, degenerate, welded) = read_mesh(path, units)?;

@@ -118,6 +118,28 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<(Mesh, T
             };
             Ok((mesh, report))
         }
+        Design::Trimmed { surface, .. } => {
+            let Density::EdgeLength { mm } = options.grid.density else {
+                return Err(PipelineError::Options(
+                    "--grid applies to untrimmed NURBS surfaces: a trimmed face is triangulated at --edge-length MM"
+                        .into(),
+                ));
+            };
+            let (mesh, r) = delaunay(
+                surface.as_ref(),
+                &surface.region,
+                &DelaunayOptions { edge_length_mm: mm, ..Default::default() },
+            )?;
+            let report = TessellationReport {
+                method: "delaunay".into(),
+                quads_u: None,
+                quads_v: None,
+                pattern: None,
+                vertices: mesh.vertex_count(),
+                delaunay: Some(r),
+            };
+            Ok((mesh, report))
+        }
         Design::Mesh { surface, .. } => {
             let (mesh, delaunay_report, method) = if options.keep_topology {
                 (surface.source_with_uvs(), None, "source")

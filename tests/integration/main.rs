@@ -7,3 +7,4 @@ mod geomdl_oracle;
 mod mesh_input;
 mod nurbs_import;
 mod structure;
+mod trimmed;

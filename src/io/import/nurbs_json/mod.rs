@@ -4,6 +4,7 @@
 //! its raw fields into a control grid, and [`build`] validates that grid into a
 //! [`NurbsSurface`], translating each broken rule into the JSON path of the field at fault.
 
+mod cad;
 mod compas;
 mod geomdl;
 mod kratos;
@@ -30,6 +31,7 @@ pub enum NurbsFormat {
     Compas,
     CompasNurbs,
     KratosSbm,
+    KratosCad,
 }
 
 impl NurbsFormat {
@@ -41,6 +43,7 @@ impl NurbsFormat {
             Self::Compas => "COMPAS NurbsSurface JSON",
             Self::CompasNurbs => "compas_nurbs BSpline JSON",
             Self::KratosSbm => "Kratos SBM NURBS JSON",
+            Self::KratosCad => "Kratos / Cocodrilo trimmed B-rep (.cad.json)",
         }
     }
 }
@@ -50,6 +53,8 @@ impl NurbsFormat {
 pub struct NamedSurface {
     pub name: String,
     pub surface: NurbsSurface,
+    /// Trim loops in the (u, v) plane (outer and holes), for a face of a trimmed B-rep.
+    pub trim: Option<Vec<Vec<glam::DVec2>>>,
 }
 
 /// Every surface of a NURBS JSON file, in mm.
@@ -87,7 +92,7 @@ pub(crate) trait Paths {
 pub(crate) fn build(raw: RawSurface, to_mm: f64, paths: &dyn Paths) -> PathResult<NamedSurface> {
     let points: Vec<Vec<DVec3>> = raw.points.iter().map(|r| r.iter().map(|p| *p * to_mm).collect()).collect();
     NurbsSurface::new(raw.degree_u, raw.degree_v, raw.knots_u, raw.knots_v, &points, raw.weights.as_deref())
-        .map(|surface| NamedSurface { name: raw.name, surface })
+        .map(|surface| NamedSurface { name: raw.name, surface, trim: None })
         .map_err(|e| match e {
             NurbsError::EmptyGrid => PathError::new(paths.grid(), "the control grid is empty"),
             NurbsError::Ragged { row, expected, found } => PathError::new(
@@ -158,6 +163,7 @@ pub fn read_nurbs_json(
         NurbsFormat::Compas => compas::read(&root, to_mm),
         NurbsFormat::CompasNurbs => compas::read_compas_nurbs(&root, to_mm),
         NurbsFormat::KratosSbm => kratos::read(&root, to_mm),
+        NurbsFormat::KratosCad => cad::read(&root, to_mm),
     }
     .map_err(|e| ImportError::invalid(file, e))?;
     if surfaces.is_empty() {
@@ -182,7 +188,7 @@ fn detect(v: &Value) -> Result<NurbsFormat, String> {
     };
     let has = |k: &str| obj.contains_key(k);
     if has("breps") {
-        return Err("this is a trimmed B-rep (.cad.json); tessera does not read trimmed surfaces yet".into());
+        return Ok(NurbsFormat::KratosCad);
     }
     if has("shape") {
         return Ok(NurbsFormat::Geomdl);
