@@ -26,6 +26,9 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Say what an input file holds.
     Info(InfoArgs),
+    /// Convert between formats: OBJ, glTF, GLB and PLY meshes; NURBS JSON (any layout tessera
+    /// reads, .cad.json faces too) to a mesh at a density, or to tessera's NURBS JSON.
+    Convert(ConvertArgs),
 }
 
 /// Options shared by every command that tessellates.
@@ -179,6 +182,58 @@ pub struct SweepArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct ConvertArgs {
+    /// The file to convert.
+    pub input: PathBuf,
+    /// The file to write; its extension picks the format (.obj, .gltf, .glb, .ply, .json).
+    pub output: PathBuf,
+    /// Unit of inputs that declare none (OBJ, NURBS JSON without "units").
+    #[arg(long, default_value = "mm")]
+    pub units: LengthUnit,
+    /// Unit of OBJ output [default: as --units].
+    #[arg(long)]
+    pub output_units: Option<LengthUnit>,
+    /// Quads along u and v for meshing a NURBS surface, e.g. 40x30 (instead of --edge-length).
+    #[arg(long, value_parser = parse_grid, conflicts_with = "edge_length")]
+    pub grid: Option<(usize, usize)>,
+    /// Target edge length for meshing a NURBS surface, mm [default: 1000].
+    #[arg(long, value_name = "MM")]
+    pub edge_length: Option<f64>,
+    /// Which surface (or face) of a multi-surface file.
+    #[arg(long, visible_alias = "face", default_value_t = 0, value_name = "N")]
+    pub surface: usize,
+    /// Print what was written as JSON to stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl ConvertArgs {
+    /// Validated options for the conversion.
+    ///
+    /// # Errors
+    /// [`ArgError`] for a non-positive edge length.
+    pub fn options(&self) -> Result<PanelizeOptions, ArgError> {
+        let mut o = PanelizeOptions { units: self.units, surface_index: self.surface, ..Default::default() };
+        o.grid.density = density(self.grid, self.edge_length)?;
+        Ok(o)
+    }
+}
+
+/// The tessellation density from `--grid` or `--edge-length`.
+fn density(grid: Option<(usize, usize)>, edge_length: Option<f64>) -> Result<Density, ArgError> {
+    Ok(match (grid, edge_length) {
+        (Some((u, v)), _) => Density::Grid { u, v },
+        (None, Some(mm)) => {
+            if !(mm.is_finite() && mm > 0.0) {
+                return Err(ArgError(format!("--edge-length must be > 0 mm, got {mm}")));
+            }
+            Density::EdgeLength { mm }
+        }
+        (None, None) => Density::default(),
+    })
+}
+
+#[derive(Debug, Args)]
 pub struct InfoArgs {
     /// The file to describe.
     pub input: PathBuf,
@@ -213,16 +268,7 @@ impl StageArgs {
     pub fn options(&self) -> Result<PanelizeOptions, ArgError> {
         let mut o =
             PanelizeOptions { units: self.units, surface_index: self.surface.unwrap_or(0), ..Default::default() };
-        o.grid.density = match (self.grid, self.edge_length) {
-            (Some((u, v)), _) => Density::Grid { u, v },
-            (None, Some(mm)) => {
-                if !(mm.is_finite() && mm > 0.0) {
-                    return Err(ArgError(format!("--edge-length must be > 0 mm, got {mm}")));
-                }
-                Density::EdgeLength { mm }
-            }
-            (None, None) => Density::default(),
-        };
+        o.grid.density = density(self.grid, self.edge_length)?;
         o.grid.pattern = self.pattern;
         o.keep_topology = self.keep_topology;
         o.relax.max_iterations = self.relax_iterations;

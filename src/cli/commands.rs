@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::args::{check_tolerance, check_variations, InfoArgs, PanelizeArgs, SweepArgs};
+use super::args::{check_tolerance, check_variations, ConvertArgs, InfoArgs, PanelizeArgs, SweepArgs};
 use super::progress::Bars;
 use super::CliError;
 use crate::io::export::charts::write_sweep_charts;
@@ -17,7 +17,9 @@ use crate::io::export::set::{write_set, Outputs};
 use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
 use crate::pipeline::input::extension;
-use crate::pipeline::{load_design, panelize, read_document, sweep, Design, InputInfo, PanelizeOptions, Report};
+use crate::pipeline::{
+    convert, load_design, panelize, read_document, sweep, Design, InputInfo, PanelizeOptions, Report,
+};
 use crate::tessellation::grid::iso_curve_lengths;
 
 fn create_dir(dir: &Path) -> Result<(), CliError> {
@@ -388,4 +390,19 @@ pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output(format!("stdout: {e}"))),
         _ => Ok(()),
     }
+}
+
+/// `tessera convert`.
+pub fn convert_command(args: &ConvertArgs) -> Result<(), CliError> {
+    let options = args.options()?;
+    let s = convert(&args.input, &args.output, &options, args.output_units.unwrap_or(args.units))?;
+    let what = match s.kind {
+        "nurbs" => format!("NURBS surface, {} control points", s.control_points),
+        kind => format!("{kind} mesh, {} vertices, {} triangles", s.vertices, s.triangles),
+    };
+    eprintln!("tessera: {} -> {} ({what})", s.input, s.output);
+    if args.json {
+        print_json(&s)?;
+    }
+    Ok(())
 }

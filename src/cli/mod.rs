@@ -69,6 +69,7 @@ pub fn main() -> ExitCode {
         args::Command::Panelize(a) => commands::panelize_command(a),
         args::Command::Sweep(a) => commands::sweep_command(a),
         args::Command::Info(a) => commands::info_command(a),
+        args::Command::Convert(a) => commands::convert_command(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -105,19 +105,43 @@ pub fn read_document(path: &Path, units: LengthUnit) -> Result<NurbsDocument, Im
     }
 }
 
+/// A mesh read from a file, in mm.
+#[derive(Debug, Clone)]
+pub struct MeshFile {
+    pub mesh: Mesh,
+    /// Object / group / node names of the file.
+    pub groups: Vec<String>,
+    /// Group of every triangle.
+    pub face_group: Vec<u32>,
+    pub degenerate_dropped: usize,
+    pub welded: usize,
+}
+
 /// Reads a mesh file (OBJ in `units`; glTF in metres by specification) into mm.
 ///
 /// # Errors
 /// [`ImportError`] for an unreadable, malformed or unsupported file.
-pub fn read_mesh(path: &Path, units: LengthUnit) -> Result<(Mesh, Vec<String>, usize, usize), ImportError> {
+pub fn read_mesh(path: &Path, units: LengthUnit) -> Result<MeshFile, ImportError> {
     match extension(path).as_str() {
         "obj" => {
             let m = read_obj_file(path, units, WELD_MM)?;
-            Ok((m.mesh, m.groups, m.degenerate_dropped, m.welded))
+            Ok(MeshFile {
+                mesh: m.mesh,
+                groups: m.groups,
+                face_group: m.face_group,
+                degenerate_dropped: m.degenerate_dropped,
+                welded: m.welded,
+            })
         }
         "gltf" | "glb" => {
             let m = read_gltf_file(path, WELD_MM)?;
-            Ok((m.mesh, m.groups, m.degenerate_dropped, m.welded))
+            Ok(MeshFile {
+                mesh: m.mesh,
+                groups: m.groups,
+                face_group: m.face_group,
+                degenerate_dropped: m.degenerate_dropped,
+                welded: m.welded,
+            })
         }
         _ => Err(ImportError::unsupported(path, "not a mesh file: tessera reads meshes as .obj, .gltf or .glb")),
     }
@@ -154,16 +178,16 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
             }
         }
         "obj" | "gltf" | "glb" => {
-            let (mesh, groups, degenerate, welded) = read_mesh(path, units)?;
-            let (vertices, triangles) = (mesh.vertex_count(), mesh.faces.len());
-            let surface = MeshSurface::new(mesh)
+            let file = read_mesh(path, units)?;
+            let (vertices, triangles) = (file.mesh.vertex_count(), file.mesh.faces.len());
+            let surface = MeshSurface::new(file.mesh)
                 .map_err(|e| ImportError::unsupported(path, format!("cannot panelise this mesh: {e}")))?;
             let input = MeshInputReport {
                 vertices,
                 triangles,
-                groups,
-                degenerate_faces_dropped: degenerate,
-                vertices_welded: welded,
+                groups: file.groups,
+                degenerate_faces_dropped: file.degenerate_dropped,
+                vertices_welded: file.welded,
                 parametrisation: *surface.report(),
             };
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();

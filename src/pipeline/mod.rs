@@ -1,6 +1,7 @@
 //! The pipeline: options of every stage, the run that chains them, the sweep, the report.
 //! Only this module knows every stage.
 
+pub mod convert;
 pub mod input;
 pub mod options;
 pub mod progress;
@@ -8,7 +9,8 @@ pub mod report;
 pub mod run;
 pub mod sweep;
 
-pub use input::{load_design, read_document, read_mesh, Design, MeshInputReport};
+pub use convert::{convert, ConvertSummary};
+pub use input::{load_design, read_document, read_mesh, Design, MeshFile, MeshInputReport};
 pub use options::PanelizeOptions;
 pub use progress::{NoProgress, Progress, Stage};
 pub use report::Report;

@@ -220,3 +220,37 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
     }
     assert!(!dir.path().join("report.json").exists(), "a failed run wrote a report");
 }
+
+/// `tessera convert` round trips: OBJ → GLB → OBJ keeps the triangles (to glTF's f32 metres);
+/// a NURBS surface meshes at a density; a mesh cannot become NURBS JSON.
+#[test]
+fn convert_round_trips_meshes_and_meshes_nurbs() {
+    let dir = tempfile::tempdir().unwrap();
+    let glb = dir.path().join("roof.glb");
+    let back = dir.path().join("roof.obj");
+    let roof = fixture("roof.obj");
+    for (from, to) in [(&roof, &glb), (&glb, &back)] {
+        let o = tessera(&["convert", from.to_str().unwrap(), to.to_str().unwrap()], None);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let read =
+        |p: &Path| tessera::io::import::obj::read_obj_file(p, tessera::geometry::LengthUnit::Mm, 1e-3).unwrap().mesh;
+    let (a, b) = (read(&roof), read(&back));
+    assert_eq!(a.faces, b.faces);
+    let worst = a.positions.iter().zip(&b.positions).map(|(p, q)| p.distance(*q)).fold(0.0, f64::max);
+    assert!(worst < 0.01, "OBJ -> GLB -> OBJ moved a vertex by {worst} mm");
+    // NURBS → mesh at a density
+    let mesh = dir.path().join("saddle.obj");
+    let o = tessera(
+        &["convert", fixture("saddle.json").to_str().unwrap(), mesh.to_str().unwrap(), "--grid", "10x8", "--json"],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["triangles"], 160);
+    assert_eq!(read(&mesh).faces.len(), 160);
+    // a mesh is not a NURBS surface
+    let o = tessera(&["convert", roof.to_str().unwrap(), dir.path().join("x.json").to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("cannot be written as a NURBS surface"), "{}", stderr(&o));
+}

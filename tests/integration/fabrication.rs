@@ -198,3 +198,22 @@ fn schedule_and_charts_render_with_the_embedded_font() {
         check_image(&dir.path().join(chart), (1000, 700), 45);
     }
 }
+
+/// GLBs written by `tessera convert` (a mesh, and a NURBS surface meshed) pass the validator too.
+#[test]
+fn converted_glbs_pass_the_validator() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for (input, name) in [("roof.obj", "roof.glb"), ("saddle.json", "saddle.glb"), ("roof.glb", "roof.gltf")] {
+        let out = dir.path().join(name);
+        let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+            .args(["convert", root().join("fixtures").join(input).to_str().unwrap(), out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        files.push(out);
+    }
+    for v in validate(&files) {
+        assert_eq!((v["errors"].as_u64(), v["warnings"].as_u64()), (Some(0), Some(0)), "validator: {v}");
+    }
+}

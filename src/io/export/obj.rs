@@ -7,7 +7,7 @@ use std::path::Path;
 
 use super::atomic::{write_atomic, WriteError};
 use super::palette::type_colour;
-use crate::geometry::LengthUnit;
+use crate::geometry::{LengthUnit, Mesh};
 use crate::panels::PanelLayout;
 
 /// Writes the OBJ of `layout` to `w`, referencing material library `mtl_name`.
@@ -37,6 +37,43 @@ pub fn write_obj(layout: &PanelLayout, units: LengthUnit, mtl_name: &str, w: &mu
         writeln!(w, "o {label}\ng {label}\nusemtl {label}")?;
         for &p in panels {
             let [a, b, c] = layout.mesh.faces[p];
+            writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes a plain mesh as OBJ in `units`: one `o`/`g` per named group of faces (`face_group[f]`
+/// indexes `groups`), shared vertices.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_mesh_obj(
+    mesh: &Mesh,
+    groups: &[String],
+    face_group: &[u32],
+    units: LengthUnit,
+    w: &mut dyn Write,
+) -> std::io::Result<()> {
+    let scale = 1.0 / units.to_mm();
+    writeln!(w, "# tessera mesh: {} vertices, {} triangles, units {units}", mesh.vertex_count(), mesh.faces.len())?;
+    for p in &mesh.positions {
+        let q = *p * scale;
+        writeln!(w, "v {} {} {}", q.x, q.y, q.z)?;
+    }
+    let mut by_group: Vec<Vec<usize>> = vec![Vec::new(); groups.len().max(1)];
+    for f in 0..mesh.faces.len() {
+        let g = face_group.get(f).map_or(0, |g| *g as usize).min(by_group.len() - 1);
+        by_group[g].push(f);
+    }
+    for (g, faces) in by_group.iter().enumerate() {
+        if faces.is_empty() {
+            continue;
+        }
+        let name = groups.get(g).map_or("mesh", String::as_str).replace(char::is_whitespace, "_");
+        writeln!(w, "o {name}\ng {name}")?;
+        for &f in faces {
+            let [a, b, c] = mesh.faces[f];
             writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
         }
     }
