@@ -277,3 +277,32 @@ fn keep_topology_moves_the_designers_vertices_only() {
     assert_eq!(mesh.faces, surface.source().faces);
     assert_eq!(mesh.positions, surface.source().positions);
 }
+
+/// Relaxation on a mesh reference: nodes move in (u, v) and are lifted through the
+/// parametrisation, so they stay on the source mesh; boundary nodes slide along the outer edge
+/// and the courtyard's edge without leaving them.
+#[test]
+fn relaxation_on_the_roof_mesh_keeps_nodes_on_it_and_the_boundary_on_the_boundary() {
+    let design = roof("roof.obj");
+    let Design::Mesh { surface, .. } = &design else { unreachable!() };
+    let prepared =
+        tessera::pipeline::run::prepare(&design, &PanelizeOptions::default(), &mut tessera::pipeline::NoProgress)
+            .unwrap();
+    let topo = &prepared.topology;
+    let region = surface.region().unwrap();
+    let uvs = prepared.relaxed.uvs.as_ref().unwrap();
+    let moved = uvs.iter().zip(prepared.initial.uvs.as_ref().unwrap()).filter(|(a, b)| a.distance(**b) > 1.0).count();
+    assert!(moved > uvs.len() / 2, "only {moved} of {} nodes moved", uvs.len());
+    for (v, (p, uv)) in prepared.relaxed.positions.iter().zip(uvs).enumerate() {
+        assert!(surface.closest_point(*p, None).distance < 1e-6, "node {v} left the source mesh");
+        if topo.is_boundary_vertex[v] {
+            assert!(region.nearest_boundary_point(*uv).distance < 1e-6, "boundary node {v} left the boundary");
+        } else {
+            assert!(region.contains(*uv), "node {v} left the domain");
+        }
+    }
+    assert_eq!(prepared.relaxed.validate(), vec![]);
+    let before = tessera::analysis::EdgeStats::of(&topo.edge_lengths(&prepared.initial));
+    let after = tessera::analysis::EdgeStats::of(&topo.edge_lengths(&prepared.relaxed));
+    assert!(after.std < before.std, "{before:?} -> {after:?}");
+}
