@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::analysis::frame::{FrameOptions, Section, SupportMode};
 use crate::geometry::LengthUnit;
 use crate::optimise::BoundaryMode;
-use crate::pipeline::PanelizeOptions;
+use crate::pipeline::{Method, PanelizeOptions};
 use crate::tessellation::{Density, DiagonalPattern};
 
 /// tessera: rationalise a freeform surface into flat triangular panels with few panel types.
@@ -54,6 +54,17 @@ pub struct StageArgs {
     /// in tension).
     #[arg(long, default_value_t = 0.5, value_name = "F")]
     pub rest_length_factor: f64,
+    /// What moves the panels after the relaxation: release (the paper's spring release toward N
+    /// edge lengths) or congruence (the fewest panel types within --tolerance, every node within
+    /// --max-deviation of the surface).
+    #[arg(long, default_value = "release")]
+    pub method: Method,
+    /// Deviation budget of --method congruence: no node farther from the design surface, mm.
+    #[arg(long, default_value_t = 10.0, value_name = "MM")]
+    pub max_deviation: f64,
+    /// --method congruence: stop once this many types or fewer are reached.
+    #[arg(long, value_name = "K")]
+    pub types: Option<usize>,
     /// Release iterations (local-global steps).
     #[arg(long, default_value_t = 1_000, value_name = "K")]
     pub release_iterations: usize,
@@ -282,6 +293,12 @@ impl StageArgs {
         }
         o.release.surface_weight = self.surface_weight;
         o.release.boundary = self.boundary;
+        o.method = self.method;
+        if !(self.max_deviation.is_finite() && self.max_deviation >= 0.0) {
+            return Err(ArgError(format!("--max-deviation must be >= 0 mm, got {}", self.max_deviation)));
+        }
+        o.congruence.max_deviation_mm = self.max_deviation;
+        o.congruence.max_types = self.types;
         if self.structure {
             let non_negative = [
                 ("--glass-thickness", self.glass_thickness),

@@ -128,14 +128,24 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
         e.initial.std,
         e.relaxed.std
     );
-    eprintln!(
-        "  release        N = {}: {} of {} edges within {} mm of their ideal length; {} iterations",
-        r.variations,
-        r.release.edges_within_tolerance,
-        r.release.edges,
-        r.release.length_tolerance_mm,
-        r.release.iterations
-    );
+    if let Some(rel) = &r.release {
+        eprintln!(
+            "  release        N = {}: {} of {} edges within {} mm of their ideal length; {} iterations",
+            r.variations, rel.edges_within_tolerance, rel.edges, rel.length_tolerance_mm, rel.iterations
+        );
+    }
+    if let Some(c) = &r.congruence {
+        let chosen = c.chosen.map_or("none".to_string(), |t| {
+            let start = if t.start == 0 { "relaxed" } else { "initial" };
+            format!("{start} mesh, {:?} at {:.0} mm, {} classes", t.clustering, t.radius_mm, t.classes).to_lowercase()
+        });
+        eprintln!(
+            "  congruence     budget {} mm: {} trials, best from the {chosen}; worst gap {:.3} mm",
+            c.max_deviation_mm,
+            c.trials.len(),
+            r.worst_gap_mm
+        );
+    }
     eprintln!(
         "  cost           deviation mean {:.2} / max {:.2} mm; kink change mean {:.3} / max {:.3} deg",
         r.deviation_mm.mean, r.deviation_mm.max, r.kink_deg.change.mean, r.kink_deg.change.max
@@ -167,6 +177,12 @@ fn human_size(bytes: u64) -> String {
 /// `tessera sweep`.
 pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
     let options = args.stages.options()?;
+    if options.method != crate::pipeline::Method::Release {
+        return Err(CliError::Usage(
+            "tessera sweep runs the release method only so far; run tessera panelize --method congruence per budget"
+                .into(),
+        ));
+    }
     if args.variations.is_empty() || args.tolerances.is_empty() {
         return Err(CliError::Usage("--variations and --tolerances need at least one value each".into()));
     }

@@ -1,8 +1,12 @@
-//! Optimisation stages: dynamic relaxation on the surface, then the spring release in 3D.
+//! Optimisation stages: dynamic relaxation on the surface, then the spring release in 3D (the
+//! paper's method) or the congruence solve (few panel shapes within a tolerance and a budget).
 
 pub mod anderson;
+pub mod congruence;
+mod edge_system;
 pub mod relax;
 pub mod release;
 
+pub use congruence::{congruence, CongruenceError, CongruenceOptions, CongruenceReport};
 pub use relax::{relax, Damping, RelaxError, RelaxOptions, RelaxReport};
 pub use release::{release, BoundaryMode, ReleaseError, ReleaseOptions, ReleaseReport};

@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::anderson::{Anderson, ANDERSON_DEPTH};
+use super::edge_system::EdgeSystem;
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 
 /// What happens to the boundary nodes during the release.
@@ -259,35 +260,18 @@ pub fn release(
     };
     report.energy_before = energy(topo, &x, &ideal, w_s, &vec![0.0; n]);
     if !unknowns.is_empty() {
-        let m = unknowns.len();
-        let diag = w_s + PROXIMAL_WEIGHT;
-        let mut triplets = Vec::with_capacity(m + 2 * topo.edges.len());
-        for &v in &unknowns {
-            triplets.push(Triplet::new(index[v], index[v], diag));
-        }
-        for &[a, b] in &topo.edges {
-            let (ia, ib) = (index[a as usize], index[b as usize]);
-            if ia != usize::MAX {
-                triplets.push(Triplet::new(ia, ia, 1.0));
-            }
-            if ib != usize::MAX {
-                triplets.push(Triplet::new(ib, ib, 1.0));
-            }
-            if ia != usize::MAX && ib != usize::MAX {
-                // lower triangle only
-                let (r, c) = if ia > ib { (ia, ib) } else { (ib, ia) };
-                triplets.push(Triplet::new(r, c, -1.0));
-            }
-        }
-        let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &triplets)
-            .map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?;
-        let llt = a.sp_cholesky(Side::Lower).map_err(|e| ReleaseError::Factorisation(format!("{e:?}")))?;
-        let mut rhs = Mat::<f64>::zeros(m, 3);
+        let free: Vec<bool> = index.iter().map(|i| *i != usize::MAX).collect();
+        let mut system = EdgeSystem::new(topo, &free, w_s + PROXIMAL_WEIGHT).map_err(ReleaseError::Factorisation)?;
         // One local–global step from `x`: returns the global solution, the foot points of `x` and
         // the energy at `x` (which the step cannot increase).
         let mut pd_map = |x: &[DVec3], uvs: &[DVec2]| -> (Vec<DVec3>, Vec<(DVec3, DVec2)>, f64) {
-            let directions: Vec<DVec3> =
-                topo.edges.par_iter().map(|[a, b]| (x[*a as usize] - x[*b as usize]).normalize_or_zero()).collect();
+            // edge vectors of ideal length along the current edges
+            let d: Vec<DVec3> = topo
+                .edges
+                .par_iter()
+                .zip(&ideal)
+                .map(|([a, b], l)| (x[*a as usize] - x[*b as usize]).normalize_or_zero() * *l)
+                .collect();
             let feet: Vec<(DVec3, DVec2)> = if w_s > 0.0 {
                 (0..n)
                     .into_par_iter()
@@ -302,31 +286,14 @@ pub fn release(
             let distances: Vec<f64> =
                 if w_s > 0.0 { feet.iter().zip(x).map(|(f, p)| f.0.distance(*p)).collect() } else { vec![0.0; n] };
             let e_x = energy(topo, x, &ideal, w_s, &distances);
-            rhs.fill(0.0);
-            for (k, &v) in unknowns.iter().enumerate() {
-                let mut b = x[v] * PROXIMAL_WEIGHT;
-                if w_s > 0.0 {
-                    b += feet[v].0 * w_s;
-                }
-                add_row(&mut rhs, k, b);
-            }
-            for (e, &[a, b]) in topo.edges.iter().enumerate() {
-                // edge energy |x_a − x_b − d|² with d of ideal length along the edge
-                let d = directions[e] * ideal[e];
-                let (ia, ib) = (index[a as usize], index[b as usize]);
-                if ia != usize::MAX {
-                    add_row(&mut rhs, ia, if ib == usize::MAX { d + x[b as usize] } else { d });
-                }
-                if ib != usize::MAX {
-                    add_row(&mut rhs, ib, if ia == usize::MAX { x[a as usize] - d } else { -d });
-                }
-            }
-            llt.solve_in_place(rhs.as_mut());
-            let mut target = x.to_vec();
-            for (k, &v) in unknowns.iter().enumerate() {
-                target[v] = DVec3::new(rhs[(k, 0)], rhs[(k, 1)], rhs[(k, 2)]);
-            }
-            (target, feet, e_x)
+            // anchors: a proximal pull to x, plus the surface pull to the foot points
+            let anchor: Vec<DVec3> = (0..n)
+                .map(|v| {
+                    let foot = if w_s > 0.0 { feet[v].0 * w_s } else { DVec3::ZERO };
+                    (x[v] * PROXIMAL_WEIGHT + foot) / (PROXIMAL_WEIGHT + w_s)
+                })
+                .collect();
+            (system.solve(x, &d, &anchor), feet, e_x)
         };
         let mut anderson = Anderson::new(ANDERSON_DEPTH);
         // plain step and energy of the iterate before an accelerated step, to fall back to
@@ -586,12 +553,6 @@ fn outer(a: DVec3, b: DVec3, s: f64) -> [[f64; 3]; 3] {
         [a.y * b.x * s, a.y * b.y * s, a.y * b.z * s],
         [a.z * b.x * s, a.z * b.y * s, a.z * b.z * s],
     ]
-}
-
-fn add_row(rhs: &mut Mat<f64>, row: usize, t: DVec3) {
-    rhs[(row, 0)] += t.x;
-    rhs[(row, 1)] += t.y;
-    rhs[(row, 2)] += t.z;
 }
 
 /// The fold guard: a panel folds when its normal tilts past the limit from the design surface's

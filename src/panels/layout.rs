@@ -114,6 +114,18 @@ impl PanelLayout {
     pub fn panel_count(&self) -> usize {
         self.mesh.faces.len()
     }
+
+    /// Largest difference between a panel's sorted edges and its type's reference edges, mm (at
+    /// most the tolerance, by the binning rule).
+    pub fn worst_gap_mm(&self) -> f64 {
+        (0..self.mesh.faces.len())
+            .map(|p| {
+                let key = panel_key(self.mesh.triangle(p));
+                let r = self.types[self.panel_type[p] as usize].reference_mm;
+                (0..3).map(|k| (key[k] - r[k]).abs()).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    }
 }
 
 /// `T001`, `T002`, … for type index 0, 1, …

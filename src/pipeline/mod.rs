@@ -11,7 +11,7 @@ pub mod sweep;
 
 pub use convert::{convert, ConvertSummary};
 pub use input::{load_design, read_document, read_mesh, Design, MeshFile, MeshInputReport};
-pub use options::PanelizeOptions;
+pub use options::{Method, PanelizeOptions};
 pub use progress::{NoProgress, Progress, Stage};
 pub use report::Report;
 pub use run::{panelize, InputInfo, PipelineError, RunResult};

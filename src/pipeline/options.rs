@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::frame::FrameOptions;
 use crate::geometry::LengthUnit;
-use crate::optimise::{RelaxOptions, ReleaseOptions};
+use crate::optimise::{CongruenceOptions, RelaxOptions, ReleaseOptions};
 use crate::tessellation::GridOptions;
 
 /// Everything a `panelize` run needs besides its input.
@@ -21,8 +21,12 @@ pub struct PanelizeOptions {
     pub keep_topology: bool,
     /// Dynamic relaxation.
     pub relax: RelaxOptions,
-    /// Spring release.
+    /// What moves the panels after the relaxation (default the paper's release).
+    pub method: Method,
+    /// Spring release (`method = release`).
     pub release: ReleaseOptions,
+    /// Congruence solve (`method = congruence`); its tolerance is `tolerance_mm`.
+    pub congruence: CongruenceOptions,
     /// Binning tolerance per sorted edge, mm (default 1.0).
     pub tolerance_mm: f64,
     /// The structural check of the released panel grid (default off).
@@ -37,9 +41,44 @@ impl Default for PanelizeOptions {
             grid: GridOptions::default(),
             keep_topology: false,
             relax: RelaxOptions::default(),
+            method: Method::Release,
             release: ReleaseOptions::default(),
+            congruence: CongruenceOptions::default(),
             tolerance_mm: 1.0,
             structure: None,
+        }
+    }
+}
+
+/// The third stage of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The paper's spring release toward N edge lengths.
+    #[default]
+    Release,
+    /// The fewest panel types within the tolerance and a deviation budget.
+    Congruence,
+}
+
+impl Method {
+    /// The name used in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Release => "release",
+            Self::Congruence => "congruence",
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "release" => Ok(Self::Release),
+            "congruence" => Ok(Self::Congruence),
+            _ => Err(format!("unknown method '{s}' (expected release or congruence)")),
         }
     }
 }

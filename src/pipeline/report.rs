@@ -5,7 +5,7 @@ use serde::Serialize;
 use super::input::MeshInputReport;
 use crate::analysis::frame::StructureReport;
 use crate::analysis::{EdgeStats, HeatScale, Summary};
-use crate::optimise::{RelaxReport, ReleaseReport};
+use crate::optimise::{CongruenceReport, RelaxReport, ReleaseReport};
 use crate::tessellation::DelaunayReport;
 
 /// Mean and maximum of a kink-angle sample, degrees.
@@ -123,7 +123,14 @@ pub struct Report {
     pub mesh_input: Option<MeshInputReport>,
     pub mesh: MeshReport,
     pub relax: RelaxReport,
-    pub release: ReleaseReport,
+    /// What the release did (`method = release`).
+    pub release: Option<ReleaseReport>,
+    /// What the congruence solve did (`method = congruence`).
+    pub congruence: Option<CongruenceReport>,
+    /// The deviation budget (`method = congruence`), mm.
+    pub max_deviation_mm: Option<f64>,
+    /// Largest difference between a panel's sorted edges and its type's reference, mm (≤ the tolerance).
+    pub worst_gap_mm: f64,
     pub mapping: MappingReport,
     pub heat_maps: HeatMapReport,
     /// The structural check (with `--structure`).

@@ -6,6 +6,7 @@ use std::time::Instant;
 use thiserror::Error;
 
 use super::input::Design;
+use super::options::Method;
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
 use super::report::{
@@ -15,7 +16,10 @@ use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOpti
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
-use crate::optimise::{relax, release, RelaxError, ReleaseError, ReleaseOptions, ReleaseReport};
+use crate::optimise::{
+    congruence, relax, release, CongruenceError, CongruenceReport, RelaxError, ReleaseError, ReleaseOptions,
+    ReleaseReport,
+};
 use crate::panels::{bin, panel_key, BinError, PanelLayout};
 use crate::tessellation::{delaunay, grid, quad_counts, DelaunayError, DelaunayOptions, Density, GridError};
 
@@ -34,6 +38,8 @@ pub enum PipelineError {
     Relax(#[from] RelaxError),
     #[error("release: {0}")]
     Release(#[from] ReleaseError),
+    #[error("congruence: {0}")]
+    Congruence(#[from] CongruenceError),
     #[error("binning: {0}")]
     Bin(#[from] BinError),
     #[error("structure: {0}")]
@@ -54,6 +60,7 @@ impl PipelineError {
             Self::Frame(e) => !matches!(e, FrameError::Solver(_)),
             Self::Relax(e) => !matches!(e, RelaxError::NoEdges),
             Self::Release(e) => !matches!(e, ReleaseError::Factorisation(_)),
+            Self::Congruence(e) => !matches!(e, CongruenceError::Factorisation(_)),
             Self::InvalidMesh(_) | Self::Write(_) => false,
         }
     }
@@ -199,10 +206,11 @@ pub fn prepare(
     Ok(Prepared { initial, relaxed, topology, tessellation, relax: relax_report, timings })
 }
 
-/// The released mesh and what the release did.
+/// The released mesh and what the release (or the congruence solve) did.
 pub struct Released {
     pub mesh: Mesh,
-    pub report: ReleaseReport,
+    pub report: Option<ReleaseReport>,
+    pub congruence: Option<CongruenceReport>,
     pub seconds: f64,
 }
 
@@ -221,7 +229,26 @@ pub fn release_stage(
     let mut mesh = prepared.relaxed.clone();
     let report = release(&mut mesh, &prepared.topology, surface, options, &mut |done, _| progress.advance(done))?;
     progress.finish();
-    Ok(Released { mesh, report, seconds: t.elapsed().as_secs_f64() })
+    Ok(Released { mesh, report: Some(report), congruence: None, seconds: t.elapsed().as_secs_f64() })
+}
+
+/// Moves the relaxed mesh toward few panel shapes within the tolerance and the deviation budget.
+///
+/// # Errors
+/// [`PipelineError::Congruence`].
+pub fn congruence_stage(
+    prepared: &Prepared,
+    surface: &dyn ReferenceSurface,
+    options: &crate::optimise::CongruenceOptions,
+    progress: &mut dyn Progress,
+) -> Result<Released, PipelineError> {
+    let t = Instant::now();
+    progress.start(Stage::Release, 2 * (options.radii.len() + options.pair_radii.len() + 1));
+    let starts = [&prepared.relaxed, &prepared.initial];
+    let (mesh, report) =
+        congruence(&starts, &prepared.topology, surface, options, &mut |done, _| progress.advance(done))?;
+    progress.finish();
+    Ok(Released { mesh, report: None, congruence: Some(report), seconds: t.elapsed().as_secs_f64() })
 }
 
 /// Number of panel types of `mesh` at `tolerance_mm`.
@@ -268,7 +295,14 @@ pub fn panelize(
     }
     let surface = design.surface();
     let prepared = prepare(design, options, progress)?;
-    let released = release_stage(&prepared, surface, &options.release, progress)?;
+    let released = match options.method {
+        Method::Release => release_stage(&prepared, surface, &options.release, progress)?,
+        Method::Congruence => {
+            let o =
+                crate::optimise::CongruenceOptions { tolerance_mm: options.tolerance_mm, ..options.congruence.clone() };
+            congruence_stage(&prepared, surface, &o, progress)?
+        }
+    };
     let mut timings = prepared.timings;
     timings.release = released.seconds;
 
@@ -305,7 +339,7 @@ pub fn panelize(
         input_format: input.format.clone(),
         surface: input.surface.clone(),
         units: input.units.clone(),
-        method: "release".into(),
+        method: options.method.name().into(),
         tolerance_mm: options.tolerance_mm,
         variations: options.release.variations,
         panels: layout.panel_count(),
@@ -342,6 +376,9 @@ pub fn panelize(
         },
         relax: prepared.relax,
         release: released.report,
+        congruence: released.congruence,
+        max_deviation_mm: (options.method == Method::Congruence).then_some(options.congruence.max_deviation_mm),
+        worst_gap_mm: layout.worst_gap_mm(),
         mapping: MappingReport {
             offset_mm: Summary::of(&offsets),
             area_difference_mm2: Summary::of(&areas),

@@ -79,7 +79,7 @@ pub fn sweep(
                         kink_change_mean_deg: kink.mean,
                         panel_types_before: b,
                         panels: released.mesh.faces.len(),
-                        edges_within_tolerance: released.report.edges_within_tolerance,
+                        edges_within_tolerance: released.report.as_ref().map_or(0, |r| r.edges_within_tolerance),
                         max_stress_mpa: stress.map(|s| s.max_stress_mpa),
                         min_stress_mpa: stress.map(|s| s.min_stress_mpa),
                         max_frame_displacement_mm: stress.map(|s| s.max_displacement_mm),

@@ -1,6 +1,7 @@
 //! tessera's integration tests: one binary (see STYLE.md), one module per concern.
 
 mod cli;
+mod congruence;
 mod corpus;
 mod fabrication;
 mod geomdl_oracle;

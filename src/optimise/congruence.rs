@@ -1,0 +1,725 @@
+//! The congruence method: the fewest panel types such that every panel is within the cutting
+//! tolerance of its type and every node within the deviation budget of the design surface.
+//!
+//! Where the paper's release pulls every edge toward one of N lengths on its own, this solve
+//! moves whole panels toward shared shapes:
+//!
+//! 1. **Clustering** in sorted-edge space: the panels are binned at a radius r (the first-fit
+//!    rule of `panels::binning`); each class's shape is the mean of its members' sorted edges
+//!    (a mean of triangles satisfies the triangle inequality, so it is a triangle).
+//! 2. **Geometry solve** (local–global): the local step builds, for every panel, its class's
+//!    triangle with the edges matched by rank and rotated onto the panel in its own plane
+//!    (2D Procrustes), giving target vectors for its three edges; the global step moves the nodes
+//!    so that edges match the (averaged) targets while a weight pulls them toward their closest
+//!    surface points (one sparse Cholesky, reused). After every step each node farther than the
+//!    budget from the surface is projected back onto the budget, so the budget holds throughout.
+//!    Boundary nodes stay fixed; the class shapes are re-averaged between rounds.
+//! 3. **Matching** (Levenberg–Marquardt, sparse Cholesky): the residuals are the differences of
+//!    equal-rank edges between each class member and its class's first member, with a weak pull
+//!    to the surface and a steep penalty beyond the budget; it turns the local–global compromise
+//!    into panels that actually coincide.
+//! 4. **Outer loop**: trials over starting meshes (the relaxed mesh and the initial tessellation),
+//!    clusterings (a cover at a radius, or nearest-neighbour pairs) and radii; each trial ends
+//!    with the exact binning at the cutting tolerance, and the trial with the fewest types that
+//!    meets the budget and folds no panel wins. The unchanged starts are trials too, so the result
+//!    is never worse than the input.
+//!
+//! Deterministic: every loop is ordered and the binning is order-stable.
+
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use faer::prelude::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+
+use super::edge_system::EdgeSystem;
+use crate::geometry::{Mesh, ReferenceSurface, Topology};
+use crate::panels::{bin, panel_key, BinError, PanelKey};
+
+/// Options of [`congruence`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CongruenceOptions {
+    /// Cutting tolerance per sorted edge, mm (default 1.0).
+    pub tolerance_mm: f64,
+    /// Largest distance of any node from the design surface, mm (default 10).
+    pub max_deviation_mm: f64,
+    /// Stop at this many types or fewer, when set (the coarsest trial that reaches it wins).
+    pub max_types: Option<usize>,
+    /// Cluster radii to try, as multiples of the tolerance (default 2: on the fixtures, coarser
+    /// covers ask for moves the budget does not allow).
+    pub radii: Vec<f64>,
+    /// Pairing radii to try, as multiples of the tolerance: each panel is paired with its nearest
+    /// unpaired panel in sorted-edge space within the radius, so that classes hold two panels —
+    /// what the counting bound allows on a generic doubly curved surface (default 8).
+    pub pair_radii: Vec<f64>,
+    /// Rounds of (solve, re-average the class shapes) per trial (default 4).
+    pub rounds: usize,
+    /// Local–global iterations per round (default 25).
+    pub iterations: usize,
+    /// Weight of the pull toward the closest surface point, relative to one edge (default 0.05).
+    pub surface_weight: f64,
+    /// Largest tilt of a panel's normal from the surface normal, degrees (default 60).
+    pub max_tilt_deg: f64,
+    /// Levenberg–Marquardt iterations that make the members of each class congruent after the
+    /// local–global rounds (default 40; 0 = off).
+    pub polish_iterations: usize,
+    /// Weight of the signed distance to the surface in that solve (default 0.01).
+    pub polish_surface_weight: f64,
+    /// Polish only meshes with at most this many free nodes (default 20,000).
+    pub polish_max_nodes: usize,
+}
+
+impl Default for CongruenceOptions {
+    fn default() -> Self {
+        Self {
+            tolerance_mm: 1.0,
+            max_deviation_mm: 10.0,
+            max_types: None,
+            radii: vec![2.0],
+            pair_radii: vec![8.0],
+            rounds: 4,
+            iterations: 25,
+            surface_weight: 0.05,
+            max_tilt_deg: 60.0,
+            polish_iterations: 40,
+            polish_surface_weight: 0.01,
+            polish_max_nodes: 20_000,
+        }
+    }
+}
+
+/// How a trial clusters the panels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Clustering {
+    /// The starting mesh unchanged.
+    None,
+    /// First-fit binning at the radius.
+    Cover,
+    /// Nearest-neighbour pairs within the radius.
+    Pairs,
+}
+
+/// One trial of the outer loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Trial {
+    /// Which starting mesh: 0 = the relaxed one, 1 = the initial tessellation.
+    pub start: usize,
+    pub clustering: Clustering,
+    /// Cluster radius, mm (0 for the unchanged input).
+    pub radius_mm: f64,
+    /// Classes the clustering made.
+    pub classes: usize,
+    /// Types at the cutting tolerance after the solve.
+    pub types: usize,
+    pub max_deviation_mm: f64,
+    pub folded_panels: usize,
+}
+
+/// What the congruence solve did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CongruenceReport {
+    pub tolerance_mm: f64,
+    pub max_deviation_mm: f64,
+    /// Types of the first starting mesh (the relaxed one) at the tolerance.
+    pub types_before: usize,
+    pub types_after: usize,
+    /// The winning trial.
+    pub chosen: Option<Trial>,
+    pub trials: Vec<Trial>,
+    pub free_nodes: usize,
+}
+
+/// Why the solve could not run.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CongruenceError {
+    #[error("{0}")]
+    BadOption(String),
+    #[error(transparent)]
+    Bin(#[from] BinError),
+    #[error("the mesh has no (u, v) parameters")]
+    NoParameters,
+    #[error("factorisation failed: {0}")]
+    Factorisation(String),
+}
+
+/// Starting from each of `starts` (meshes of the same faces on the surface, e.g. the relaxed mesh
+/// and the initial tessellation), moves the nodes so that as few panel types as possible remain at
+/// the tolerance, every node within the budget; returns the best mesh found (its `uvs` hold each
+/// node's closest-point parameters) and the report.
+///
+/// # Errors
+/// [`CongruenceError`] for bad options, a mesh without parameters or a failed factorisation.
+///
+/// # Complexity
+/// One sparse factorisation; per iteration O(V + F) plus two triangular solves and a closest-point
+/// query per node; starts × trials × rounds × iterations iterations in all.
+pub fn congruence(
+    starts: &[&Mesh],
+    topo: &Topology,
+    surface: &dyn ReferenceSurface,
+    options: &CongruenceOptions,
+    on_trial: &mut dyn FnMut(usize, usize),
+) -> Result<(Mesh, CongruenceReport), CongruenceError> {
+    let o = options;
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if !(o.tolerance_mm.is_finite() && o.tolerance_mm >= 0.0) {
+        return Err(CongruenceError::BadOption(format!("tolerance must be >= 0 mm, got {}", o.tolerance_mm)));
+    }
+    if !(o.max_deviation_mm.is_finite() && o.max_deviation_mm >= 0.0) {
+        return Err(CongruenceError::BadOption(format!("max deviation must be >= 0 mm, got {}", o.max_deviation_mm)));
+    }
+    let tilt_ok = o.max_tilt_deg > 0.0 && o.max_tilt_deg < 90.0;
+    if !(positive(o.surface_weight) && tilt_ok) || o.radii.iter().chain(&o.pair_radii).any(|r| !positive(*r)) {
+        return Err(CongruenceError::BadOption(
+            "surface weight and radii must be > 0, the tilt limit between 0 and 90 degrees".into(),
+        ));
+    }
+    let Some(&first) = starts.first() else {
+        return Err(CongruenceError::BadOption("no starting mesh".into()));
+    };
+    if starts.iter().any(|m| m.uvs.is_none()) {
+        return Err(CongruenceError::NoParameters);
+    }
+    let faces = &first.faces;
+    let free: Vec<bool> = topo.is_boundary_vertex.iter().map(|b| !b).collect();
+    let mut system = EdgeSystem::new(topo, &free, o.surface_weight).map_err(CongruenceError::Factorisation)?;
+    let cos_tilt = o.max_tilt_deg.to_radians().cos();
+    let keys = |x: &[DVec3]| -> Vec<PanelKey> { faces.iter().map(|f| panel_key(f.map(|v| x[v as usize]))).collect() };
+    let types_of = |x: &[DVec3]| -> Result<usize, BinError> { Ok(bin(&keys(x), o.tolerance_mm)?.type_count()) };
+    let unit = o.tolerance_mm.max(1e-3);
+    let plans: Vec<(Clustering, f64)> = o
+        .radii
+        .iter()
+        .map(|r| (Clustering::Cover, r * unit))
+        .chain(o.pair_radii.iter().map(|r| (Clustering::Pairs, r * unit)))
+        .collect();
+    let total = starts.len() * (plans.len() + 1);
+    let mut trials = Vec::new();
+    let mut best: Best = None;
+    let mut done = 0;
+    'starts: for (start, mesh) in starts.iter().enumerate() {
+        let x0 = mesh.positions.clone();
+        let uvs0 = mesh.uvs.clone().unwrap_or_default();
+        let normals: Vec<DVec3> = faces
+            .par_iter()
+            .map(|f| surface.normal(f.iter().map(|v| uvs0[*v as usize]).sum::<DVec2>() / 3.0))
+            .collect();
+        let folded = |x: &[DVec3]| -> usize {
+            faces
+                .iter()
+                .zip(&normals)
+                .filter(|(f, n)| {
+                    let [a, b, c] = f.map(|v| x[v as usize]);
+                    let area = (b - a).cross(c - a);
+                    area.length() == 0.0 || area.normalize().dot(**n) < cos_tilt
+                })
+                .count()
+        };
+        let consider = |trial: Trial, x: Vec<DVec3>, uvs: Vec<DVec2>, trials: &mut Vec<Trial>, best: &mut Best| {
+            trials.push(trial);
+            let valid = trial.folded_panels == 0 && trial.max_deviation_mm <= o.max_deviation_mm;
+            if valid && best.as_ref().is_none_or(|b| trial.types < b.0) {
+                *best = Some((trial.types, x, uvs));
+            }
+        };
+        let (dev0, _) = deviations_and_feet(surface, &x0, &uvs0);
+        let types0 = types_of(&x0)?;
+        let trial = Trial {
+            start,
+            clustering: Clustering::None,
+            radius_mm: 0.0,
+            classes: types0,
+            types: types0,
+            max_deviation_mm: dev0.iter().copied().fold(0.0, f64::max),
+            folded_panels: folded(&x0),
+        };
+        consider(trial, x0.clone(), uvs0.clone(), &mut trials, &mut best);
+        done += 1;
+        on_trial(done, total);
+        for &(clustering, radius) in &plans {
+            let start_keys = keys(&x0);
+            let (class_of, classes) = match clustering {
+                Clustering::Pairs => pairs(&start_keys, radius),
+                _ => {
+                    let b = bin(&start_keys, radius)?;
+                    let n = b.type_count();
+                    (b.type_of, n)
+                }
+            };
+            let mut x = x0.clone();
+            let mut uvs = uvs0.clone();
+            for _ in 0..o.rounds {
+                let shapes = class_shapes(&keys(&x), &class_of, classes);
+                for _ in 0..o.iterations {
+                    let d = edge_targets(faces, topo, &x, &class_of, &shapes);
+                    let (_, feet) = deviations_and_feet(surface, &x, &uvs);
+                    let anchor: Vec<DVec3> = feet.iter().map(|f| f.0).collect();
+                    let mut next = system.solve(&x, &d, &anchor);
+                    // the budget: project nodes back onto it (fresh closest points)
+                    project_onto_budget(surface, &free, &mut next, &mut uvs, o.max_deviation_mm * BUDGET_MARGIN);
+                    x = next;
+                }
+            }
+            if free.iter().filter(|f| **f).count() <= o.polish_max_nodes && o.polish_iterations > 0 {
+                let problem = Matching {
+                    faces,
+                    topo,
+                    surface,
+                    free: &free,
+                    class_of: &class_of,
+                    classes,
+                    w_s: o.polish_surface_weight,
+                    budget: 0.9 * o.max_deviation_mm,
+                };
+                problem.solve(&mut x, &mut uvs, o.polish_iterations)?;
+                project_onto_budget(surface, &free, &mut x, &mut uvs, o.max_deviation_mm * BUDGET_MARGIN);
+            }
+            let (dev, _) = deviations_and_feet(surface, &x, &uvs);
+            let trial = Trial {
+                start,
+                clustering,
+                radius_mm: radius,
+                classes,
+                types: types_of(&x)?,
+                max_deviation_mm: dev.iter().copied().fold(0.0, f64::max),
+                folded_panels: folded(&x),
+            };
+            consider(trial, x, uvs, &mut trials, &mut best);
+            done += 1;
+            on_trial(done, total);
+            if o.max_types.is_some_and(|m| best.as_ref().is_some_and(|b| b.0 <= m)) {
+                break 'starts;
+            }
+        }
+    }
+    let types_before = trials.first().map_or(0, |t| t.types);
+    // the unchanged first start is always valid unless it already broke the budget or folded
+    let (types_after, x, uvs) = match best {
+        Some(b) => b,
+        None => (types_before, first.positions.clone(), first.uvs.clone().unwrap_or_default()),
+    };
+    let chosen = trials.iter().find(|t| t.types == types_after && t.folded_panels == 0).copied();
+    let (_, feet) = deviations_and_feet(surface, &x, &uvs);
+    let mesh = Mesh { positions: x, uvs: Some(feet.iter().map(|f| f.1).collect()), faces: faces.clone() };
+    let report = CongruenceReport {
+        tolerance_mm: o.tolerance_mm,
+        max_deviation_mm: o.max_deviation_mm,
+        types_before,
+        types_after,
+        chosen,
+        trials,
+        free_nodes: free.iter().filter(|f| **f).count(),
+    };
+    Ok((mesh, report))
+}
+
+/// Pairs every panel with its nearest unpaired panel in sorted-edge space (L∞) within `radius`
+/// (panels in index order; a hash grid of radius-sized cells finds the candidates). Returns the
+/// class of every panel and the number of classes.
+fn pairs(keys: &[PanelKey], radius: f64) -> (Vec<u32>, usize) {
+    use std::collections::HashMap;
+    let cell = |k: &PanelKey| k.map(|v| (v / radius).floor() as i64);
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    for (p, k) in keys.iter().enumerate() {
+        grid.entry(cell(k)).or_default().push(p as u32);
+    }
+    let mut class = vec![u32::MAX; keys.len()];
+    let mut classes = 0u32;
+    for p in 0..keys.len() {
+        if class[p] != u32::MAX {
+            continue;
+        }
+        let c = cell(&keys[p]);
+        let mut found: Option<(f64, u32)> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    for &q in grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).map_or(&[][..], Vec::as_slice) {
+                        if q as usize == p || class[q as usize] != u32::MAX {
+                            continue;
+                        }
+                        let d = (0..3).map(|i| (keys[p][i] - keys[q as usize][i]).abs()).fold(0.0, f64::max);
+                        if d <= radius && found.is_none_or(|(bd, bq)| d < bd || (d == bd && q < bq)) {
+                            found = Some((d, q));
+                        }
+                    }
+                }
+            }
+        }
+        class[p] = classes;
+        if let Some((_, q)) = found {
+            class[q as usize] = classes;
+        }
+        classes += 1;
+    }
+    (class, classes as usize)
+}
+
+/// The best state so far: types, positions, parameters.
+type Best = Option<(usize, Vec<DVec3>, Vec<DVec2>)>;
+
+/// Moves every free node farther than `limit` from the surface back onto that distance.
+fn project_onto_budget(surface: &dyn ReferenceSurface, free: &[bool], x: &mut [DVec3], uvs: &mut [DVec2], limit: f64) {
+    let (_, feet) = deviations_and_feet(surface, x, uvs);
+    for v in 0..x.len() {
+        let (foot, uv) = feet[v];
+        uvs[v] = uv;
+        if !free[v] {
+            continue;
+        }
+        let off = x[v] - foot;
+        let dist = off.length();
+        if dist > limit {
+            x[v] = foot + off * (limit / dist);
+        }
+    }
+}
+
+/// The matching problem: residuals `len(e) − len(e′)` between the equal-rank edges of each class
+/// member and its class's first member, and `√W · n·(x − c)` (signed distance to the surface) per
+/// free node, minimised by Levenberg–Marquardt with a sparse Cholesky of the damped normal
+/// equations.
+struct Matching<'a> {
+    faces: &'a [[u32; 3]],
+    topo: &'a Topology,
+    surface: &'a dyn ReferenceSurface,
+    free: &'a [bool],
+    class_of: &'a [u32],
+    classes: usize,
+    w_s: f64,
+    /// Signed distances beyond this are penalised steeply (the budget, held inside).
+    budget: f64,
+}
+
+/// Weight of the penalty on distances beyond the budget.
+const BUDGET_WEIGHT: f64 = 100.0;
+
+impl Matching<'_> {
+    /// Edge pairs (by rank) to be made equal, from the current geometry.
+    fn residual_pairs(&self, x: &[DVec3]) -> Vec<(u32, u32)> {
+        let mut leader = vec![u32::MAX; self.classes];
+        let ranked = |f: usize| -> [u32; 3] {
+            let fe = self.topo.face_edges[f];
+            let len = fe.map(|e| {
+                let [a, b] = self.topo.edges[e as usize];
+                x[a as usize].distance(x[b as usize])
+            });
+            let mut order = [0usize, 1, 2];
+            order.sort_by(|a, b| len[*a].total_cmp(&len[*b]).then(a.cmp(b)));
+            order.map(|k| fe[k])
+        };
+        let mut out = Vec::new();
+        for f in 0..self.faces.len() {
+            let c = self.class_of[f] as usize;
+            if leader[c] == u32::MAX {
+                leader[c] = f as u32;
+                continue;
+            }
+            let (a, b) = (ranked(leader[c] as usize), ranked(f));
+            for k in 0..3 {
+                if a[k] != b[k] {
+                    out.push((a[k], b[k]));
+                }
+            }
+        }
+        out
+    }
+
+    fn energy(&self, x: &[DVec3], pairs: &[(u32, u32)], signed: &[f64]) -> f64 {
+        let len = |e: u32| {
+            let [a, b] = self.topo.edges[e as usize];
+            x[a as usize].distance(x[b as usize])
+        };
+        pairs.iter().map(|(p, q)| (len(*p) - len(*q)).powi(2)).sum::<f64>()
+            + signed
+                .iter()
+                .zip(self.free)
+                .filter(|(_, f)| **f)
+                .map(|(s, _)| self.w_s * s * s + BUDGET_WEIGHT * (s.abs() - self.budget).max(0.0).powi(2))
+                .sum::<f64>()
+    }
+
+    fn solve(&self, x: &mut Vec<DVec3>, uvs: &mut Vec<DVec2>, iterations: usize) -> Result<(), CongruenceError> {
+        let n = x.len();
+        let mut index = vec![usize::MAX; n];
+        let mut m = 0;
+        for v in 0..n {
+            if self.free[v] {
+                index[v] = m;
+                m += 1;
+            }
+        }
+        let dim = 3 * m;
+        let signed_distances = |x: &[DVec3], uvs: &[DVec2]| -> Vec<(f64, DVec3, DVec2)> {
+            x.par_iter()
+                .zip(uvs)
+                .map(|(p, uv)| {
+                    let c = self.surface.closest_point(*p, Some(*uv));
+                    let nrm = self.surface.normal(c.uv);
+                    (nrm.dot(*p - c.point), nrm, c.uv)
+                })
+                .collect()
+        };
+        let mut lambda = 1e-3;
+        let mut feet = signed_distances(x, uvs);
+        for _ in 0..iterations {
+            let pairs = self.residual_pairs(x);
+            let signed: Vec<f64> = feet.iter().map(|f| f.0).collect();
+            let e_cur = self.energy(x, &pairs, &signed);
+            // assemble JᵀJ (lower triangle) and Jᵀr
+            let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
+            let mut grad = vec![0.0; dim];
+            let mut diag = vec![0.0; dim];
+            let mut push = |r: usize, c: usize, b: [[f64; 3]; 3], diag: &mut [f64]| {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let (gr, gc) = (3 * r + i, 3 * c + j);
+                        if r != c || i >= j {
+                            triplets.push(Triplet::new(gr, gc, b[i][j]));
+                        }
+                        if gr == gc {
+                            diag[gr] += b[i][j];
+                        }
+                    }
+                }
+            };
+            for v in 0..n {
+                if index[v] == usize::MAX {
+                    continue;
+                }
+                let (s, nrm, _) = feet[v];
+                // w s² + B (|s| − budget)₊²: curvature and slope along the normal
+                let over = (s.abs() - self.budget).max(0.0);
+                let (curv, slope) = (
+                    self.w_s + if over > 0.0 { BUDGET_WEIGHT } else { 0.0 },
+                    self.w_s * s + BUDGET_WEIGHT * over * s.signum(),
+                );
+                push(index[v], index[v], outer(nrm, nrm, curv), &mut diag);
+                for i in 0..3 {
+                    grad[3 * index[v] + i] += slope * nrm[i];
+                }
+            }
+            for &(p, q) in &pairs {
+                // r = len(p) − len(q); its gradient on the four end points
+                let mut terms: Vec<(usize, DVec3)> = Vec::with_capacity(4);
+                let mut r = 0.0;
+                for (e, sign) in [(p, 1.0), (q, -1.0)] {
+                    let [a, b] = self.topo.edges[e as usize];
+                    let d = x[a as usize] - x[b as usize];
+                    let l = d.length();
+                    r += sign * l;
+                    if l > 0.0 {
+                        let g = d / l * sign;
+                        terms.push((a as usize, g));
+                        terms.push((b as usize, -g));
+                    }
+                }
+                // one gradient per free node (the two edges may share an end point)
+                let mut merged: Vec<(usize, DVec3)> = Vec::with_capacity(4);
+                for (v, g) in terms {
+                    if index[v] == usize::MAX {
+                        continue;
+                    }
+                    match merged.iter_mut().find(|(w, _)| *w == v) {
+                        Some((_, acc)) => *acc += g,
+                        None => merged.push((v, g)),
+                    }
+                }
+                for (i, &(va, ga)) in merged.iter().enumerate() {
+                    for k in 0..3 {
+                        grad[3 * index[va] + k] += r * ga[k];
+                    }
+                    for &(vb, gb) in &merged[..=i] {
+                        let (ia, ib) = (index[va], index[vb]);
+                        let (hi, lo, gh, gl) = if ia >= ib { (ia, ib, ga, gb) } else { (ib, ia, gb, ga) };
+                        push(hi, lo, outer(gh, gl, 1.0), &mut diag);
+                    }
+                }
+            }
+            let mean_diag = diag.iter().sum::<f64>() / dim.max(1) as f64;
+            let base = triplets.len();
+            triplets.extend((0..dim).map(|i| Triplet::new(i, i, 0.0)));
+            let mut improved = false;
+            for _ in 0..8 {
+                for i in 0..dim {
+                    triplets[base + i].val = lambda * (diag[i] + 1e-6 * mean_diag) + 1e-12;
+                }
+                let h = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &triplets)
+                    .map_err(|e| CongruenceError::Factorisation(format!("{e:?}")))?;
+                let Ok(llt) = h.sp_cholesky(Side::Lower) else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let step = llt.solve(Mat::<f64>::from_fn(dim, 1, |i, _| -grad[i]));
+                let mut cand = x.clone();
+                for v in 0..n {
+                    if index[v] != usize::MAX {
+                        let k = index[v];
+                        cand[v] += DVec3::new(step[(3 * k, 0)], step[(3 * k + 1, 0)], step[(3 * k + 2, 0)]);
+                    }
+                }
+                let cand_uvs: Vec<DVec2> = feet.iter().map(|f| f.2).collect();
+                let cand_feet = signed_distances(&cand, &cand_uvs);
+                let cand_signed: Vec<f64> = cand_feet.iter().map(|f| f.0).collect();
+                let e_new = self.energy(&cand, &pairs, &cand_signed);
+                if e_new < e_cur {
+                    improved = (e_cur - e_new) > 1e-9 * e_cur;
+                    *x = cand;
+                    *uvs = cand_uvs;
+                    feet = cand_feet;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    break;
+                }
+                lambda *= 4.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        *uvs = feet.iter().map(|f| f.2).collect();
+        Ok(())
+    }
+}
+
+/// `s · a bᵀ`.
+fn outer(a: DVec3, b: DVec3, s: f64) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| s * a[i] * b[j]))
+}
+
+/// Nodes are held this fraction inside the budget, so that the final closest points (which may
+/// differ slightly from the ones the projection used) still meet it.
+const BUDGET_MARGIN: f64 = 0.98;
+
+/// Distance of every node to the surface and its foot point (point, parameters).
+fn deviations_and_feet(surface: &dyn ReferenceSurface, x: &[DVec3], uvs: &[DVec2]) -> (Vec<f64>, Vec<(DVec3, DVec2)>) {
+    let r: Vec<(f64, (DVec3, DVec2))> = x
+        .par_iter()
+        .zip(uvs)
+        .map(|(p, uv)| {
+            let c = surface.closest_point(*p, Some(*uv));
+            (c.distance, (c.point, c.uv))
+        })
+        .collect();
+    r.into_iter().unzip()
+}
+
+/// Mean sorted edges of every class.
+fn class_shapes(keys: &[PanelKey], class_of: &[u32], classes: usize) -> Vec<PanelKey> {
+    let mut sum = vec![[0.0; 3]; classes];
+    let mut count = vec![0usize; classes];
+    for (k, &c) in keys.iter().zip(class_of) {
+        for i in 0..3 {
+            sum[c as usize][i] += k[i];
+        }
+        count[c as usize] += 1;
+    }
+    sum.iter().zip(&count).map(|(s, &n)| s.map(|v| v / n.max(1) as f64)).collect()
+}
+
+/// The target vector of every edge (`x_a − x_b` for edge `[a, b]`): the mean over its panels of
+/// the class triangle fitted onto the panel.
+fn edge_targets(faces: &[[u32; 3]], topo: &Topology, x: &[DVec3], class_of: &[u32], shapes: &[PanelKey]) -> Vec<DVec3> {
+    // per panel: target vectors of its three edges (corner k → corner k+1)
+    let per_face: Vec<[DVec3; 3]> = faces
+        .par_iter()
+        .zip(class_of)
+        .map(|(f, &c)| fitted_edges(f.map(|v| x[v as usize]), shapes[c as usize]))
+        .collect();
+    // panels alone in their class have no shape to reach: they follow their neighbours
+    let mut size = vec![0u32; shapes.len()];
+    class_of.iter().for_each(|c| size[*c as usize] += 1);
+    let mut d = vec![DVec3::ZERO; topo.edges.len()];
+    let mut n = vec![0u8; topo.edges.len()];
+    for (f, face) in faces.iter().enumerate() {
+        if size[class_of[f] as usize] < 2 {
+            continue;
+        }
+        for k in 0..3 {
+            let e = topo.face_edges[f][k] as usize;
+            let (from, to) = (face[k], face[(k + 1) % 3]);
+            // v is the panel's target for (to − from); the edge [a, b] wants one for x_a − x_b
+            let v = per_face[f][k];
+            d[e] += if topo.edges[e] == [from, to] { -v } else { v };
+            n[e] += 1;
+        }
+    }
+    // an edge of singletons only keeps its current vector
+    d.iter()
+        .zip(&n)
+        .zip(&topo.edges)
+        .map(|((v, c), [a, b])| if *c == 0 { x[*a as usize] - x[*b as usize] } else { *v / f64::from(*c) })
+        .collect()
+}
+
+/// The triangle with sorted edge lengths `shape`, its edges matched to `t`'s by rank, rotated onto
+/// `t` in `t`'s plane; returns its edge vectors corner k → k+1.
+fn fitted_edges(t: [DVec3; 3], shape: PanelKey) -> [DVec3; 3] {
+    let e = [t[1] - t[0], t[2] - t[1], t[0] - t[2]];
+    let len = e.map(|v| v.length());
+    // rank of each edge among the three (stable on ties)
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|a, b| len[*a].total_cmp(&len[*b]).then(a.cmp(b)));
+    let mut target_len = [0.0; 3];
+    for (rank, &edge) in order.iter().enumerate() {
+        target_len[edge] = shape[rank];
+    }
+    let normal = e[0].cross(-e[2]);
+    if normal.length() == 0.0 || len[0] == 0.0 {
+        return e;
+    }
+    // the current panel in its plane: corner 0 at the origin, edge 0 along +x
+    let ex = e[0] / len[0];
+    let ey = normal.normalize().cross(ex);
+    let local = |p: DVec3| DVec2::new((p - t[0]).dot(ex), (p - t[0]).dot(ey));
+    let cur = [DVec2::ZERO, local(t[1]), local(t[2])];
+    // the target triangle: corner 0 at the origin, edge 0 (length L0) along +x, corner 2 above
+    let (l0, l1, l2) = (target_len[0], target_len[1], target_len[2]);
+    let px = (l0 * l0 + l2 * l2 - l1 * l1) / (2.0 * l0);
+    let py = (l2 * l2 - px * px).max(0.0).sqrt();
+    let tgt = [DVec2::ZERO, DVec2::new(l0, 0.0), DVec2::new(px, py)];
+    // best rotation of the centred target onto the centred panel
+    let (cc, ct) = ((cur[0] + cur[1] + cur[2]) / 3.0, (tgt[0] + tgt[1] + tgt[2]) / 3.0);
+    let (mut dot, mut cross) = (0.0, 0.0);
+    for k in 0..3 {
+        let (a, b) = (tgt[k] - ct, cur[k] - cc);
+        dot += a.dot(b);
+        cross += a.perp_dot(b);
+    }
+    let angle = cross.atan2(dot);
+    let rot = DVec2::from_angle(angle);
+    let to3 = |v: DVec2| ex * v.x + ey * v.y;
+    let r = tgt.map(|p| to3(rot.rotate(p)));
+    [r[1] - r[0], r[2] - r[1], r[0] - r[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fitted_triangle_has_the_class_lengths_and_the_panel_orientation() {
+        let t = [DVec3::new(0.0, 0.0, 0.0), DVec3::new(1000.0, 50.0, 10.0), DVec3::new(300.0, 900.0, -20.0)];
+        let shape = [950.0, 1010.0, 1030.0];
+        let e = fitted_edges(t, shape);
+        let mut got: Vec<f64> = e.iter().map(|v| v.length()).collect();
+        got.sort_by(f64::total_cmp);
+        for (g, s) in got.iter().zip(shape) {
+            assert!((g - s).abs() < 1e-9, "{got:?}");
+        }
+        // closes, lies in the panel's plane, same orientation
+        assert!((e[0] + e[1] + e[2]).length() < 1e-9);
+        let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+        assert!(e.iter().all(|v| v.dot(n).abs() < 1e-9));
+        assert!(e[0].cross(-e[2]).dot(n) > 0.0);
+        // a panel already of the class shape is its own fit
+        let own = fitted_edges(t, panel_key(t));
+        for k in 0..3 {
+            assert!((own[k] - [t[1] - t[0], t[2] - t[1], t[0] - t[2]][k]).length() < 1e-9);
+        }
+    }
+}

@@ -1,0 +1,132 @@
+//! The congruence method checked from its outputs: an independent recount of the panel types from
+//! the OBJ's vertex positions, every node within the budget of the design surface, no folded
+//! panel; a flat rectangle; determinism across thread counts.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glam::DVec3;
+use serde_json::Value;
+
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
+}
+
+fn run(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) -> Value {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_tessera"));
+    cmd.args(["panelize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", "congruence"])
+        .args(["--no-schedule", "--no-charts", "--no-heat-maps", "--no-glb"])
+        .args(extra);
+    if let Some(t) = threads {
+        cmd.env("RAYON_NUM_THREADS", t.to_string());
+    }
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+/// Vertex positions (mm) and the faces of each OBJ group, read without tessera's reader.
+fn read_obj(path: &Path) -> (Vec<DVec3>, Vec<(String, [usize; 3])>) {
+    let mut v = Vec::new();
+    let mut faces = Vec::new();
+    let mut group = String::new();
+    for line in std::fs::read_to_string(path).unwrap().lines() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.first() {
+            Some(&"v") => v.push(DVec3::new(t[1].parse().unwrap(), t[2].parse().unwrap(), t[3].parse().unwrap())),
+            Some(&"g") => group = t[1].to_string(),
+            Some(&"f") => {
+                let i = |k: usize| t[k].split('/').next().unwrap().parse::<usize>().unwrap() - 1;
+                faces.push((group.clone(), [i(1), i(2), i(3)]));
+            }
+            _ => {}
+        }
+    }
+    (v, faces)
+}
+
+fn sorted_edges(p: [DVec3; 3]) -> [f64; 3] {
+    let mut e = [p[0].distance(p[1]), p[1].distance(p[2]), p[2].distance(p[0])];
+    e.sort_by(f64::total_cmp);
+    e
+}
+
+#[test]
+fn congruence_on_the_saddle_meets_tolerance_and_budget_by_an_independent_recount() {
+    let dir = tempfile::tempdir().unwrap();
+    let budget = 10.0;
+    let tol = 1.0;
+    let report = run(&fixture("saddle.json"), dir.path(), &["--edge-length", "1500", "--max-deviation", "10"], None);
+    assert_eq!(report["method"], "congruence");
+    assert_eq!(report["max_deviation_mm"], budget);
+    let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
+    assert_eq!(faces.len() as u64, report["panels"].as_u64().unwrap());
+    // every panel of a group lies within 2 × tolerance of every other (each is within the
+    // tolerance of the group's reference); the group count is the type count
+    let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
+    for (g, f) in &faces {
+        groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
+    }
+    assert_eq!(groups.len() as u64, report["panel_types_after"].as_u64().unwrap());
+    for (g, keys) in &groups {
+        for k in keys {
+            for j in keys {
+                let gap = (0..3).map(|i| (k[i] - j[i]).abs()).fold(0.0, f64::max);
+                assert!(gap <= 2.0 * tol + 1e-6, "{g}: two members differ by {gap} mm");
+            }
+        }
+    }
+    assert!(report["worst_gap_mm"].as_f64().unwrap() <= tol + 1e-9);
+    // every node within the budget, and no panel turned against the surface
+    let surface = tessera::io::import::read_nurbs_json_file(&fixture("saddle.json"), tessera::geometry::LengthUnit::Mm)
+        .unwrap()
+        .surfaces
+        .remove(0)
+        .surface;
+    let worst = positions.iter().map(|p| surface.closest_point(*p, None).distance).fold(0.0, f64::max);
+    assert!(worst <= budget + 1e-6, "a node is {worst} mm from the surface");
+    for (_, f) in &faces {
+        let [a, b, c] = f.map(|i| positions[i]);
+        let n = (b - a).cross(c - a).normalize();
+        let foot = surface.closest_point((a + b + c) / 3.0, None);
+        assert!(n.dot(surface.normal(foot.uv)) > 0.5, "a panel is folded or tilted");
+    }
+    // fewer types than the initial tessellation
+    let before = report["panel_types_before"].as_u64().unwrap();
+    let after = report["panel_types_after"].as_u64().unwrap();
+    assert!(after < before, "{before} -> {after}");
+}
+
+#[test]
+fn a_flat_rectangle_gets_very_few_types_and_no_deviation() {
+    let dir = tempfile::tempdir().unwrap();
+    let flat = dir.path().join("flat.json");
+    std::fs::write(
+        &flat,
+        r#"{"units": "mm", "degree_u": 1, "degree_v": 1, "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1],
+            "control_points": [[[0, 0, 0], [0, 10000, 0]], [[20000, 0, 0], [20000, 10000, 0]]]}"#,
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let report = run(&flat, &out, &["--edge-length", "1000"], None);
+    assert!(report["panel_types_after"].as_u64().unwrap() <= 2, "{}", report["panel_types_after"]);
+    assert!(report["deviation_mm"]["max"].as_f64().unwrap() < 1e-6);
+}
+
+#[test]
+fn congruence_is_the_same_with_one_and_two_threads() {
+    let strip = |mut v: Value| {
+        v.as_object_mut().unwrap().remove("timings_s");
+        v
+    };
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let args = ["--edge-length", "2000", "--max-deviation", "20"];
+    let ra = strip(run(&fixture("roof.obj"), a.path(), &args, Some(1)));
+    let rb = strip(run(&fixture("roof.obj"), b.path(), &args, Some(2)));
+    assert_eq!(ra, rb);
+    assert_eq!(
+        std::fs::read(a.path().join("panels.obj")).unwrap(),
+        std::fs::read(b.path().join("panels.obj")).unwrap()
+    );
+}
