@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::analysis::frame::{FrameOptions, Section, SupportMode};
 use crate::geometry::LengthUnit;
 use crate::optimise::BoundaryMode;
-use crate::pipeline::{Method, PanelizeOptions};
+use crate::pipeline::{Layout, Method, PanelizeOptions};
 use crate::tessellation::{Density, DiagonalPattern};
 
 /// tessera: rationalise a freeform surface into flat triangular panels with few panel types.
@@ -40,6 +40,10 @@ pub struct StageArgs {
     /// Target edge length along the surface, mm [default: 1000].
     #[arg(long, value_name = "MM")]
     pub edge_length: Option<f64>,
+    /// Tessellation of an untrimmed NURBS surface: grid (equal parameter steps), lattice (equal
+    /// arc length: congruent rows on surfaces of revolution) or delaunay.
+    #[arg(long, default_value = "grid")]
+    pub layout: Layout,
     /// For a mesh input: keep its own triangles and only move their vertices (instead of
     /// retriangulating at --edge-length).
     #[arg(long)]
@@ -59,9 +63,10 @@ pub struct StageArgs {
     /// --max-deviation of the surface).
     #[arg(long, default_value = "release")]
     pub method: Method,
-    /// Deviation budget of --method congruence: no node farther from the design surface, mm.
-    #[arg(long, default_value_t = 10.0, value_name = "MM")]
-    pub max_deviation: f64,
+    /// Deviation budget of --method congruence: no node farther from the design surface, mm
+    /// (`sweep`: several, comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "10", value_name = "MM")]
+    pub max_deviation: Vec<f64>,
     /// --method congruence: stop once this many types or fewer are reached.
     #[arg(long, value_name = "K")]
     pub types: Option<usize>,
@@ -282,6 +287,7 @@ impl StageArgs {
         o.grid.density = density(self.grid, self.edge_length)?;
         o.grid.pattern = self.pattern;
         o.keep_topology = self.keep_topology;
+        o.layout = self.layout;
         o.relax.max_iterations = self.relax_iterations;
         if !(self.rest_length_factor.is_finite() && self.rest_length_factor >= 0.0) {
             return Err(ArgError(format!("--rest-length-factor must be >= 0, got {}", self.rest_length_factor)));
@@ -294,10 +300,10 @@ impl StageArgs {
         o.release.surface_weight = self.surface_weight;
         o.release.boundary = self.boundary;
         o.method = self.method;
-        if !(self.max_deviation.is_finite() && self.max_deviation >= 0.0) {
-            return Err(ArgError(format!("--max-deviation must be >= 0 mm, got {}", self.max_deviation)));
+        if let Some(b) = self.max_deviation.iter().find(|b| !(b.is_finite() && **b >= 0.0)) {
+            return Err(ArgError(format!("--max-deviation must be >= 0 mm, got {b}")));
         }
-        o.congruence.max_deviation_mm = self.max_deviation;
+        o.congruence.max_deviation_mm = self.max_deviation.first().copied().unwrap_or(10.0);
         o.congruence.max_types = self.types;
         if self.structure {
             let non_negative = [

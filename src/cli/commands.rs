@@ -10,15 +10,16 @@ use serde::Serialize;
 use super::args::{check_tolerance, check_variations, ConvertArgs, InfoArgs, PanelizeArgs, SweepArgs};
 use super::progress::Bars;
 use super::CliError;
-use crate::io::export::charts::write_sweep_charts;
-use crate::io::export::csv::write_sweep_file;
+use crate::io::export::atomic::write_atomic;
+use crate::io::export::charts::{write_congruence_sweep_chart, write_sweep_charts};
+use crate::io::export::csv::{write_congruence_sweep_csv, write_sweep_file};
 use crate::io::export::report::write_report;
 use crate::io::export::set::{write_set, Outputs};
 use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
 use crate::pipeline::input::extension;
 use crate::pipeline::{
-    convert, load_design, panelize, read_document, sweep, Design, InputInfo, PanelizeOptions, Report,
+    congruence_sweep, convert, load_design, panelize, read_document, sweep, Design, InputInfo, PanelizeOptions, Report,
 };
 use crate::tessellation::grid::iso_curve_lengths;
 
@@ -48,6 +49,9 @@ fn print_json(value: &impl Serialize) -> Result<(), CliError> {
 /// `tessera panelize`.
 pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
     let mut options = args.stages.options()?;
+    if args.stages.max_deviation.len() > 1 {
+        return Err(CliError::Usage("panelize takes one --max-deviation (tessera sweep takes several)".into()));
+    }
     options.tolerance_mm = check_tolerance(args.tolerance)?;
     options.release.variations = check_variations(args.variations)?;
     let design = load_design(&args.input, options.units, options.surface_index)?;
@@ -115,7 +119,7 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     }
     let t = &r.tessellation;
     let how = match (t.quads_u, t.quads_v, &t.pattern, &t.delaunay) {
-        (Some(u), Some(v), Some(p), _) => format!("{u} x {v} quads ({p})"),
+        (Some(u), Some(v), Some(p), _) => format!("{} {u} x {v} quads ({p})", t.method),
         (_, _, _, Some(d)) => format!("constrained Delaunay at {} mm", d.target_edge_mm),
         _ => "the mesh's own triangles".to_string(),
     };
@@ -135,7 +139,7 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
         );
     }
     if let Some(c) = &r.congruence {
-        let chosen = c.chosen.map_or("none".to_string(), |t| {
+        let chosen = c.chosen.map_or("earlier result (no trial beat it)".to_string(), |t| {
             let start = if t.start == 0 { "relaxed" } else { "initial" };
             format!("{start} mesh, {:?} at {:.0} mm, {} classes", t.clustering, t.radius_mm, t.classes).to_lowercase()
         });
@@ -177,11 +181,8 @@ fn human_size(bytes: u64) -> String {
 /// `tessera sweep`.
 pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
     let options = args.stages.options()?;
-    if options.method != crate::pipeline::Method::Release {
-        return Err(CliError::Usage(
-            "tessera sweep runs the release method only so far; run tessera panelize --method congruence per budget"
-                .into(),
-        ));
+    if options.method == crate::pipeline::Method::Congruence {
+        return congruence_sweep_command(args, &options);
     }
     if args.variations.is_empty() || args.tolerances.is_empty() {
         return Err(CliError::Usage("--variations and --tolerances need at least one value each".into()));
@@ -215,6 +216,50 @@ pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
     for c in charts {
         eprintln!("        {}", c.display());
     }
+    if args.json {
+        print_json(&rows)?;
+    }
+    Ok(())
+}
+
+/// `tessera sweep --method congruence`: types against budget × tolerance.
+fn congruence_sweep_command(args: &SweepArgs, options: &PanelizeOptions) -> Result<(), CliError> {
+    let budgets = &args.stages.max_deviation;
+    if budgets.is_empty() || args.tolerances.is_empty() {
+        return Err(CliError::Usage("--max-deviation and --tolerances need at least one value each".into()));
+    }
+    for &t in &args.tolerances {
+        check_tolerance(t)?;
+    }
+    let design = load_design(&args.input, options.units, options.surface_index)?;
+    eprintln!(
+        "tessera: congruence over {} budgets x {} tolerances on {}",
+        budgets.len(),
+        args.tolerances.len(),
+        args.input.display()
+    );
+    let rows = congruence_sweep(&design, options, budgets, &args.tolerances)?;
+    create_dir(&args.output)?;
+    let path = args.output.join("sweep_congruence.csv");
+    write_atomic(&path, |w| write_congruence_sweep_csv(&rows, w)).map_err(crate::pipeline::PipelineError::from)?;
+    let chart = write_congruence_sweep_chart(&rows, &args.output).map_err(crate::pipeline::PipelineError::from)?;
+    eprintln!(
+        "  {:>12} {:>10} {:>8} {:>8} {:>9} {:>10} {:>7}",
+        "tolerance_mm", "budget_mm", "before", "after", "gap_mm", "dev_max_mm", "s"
+    );
+    for r in &rows {
+        eprintln!(
+            "  {:>12} {:>10} {:>8} {:>8} {:>9.3} {:>10.2} {:>7.1}",
+            r.tolerance_mm,
+            r.max_deviation_budget_mm,
+            r.panel_types_before,
+            r.panel_types,
+            r.worst_gap_mm,
+            r.deviation_max_mm,
+            r.seconds
+        );
+    }
+    eprintln!("  wrote {}\n        {}", path.display(), chart.display());
     if args.json {
         print_json(&rows)?;
     }

@@ -71,6 +71,9 @@ pub struct CongruenceOptions {
     pub polish_surface_weight: f64,
     /// Polish only meshes with at most this many free nodes (default 20,000).
     pub polish_max_nodes: usize,
+    /// Rounds of pairing: after each matching solve the pairs that coincide are kept and the
+    /// other panels are paired again among themselves (default 3).
+    pub matching_rounds: usize,
 }
 
 impl Default for CongruenceOptions {
@@ -88,6 +91,7 @@ impl Default for CongruenceOptions {
             polish_iterations: 40,
             polish_surface_weight: 0.01,
             polish_max_nodes: 20_000,
+            matching_rounds: 3,
         }
     }
 }
@@ -160,6 +164,22 @@ pub enum CongruenceError {
 /// query per node; starts × trials × rounds × iterations iterations in all.
 pub fn congruence(
     starts: &[&Mesh],
+    topo: &Topology,
+    surface: &dyn ReferenceSurface,
+    options: &CongruenceOptions,
+    on_trial: &mut dyn FnMut(usize, usize),
+) -> Result<(Mesh, CongruenceReport), CongruenceError> {
+    congruence_from(starts, None, topo, surface, options, on_trial)
+}
+
+/// As [`congruence`], with an `incumbent` — a solution found before (for a smaller budget) —
+/// that is kept when no trial beats it, so that a sweep over growing budgets never gets worse.
+///
+/// # Errors
+/// As [`congruence`].
+pub fn congruence_from(
+    starts: &[&Mesh],
+    incumbent: Option<&Mesh>,
     topo: &Topology,
     surface: &dyn ReferenceSurface,
     options: &CongruenceOptions,
@@ -265,19 +285,30 @@ pub fn congruence(
                     x = next;
                 }
             }
+            let mut class_of = class_of;
+            let mut classes = classes;
             if free.iter().filter(|f| **f).count() <= o.polish_max_nodes && o.polish_iterations > 0 {
-                let problem = Matching {
-                    faces,
-                    topo,
-                    surface,
-                    free: &free,
-                    class_of: &class_of,
-                    classes,
-                    w_s: o.polish_surface_weight,
-                    budget: 0.9 * o.max_deviation_mm,
-                };
-                problem.solve(&mut x, &mut uvs, o.polish_iterations)?;
-                project_onto_budget(surface, &free, &mut x, &mut uvs, o.max_deviation_mm * BUDGET_MARGIN);
+                for round in 0..o.matching_rounds.max(1) {
+                    let problem = Matching {
+                        faces,
+                        topo,
+                        surface,
+                        free: &free,
+                        class_of: &class_of,
+                        classes,
+                        w_s: o.polish_surface_weight,
+                        budget: 0.9 * o.max_deviation_mm,
+                        normals: &normals,
+                        cos_tilt,
+                    };
+                    problem.solve(&mut x, &mut uvs, o.polish_iterations)?;
+                    project_onto_budget(surface, &free, &mut x, &mut uvs, o.max_deviation_mm * BUDGET_MARGIN);
+                    if clustering != Clustering::Pairs || round + 1 == o.matching_rounds {
+                        break;
+                    }
+                    // keep the pairs that now coincide; pair the others again among themselves
+                    (class_of, classes) = repair(&keys(&x), &class_of, classes, 0.5 * o.tolerance_mm, radius);
+                }
             }
             let (dev, _) = deviations_and_feet(surface, &x, &uvs);
             let trial = Trial {
@@ -297,13 +328,27 @@ pub fn congruence(
             }
         }
     }
+    if let Some(m) = incumbent {
+        let uvs = m.uvs.clone().unwrap_or_default();
+        let (dev, _) = deviations_and_feet(surface, &m.positions, &uvs);
+        let max_dev = dev.iter().copied().fold(0.0, f64::max);
+        let types = types_of(&m.positions)?;
+        let beats = best.as_ref().is_none_or(|b| types < b.0);
+        if max_dev <= o.max_deviation_mm && beats {
+            best = Some((types, m.positions.clone(), uvs));
+        }
+    }
     let types_before = trials.first().map_or(0, |t| t.types);
     // the unchanged first start is always valid unless it already broke the budget or folded
     let (types_after, x, uvs) = match best {
         Some(b) => b,
         None => (types_before, first.positions.clone(), first.uvs.clone().unwrap_or_default()),
     };
-    let chosen = trials.iter().find(|t| t.types == types_after && t.folded_panels == 0).copied();
+    // the winning trial (none when an incumbent won)
+    let chosen = trials
+        .iter()
+        .find(|t| t.types == types_after && t.folded_panels == 0 && t.max_deviation_mm <= o.max_deviation_mm)
+        .copied();
     let (_, feet) = deviations_and_feet(surface, &x, &uvs);
     let mesh = Mesh { positions: x, uvs: Some(feet.iter().map(|f| f.1).collect()), faces: faces.clone() };
     let report = CongruenceReport {
@@ -316,6 +361,44 @@ pub fn congruence(
         free_nodes: free.iter().filter(|f| **f).count(),
     };
     Ok((mesh, report))
+}
+
+/// Keeps the classes whose members lie within `keep` of each other (sorted edges, L∞); the panels
+/// of the other classes are paired again among themselves within `radius`.
+fn repair(keys: &[PanelKey], class_of: &[u32], classes: usize, keep: f64, radius: f64) -> (Vec<u32>, usize) {
+    let mut lo = vec![[f64::INFINITY; 3]; classes];
+    let mut hi = vec![[f64::NEG_INFINITY; 3]; classes];
+    let mut size = vec![0usize; classes];
+    for (k, &c) in keys.iter().zip(class_of) {
+        let c = c as usize;
+        size[c] += 1;
+        for i in 0..3 {
+            lo[c][i] = lo[c][i].min(k[i]);
+            hi[c][i] = hi[c][i].max(k[i]);
+        }
+    }
+    let good: Vec<bool> = (0..classes).map(|c| size[c] >= 2 && (0..3).all(|i| hi[c][i] - lo[c][i] <= keep)).collect();
+    let mut out = vec![u32::MAX; keys.len()];
+    let mut renumber = vec![u32::MAX; classes];
+    let mut next = 0u32;
+    let mut loose = Vec::new();
+    for (p, &c) in class_of.iter().enumerate() {
+        if good[c as usize] {
+            if renumber[c as usize] == u32::MAX {
+                renumber[c as usize] = next;
+                next += 1;
+            }
+            out[p] = renumber[c as usize];
+        } else {
+            loose.push(p);
+        }
+    }
+    let loose_keys: Vec<PanelKey> = loose.iter().map(|p| keys[*p]).collect();
+    let (loose_class, n) = pairs(&loose_keys, radius);
+    for (p, c) in loose.iter().zip(loose_class) {
+        out[*p] = next + c;
+    }
+    (out, next as usize + n)
 }
 
 /// Pairs every panel with its nearest unpaired panel in sorted-edge space (L∞) within `radius`
@@ -394,12 +477,27 @@ struct Matching<'a> {
     w_s: f64,
     /// Signed distances beyond this are penalised steeply (the budget, held inside).
     budget: f64,
+    /// The surface normal under every panel, and the tilt limit: a step may not fold a panel.
+    normals: &'a [DVec3],
+    cos_tilt: f64,
 }
 
 /// Weight of the penalty on distances beyond the budget.
 const BUDGET_WEIGHT: f64 = 100.0;
 
 impl Matching<'_> {
+    fn folded(&self, x: &[DVec3]) -> usize {
+        self.faces
+            .iter()
+            .zip(self.normals)
+            .filter(|(f, n)| {
+                let [a, b, c] = f.map(|v| x[v as usize]);
+                let area = (b - a).cross(c - a);
+                area.length() == 0.0 || area.normalize().dot(**n) < self.cos_tilt
+            })
+            .count()
+    }
+
     /// Edge pairs (by rank) to be made equal, from the current geometry.
     fn residual_pairs(&self, x: &[DVec3]) -> Vec<(u32, u32)> {
         let mut leader = vec![u32::MAX; self.classes];
@@ -467,6 +565,7 @@ impl Matching<'_> {
         };
         let mut lambda = 1e-3;
         let mut feet = signed_distances(x, uvs);
+        let folded_before = self.folded(x);
         for _ in 0..iterations {
             let pairs = self.residual_pairs(x);
             let signed: Vec<f64> = feet.iter().map(|f| f.0).collect();
@@ -567,7 +666,7 @@ impl Matching<'_> {
                 let cand_feet = signed_distances(&cand, &cand_uvs);
                 let cand_signed: Vec<f64> = cand_feet.iter().map(|f| f.0).collect();
                 let e_new = self.energy(&cand, &pairs, &cand_signed);
-                if e_new < e_cur {
+                if e_new < e_cur && self.folded(&cand) <= folded_before {
                     improved = (e_cur - e_new) > 1e-9 * e_cur;
                     *x = cand;
                     *uvs = cand_uvs;

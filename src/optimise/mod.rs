@@ -7,6 +7,6 @@ mod edge_system;
 pub mod relax;
 pub mod release;
 
-pub use congruence::{congruence, CongruenceError, CongruenceOptions, CongruenceReport};
+pub use congruence::{congruence, congruence_from, CongruenceError, CongruenceOptions, CongruenceReport};
 pub use relax::{relax, Damping, RelaxError, RelaxOptions, RelaxReport};
 pub use release::{release, BoundaryMode, ReleaseError, ReleaseOptions, ReleaseReport};

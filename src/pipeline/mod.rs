@@ -11,8 +11,8 @@ pub mod sweep;
 
 pub use convert::{convert, ConvertSummary};
 pub use input::{load_design, read_document, read_mesh, Design, MeshFile, MeshInputReport};
-pub use options::{Method, PanelizeOptions};
+pub use options::{Layout, Method, PanelizeOptions};
 pub use progress::{NoProgress, Progress, Stage};
 pub use report::Report;
 pub use run::{panelize, InputInfo, PipelineError, RunResult};
-pub use sweep::{sweep, SweepRow};
+pub use sweep::{congruence_sweep, sweep, CongruenceRow, SweepRow};

@@ -17,6 +17,9 @@ pub struct PanelizeOptions {
     pub surface_index: usize,
     /// Tessellation (for meshes: only the edge length of `density` applies).
     pub grid: GridOptions,
+    /// How an untrimmed NURBS patch is tessellated (meshes and trimmed faces always take the
+    /// Delaunay triangulation of their region).
+    pub layout: Layout,
     /// Keep a mesh input's own triangles and only move its vertices (default false: retriangulate).
     pub keep_topology: bool,
     /// Dynamic relaxation.
@@ -39,6 +42,7 @@ impl Default for PanelizeOptions {
             units: LengthUnit::Mm,
             surface_index: 0,
             grid: GridOptions::default(),
+            layout: Layout::Grid,
             keep_topology: false,
             relax: RelaxOptions::default(),
             method: Method::Release,
@@ -79,6 +83,33 @@ impl std::str::FromStr for Method {
             "release" => Ok(Self::Release),
             "congruence" => Ok(Self::Congruence),
             _ => Err(format!("unknown method '{s}' (expected release or congruence)")),
+        }
+    }
+}
+
+/// The tessellation of an untrimmed NURBS patch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Layout {
+    /// A grid at equal parameter steps (the paper's).
+    #[default]
+    Grid,
+    /// A grid at equal arc length along the iso-curves: rows of congruent panels on surfaces of
+    /// revolution and translation surfaces.
+    Lattice,
+    /// A constrained Delaunay triangulation of the domain at the edge length.
+    Delaunay,
+}
+
+impl std::str::FromStr for Layout {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "grid" => Ok(Self::Grid),
+            "lattice" => Ok(Self::Lattice),
+            "delaunay" => Ok(Self::Delaunay),
+            _ => Err(format!("unknown layout '{s}' (expected grid, lattice or delaunay)")),
         }
     }
 }

@@ -54,7 +54,8 @@ pub struct Timings {
 /// The tessellation that was used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TessellationReport {
-    /// `grid` (NURBS patch), `delaunay` (mesh or trimmed domain) or `source` (the mesh's own
+    /// `grid` or `lattice` (NURBS patch), `delaunay` (mesh, trimmed domain, or a patch with
+    /// `--layout delaunay`) or `source` (the mesh's own
     /// triangles, `--keep-topology`).
     pub method: String,
     pub quads_u: Option<usize>,

@@ -6,6 +6,7 @@ use std::time::Instant;
 use thiserror::Error;
 
 use super::input::Design;
+use super::options::Layout;
 use super::options::Method;
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
@@ -14,6 +15,7 @@ use super::report::{
 };
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
+use crate::geometry::UvRegion;
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::{
@@ -21,7 +23,10 @@ use crate::optimise::{
     ReleaseReport,
 };
 use crate::panels::{bin, panel_key, BinError, PanelLayout};
-use crate::tessellation::{delaunay, grid, quad_counts, DelaunayError, DelaunayOptions, Density, GridError};
+use crate::tessellation::{
+    delaunay, grid, quad_counts, DelaunayError, DelaunayOptions, Density, GridError, GridOptions, Spacing,
+};
+use glam::DVec2;
 
 /// Why a run failed.
 #[derive(Debug, Error)]
@@ -111,12 +116,32 @@ pub struct Prepared {
 /// [`PipelineError`] from the tessellation, or `--grid` asked of a mesh.
 pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<(Mesh, TessellationReport), PipelineError> {
     match design {
+        Design::Nurbs { .. } if options.layout == Layout::Delaunay => {
+            let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
+            let Density::EdgeLength { mm } = options.grid.density else {
+                return Err(PipelineError::Options("--layout delaunay takes --edge-length MM, not --grid".into()));
+            };
+            let d = ReferenceSurface::domain(surface);
+            let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
+            let region = UvRegion::new(vec![rect]).map_err(|e| PipelineError::Options(e.to_string()))?;
+            let (mesh, r) = delaunay(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
+            let report = TessellationReport {
+                method: "delaunay".into(),
+                quads_u: None,
+                quads_v: None,
+                pattern: None,
+                vertices: mesh.vertex_count(),
+                delaunay: Some(r),
+            };
+            Ok((mesh, report))
+        }
         Design::Nurbs { .. } => {
             let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
             let (quads_u, quads_v) = quad_counts(surface, options.grid.density)?;
-            let mesh = grid(surface, &options.grid)?;
+            let spacing = if options.layout == Layout::Lattice { Spacing::ArcLength } else { Spacing::Parameter };
+            let mesh = grid(surface, &GridOptions { spacing, ..options.grid })?;
             let report = TessellationReport {
-                method: "grid".into(),
+                method: if spacing == Spacing::ArcLength { "lattice" } else { "grid" }.into(),
                 quads_u: Some(quads_u),
                 quads_v: Some(quads_v),
                 pattern: Some(format!("{:?}", options.grid.pattern).to_lowercase()),
@@ -125,6 +150,9 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<(Mesh, T
             };
             Ok((mesh, report))
         }
+        Design::Trimmed { .. } | Design::Mesh { .. } if options.layout == Layout::Lattice => Err(PipelineError::Options(
+            "--layout lattice applies to untrimmed NURBS surfaces; trimmed faces and meshes take the Delaunay layout".into(),
+        )),
         Design::Trimmed { surface, .. } => {
             let Density::EdgeLength { mm } = options.grid.density else {
                 return Err(PipelineError::Options(

@@ -10,8 +10,8 @@ use super::options::PanelizeOptions;
 use super::progress::NoProgress;
 use super::run::{costs, prepare, release_stage, structure_check, type_count, PipelineError};
 use crate::analysis::Summary;
-use crate::optimise::ReleaseOptions;
-use crate::panels::BinError;
+use crate::optimise::{congruence_from, CongruenceOptions, ReleaseOptions};
+use crate::panels::{BinError, PanelLayout};
 
 /// One row of `sweep.csv`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -90,6 +90,89 @@ pub fn sweep(
         .collect();
     let mut rows = Vec::new();
     for r in per_variation {
+        rows.extend(r?);
+    }
+    Ok(rows)
+}
+
+/// One row of `sweep_congruence.csv`: the congruence method at one tolerance and budget.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CongruenceRow {
+    pub tolerance_mm: f64,
+    pub max_deviation_budget_mm: f64,
+    pub panel_types: usize,
+    /// Types of the initial tessellation at the same tolerance.
+    pub panel_types_before: usize,
+    pub panels: usize,
+    pub worst_gap_mm: f64,
+    pub deviation_mean_mm: f64,
+    pub deviation_p95_mm: f64,
+    pub deviation_max_mm: f64,
+    pub kink_change_max_deg: f64,
+    pub seconds: f64,
+}
+
+/// The congruence method over `tolerances_mm` × `budgets_mm` (one tessellation and relaxation).
+/// Within a tolerance the budgets run in ascending order and each keeps the previous budget's
+/// result when it cannot beat it, so the types never rise with the budget. Rows come ordered by
+/// tolerance, then budget, as given (sorted ascending).
+///
+/// # Errors
+/// [`PipelineError`] from any stage, or a bad tolerance or budget.
+pub fn congruence_sweep(
+    design: &Design,
+    options: &PanelizeOptions,
+    budgets_mm: &[f64],
+    tolerances_mm: &[f64],
+) -> Result<Vec<CongruenceRow>, PipelineError> {
+    for &t in tolerances_mm.iter().chain(budgets_mm) {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(BinError::BadTolerance(t).into());
+        }
+    }
+    let mut budgets = budgets_mm.to_vec();
+    budgets.sort_by(f64::total_cmp);
+    budgets.dedup();
+    let mut tolerances = tolerances_mm.to_vec();
+    tolerances.sort_by(f64::total_cmp);
+    tolerances.dedup();
+    let surface = design.surface();
+    let prepared = prepare(design, options, &mut NoProgress)?;
+    let per_tolerance: Vec<Result<Vec<CongruenceRow>, PipelineError>> = tolerances
+        .par_iter()
+        .map(|&tol| {
+            let before = type_count(&prepared.initial, tol)?;
+            let mut rows = Vec::new();
+            let mut incumbent: Option<crate::geometry::Mesh> = None;
+            for &budget in &budgets {
+                let t = std::time::Instant::now();
+                let o = CongruenceOptions { tolerance_mm: tol, max_deviation_mm: budget, ..options.congruence.clone() };
+                let starts = [&prepared.relaxed, &prepared.initial];
+                let (mesh, _) =
+                    congruence_from(&starts, incumbent.as_ref(), &prepared.topology, surface, &o, &mut |_, _| {})?;
+                let layout = PanelLayout::build(mesh.clone(), tol)?;
+                let c = costs(&prepared, &mesh, surface);
+                let dev = Summary::of(&c.deviation);
+                rows.push(CongruenceRow {
+                    tolerance_mm: tol,
+                    max_deviation_budget_mm: budget,
+                    panel_types: layout.types.len(),
+                    panel_types_before: before,
+                    panels: mesh.faces.len(),
+                    worst_gap_mm: layout.worst_gap_mm(),
+                    deviation_mean_mm: dev.mean,
+                    deviation_p95_mm: dev.p95,
+                    deviation_max_mm: dev.max,
+                    kink_change_max_deg: Summary::of(&c.kink_change).max,
+                    seconds: t.elapsed().as_secs_f64(),
+                });
+                incumbent = Some(mesh);
+            }
+            Ok(rows)
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for r in per_tolerance {
         rows.extend(r?);
     }
     Ok(rows)

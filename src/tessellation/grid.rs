@@ -57,6 +57,21 @@ pub struct GridOptions {
     pub density: Density,
     /// Diagonal pattern (default alternating).
     pub pattern: DiagonalPattern,
+    /// Where the grid lines sit (default: equal parameter steps).
+    pub spacing: Spacing,
+}
+
+/// Where the grid's nodes sit along the iso-curves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Spacing {
+    /// Equal steps of u and v.
+    #[default]
+    Parameter,
+    /// Equal arc length: v-lines at equal steps of length along the middle v-iso-curve, and on
+    /// each of them nodes at equal steps of length. On a surface of revolution parametrised by
+    /// profile and angle, every ring of panels is then congruent (a lattice along the generators).
+    ArcLength,
 }
 
 /// Why a grid could not be built.
@@ -142,9 +157,24 @@ pub fn grid(surface: &dyn ReferenceSurface, options: &GridOptions) -> Result<Mes
     let (nu, nv) = quad_counts(surface, options.density)?;
     let d = surface.domain();
     let mut uvs = Vec::with_capacity((nu + 1) * (nv + 1));
-    for i in 0..=nu {
-        for j in 0..=nv {
-            uvs.push(d.lerp(DVec2::new(i as f64 / nu as f64, j as f64 / nv as f64)));
+    match options.spacing {
+        Spacing::Parameter => {
+            for i in 0..=nu {
+                for j in 0..=nv {
+                    uvs.push(d.lerp(DVec2::new(i as f64 / nu as f64, j as f64 / nv as f64)));
+                }
+            }
+        }
+        Spacing::ArcLength => {
+            // t along each direction at equal length; v from the middle iso-curve u = ½
+            let vs = equal_lengths(|t| surface.point(d.lerp(DVec2::new(0.5, t))), nv);
+            let rows: Vec<Vec<f64>> =
+                vs.iter().map(|&v| equal_lengths(|t| surface.point(d.lerp(DVec2::new(t, v))), nu)).collect();
+            for i in 0..=nu {
+                for (j, &v) in vs.iter().enumerate() {
+                    uvs.push(d.lerp(DVec2::new(rows[j][i], v)));
+                }
+            }
         }
     }
     let id = |i: usize, j: usize| (i * (nv + 1) + j) as u32;
@@ -170,6 +200,37 @@ pub fn grid(surface: &dyn ReferenceSurface, options: &GridOptions) -> Result<Mes
     Ok(Mesh { positions, uvs: Some(uvs), faces })
 }
 
+/// Samples along an iso-curve for the arc-length spacing.
+const ARC_SAMPLES: usize = 2048;
+
+/// Parameters in [0, 1] that cut the curve `c` into `n` pieces of equal length (by a dense chord
+/// polygon, inverted piecewise-linearly); the ends are exactly 0 and 1.
+fn equal_lengths(c: impl Fn(f64) -> glam::DVec3, n: usize) -> Vec<f64> {
+    let mut cumulative = vec![0.0; ARC_SAMPLES + 1];
+    let mut prev = c(0.0);
+    for k in 1..=ARC_SAMPLES {
+        let p = c(k as f64 / ARC_SAMPLES as f64);
+        cumulative[k] = cumulative[k - 1] + p.distance(prev);
+        prev = p;
+    }
+    let total = cumulative[ARC_SAMPLES];
+    (0..=n)
+        .map(|i| {
+            if i == 0 || total == 0.0 {
+                return i as f64 / n as f64;
+            }
+            if i == n {
+                return 1.0;
+            }
+            let target = total * i as f64 / n as f64;
+            let k = cumulative.partition_point(|l| *l < target).clamp(1, ARC_SAMPLES);
+            let (l0, l1) = (cumulative[k - 1], cumulative[k]);
+            let f = if l1 > l0 { (target - l0) / (l1 - l0) } else { 0.0 };
+            (k as f64 - 1.0 + f) / ARC_SAMPLES as f64
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,7 +240,8 @@ mod tests {
     fn grid_counts_and_orientation() {
         let s = shapes::saddle();
         for pattern in [DiagonalPattern::Alternating, DiagonalPattern::Uniform] {
-            let m = grid(&s, &GridOptions { density: Density::Grid { u: 6, v: 4 }, pattern }).unwrap();
+            let m = grid(&s, &GridOptions { density: Density::Grid { u: 6, v: 4 }, pattern, ..Default::default() })
+                .unwrap();
             assert_eq!(m.positions.len(), 7 * 5);
             assert_eq!(m.faces.len(), 48);
             assert!(m.validate().is_empty());
@@ -194,6 +256,26 @@ mod tests {
                 assert!(m.face_normal(f).dot(s.normal(centroid)) > 0.9);
             }
         }
+    }
+
+    /// A surface of revolution (the dome: a sphere patch of latitude × longitude) laid out at equal
+    /// arc length with uniform diagonals has two panel types per ring, where equal parameter steps
+    /// (the rational arc is not parametrised by angle) leave almost every panel unique.
+    #[test]
+    fn arc_length_lattice_gives_two_types_per_ring_on_a_surface_of_revolution() {
+        let s = shapes::dome();
+        let count = |spacing| {
+            let o = GridOptions { density: Density::Grid { u: 24, v: 10 }, pattern: DiagonalPattern::Uniform, spacing };
+            let m = grid(&s, &o).unwrap();
+            assert!(m.validate().is_empty());
+            let keys: Vec<_> = (0..m.faces.len()).map(|f| crate::panels::panel_key(m.triangle(f))).collect();
+            crate::panels::bin(&keys, 0.05).unwrap().type_count()
+        };
+        // which direction is the ring: the dome's u runs along the latitude circles
+        let rings = 10;
+        let lattice = count(Spacing::ArcLength);
+        assert!(lattice <= 2 * rings, "{lattice} types for {rings} rings");
+        assert!(count(Spacing::Parameter) > 4 * rings);
     }
 
     #[test]

@@ -6,4 +6,4 @@ pub mod delaunay;
 pub mod grid;
 
 pub use delaunay::{delaunay, DelaunayError, DelaunayOptions, DelaunayReport};
-pub use grid::{grid, quad_counts, Density, DiagonalPattern, GridError, GridOptions};
+pub use grid::{grid, quad_counts, Density, DiagonalPattern, GridError, GridOptions, Spacing};

@@ -130,3 +130,51 @@ fn congruence_is_the_same_with_one_and_two_threads() {
         std::fs::read(b.path().join("panels.obj")).unwrap()
     );
 }
+
+/// `tessera sweep --method congruence`: types never rise with the budget (each budget keeps the
+/// smaller one's result when it cannot beat it), every row meets its tolerance and budget.
+#[test]
+fn the_congruence_sweep_is_monotone_in_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["sweep", fixture("saddle.json").to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
+        .args(["--method", "congruence", "--max-deviation", "2,10,40", "--tolerances", "1,2", "--edge-length", "2000"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.path().join("sweep_congruence.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 6);
+    for pair in rows.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        if a[col("tolerance_mm")] == b[col("tolerance_mm")] {
+            assert!(b[col("panel_types")] <= a[col("panel_types")], "types rose with the budget: {a:?} -> {b:?}");
+        }
+    }
+    for r in &rows {
+        assert!(r[col("worst_gap_mm")] <= r[col("tolerance_mm")] + 1e-9);
+        assert!(r[col("deviation_max_mm")] <= r[col("max_deviation_budget_mm")] + 1e-6);
+        assert!(r[col("panel_types")] <= r[col("panel_types_before")]);
+    }
+    assert!(dir.path().join("chart_sweep_congruence.png").is_file());
+}
+
+/// The lattice layout on the dome (a surface of revolution): two panel types per ring, kept by
+/// the congruence method with no deviation.
+#[test]
+fn the_lattice_layout_gives_two_types_per_ring_on_the_dome() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = run(
+        &fixture("dome.json"),
+        dir.path(),
+        &["--layout", "lattice", "--pattern", "uniform", "--grid", "30x20"],
+        None,
+    );
+    assert_eq!(report["tessellation"]["method"], "lattice");
+    assert_eq!(report["panels"], 1200);
+    assert!(report["panel_types_after"].as_u64().unwrap() <= 40, "{}", report["panel_types_after"]);
+    assert!(report["deviation_mm"]["max"].as_f64().unwrap() < 1e-6);
+}

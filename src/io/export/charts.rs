@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use super::atomic::WriteError;
 use super::palette::type_colour;
 use super::png::{render_png, rgb};
-use crate::pipeline::{RunResult, SweepRow};
+use crate::pipeline::{CongruenceRow, RunResult, SweepRow};
 
 const SIZE: (u32, u32) = (1000, 700);
 const BINS: usize = 40;
@@ -229,4 +229,69 @@ pub fn write_sweep_charts(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>,
     })?;
     written.push(p);
     Ok(written)
+}
+
+/// Writes `chart_sweep_congruence.png`: panel types against the deviation budget, one line per
+/// tolerance, with the initial tessellation's types at each tolerance as a dashed reference.
+///
+/// # Errors
+/// [`WriteError`] naming the chart.
+pub fn write_congruence_sweep_chart(rows: &[CongruenceRow], dir: &Path) -> Result<PathBuf, WriteError> {
+    let mut tolerances: Vec<f64> = rows.iter().map(|r| r.tolerance_mm).collect();
+    tolerances.sort_by(f64::total_cmp);
+    tolerances.dedup();
+    let b_max = rows.iter().map(|r| r.max_deviation_budget_mm).fold(0.0, f64::max).max(1e-9);
+    let types_max = rows.iter().map(|r| r.panel_types.max(r.panel_types_before)).max().unwrap_or(1).max(1);
+    let p = dir.join("chart_sweep_congruence.png");
+    render_png(&p, SIZE, |root| {
+        let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+        let mut chart = ChartBuilder::on(root)
+            .margin(20)
+            .caption("Congruence: panel types against the deviation budget", ("sans-serif", 26))
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..b_max * 1.05, 0usize..types_max + types_max / 10 + 1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("deviation budget (mm)")
+            .y_desc("panel types")
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(e)?;
+        for (k, tol) in tolerances.iter().enumerate() {
+            let colour = rgb(type_colour(k));
+            let mut pts: Vec<(f64, usize)> = rows
+                .iter()
+                .filter(|r| r.tolerance_mm == *tol)
+                .map(|r| (r.max_deviation_budget_mm, r.panel_types))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let before = rows.iter().find(|r| r.tolerance_mm == *tol).map_or(0, |r| r.panel_types_before);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(0.0, before), (b_max * 1.05, before)],
+                    8,
+                    6,
+                    colour.stroke_width(1),
+                ))
+                .map_err(e)?;
+            chart
+                .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(3)))
+                .map_err(e)?
+                .label(format!("tolerance {tol} mm (dashed: initial tessellation)"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+            chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, colour.filled()))).map_err(e)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .draw()
+            .map_err(e)?;
+        Ok(())
+    })?;
+    Ok(p)
 }

@@ -1,4 +1,4 @@
-//! CSV tables: `sweep.csv`, `panels.csv`, `types.csv`.
+//! CSV tables: `sweep.csv`, `sweep_congruence.csv`, `panels.csv`, `types.csv`.
 
 use std::io::Write;
 use std::path::Path;
@@ -6,11 +6,42 @@ use std::path::Path;
 use super::atomic::{write_atomic, WriteError};
 use super::palette::{hex, type_colour};
 use crate::panels::panel_key;
-use crate::pipeline::{RunResult, SweepRow};
+use crate::pipeline::{CongruenceRow, RunResult, SweepRow};
 
 /// Column names of `sweep.csv` (the first six fixed by DESIGN.md).
 pub const SWEEP_COLUMNS: &str = "variations,tolerance_mm,panel_types,deviation_mean_mm,deviation_max_mm,\
 kink_change_mean_deg,panel_types_before,panels,edges_within_tolerance,max_stress_mpa,min_stress_mpa,max_frame_displacement_mm";
+
+/// Columns of `sweep_congruence.csv`.
+pub const CONGRUENCE_SWEEP_COLUMNS: &str =
+    "tolerance_mm,max_deviation_budget_mm,panel_types,panel_types_before,panels,\
+worst_gap_mm,deviation_mean_mm,deviation_p95_mm,deviation_max_mm,kink_change_max_deg,seconds";
+
+/// Writes congruence sweep rows as CSV to `w`.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_congruence_sweep_csv(rows: &[CongruenceRow], w: &mut dyn Write) -> std::io::Result<()> {
+    writeln!(w, "{CONGRUENCE_SWEEP_COLUMNS}")?;
+    for r in rows {
+        writeln!(
+            w,
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3}",
+            r.tolerance_mm,
+            r.max_deviation_budget_mm,
+            r.panel_types,
+            r.panel_types_before,
+            r.panels,
+            r.worst_gap_mm,
+            r.deviation_mean_mm,
+            r.deviation_p95_mm,
+            r.deviation_max_mm,
+            r.kink_change_max_deg,
+            r.seconds
+        )?;
+    }
+    Ok(())
+}
 
 /// Writes sweep rows as CSV to `w`.
 ///
