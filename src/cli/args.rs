@@ -26,6 +26,9 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Say what an input file holds.
     Info(InfoArgs),
+    /// Panelise many inputs (files, folders, patterns), each into its own folder, in parallel;
+    /// exit code 3 when some failed.
+    Batch(BatchArgs),
     /// Convert between formats: OBJ, glTF, GLB and PLY meshes; NURBS JSON (any layout tessera
     /// reads, .cad.json faces too) to a mesh at a density, or to tessera's NURBS JSON.
     Convert(ConvertArgs),
@@ -147,6 +150,16 @@ pub struct PanelizeArgs {
     pub tolerance: f64,
     #[command(flatten)]
     pub stages: StageArgs,
+    #[command(flatten)]
+    pub outputs: OutputArgs,
+    /// Print report.json to stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Which files of the fabrication set to write.
+#[derive(Debug, Clone, Args)]
+pub struct OutputArgs {
     /// Do not write panels.glb.
     #[arg(long)]
     pub no_glb: bool,
@@ -171,9 +184,36 @@ pub struct PanelizeArgs {
     /// Also write panels.gltf with its buffer panels.bin.
     #[arg(long)]
     pub gltf: bool,
-    /// Print report.json to stdout.
-    #[arg(long)]
-    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct BatchArgs {
+    /// Input files, folders (searched recursively for .json, .obj, .gltf, .glb) and glob
+    /// patterns ("designs/*.obj", quoted so that tessera expands it).
+    pub inputs: Vec<PathBuf>,
+    /// Output folder: one subfolder per input, plus summary.csv and summary.json.
+    #[arg(short, long, value_name = "OUTDIR")]
+    pub output: PathBuf,
+    /// Inputs processed at once [default: the number of cores].
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Take every N-th input starting at K (0-based, inputs in sorted order), e.g. 0/4 .. 3/4.
+    #[arg(long, value_parser = super::batch::parse_shard, value_name = "K/N")]
+    pub shard: Option<(usize, usize)>,
+    /// Join the summaries of these shard output folders into OUTDIR instead of running.
+    #[arg(long, num_args = 1.., value_name = "SHARD_DIR")]
+    pub merge: Vec<PathBuf>,
+    /// Number of ideal edge lengths N.
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    pub variations: usize,
+    /// Binning tolerance per sorted edge, mm.
+    #[arg(long, default_value_t = 1.0, value_name = "MM")]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub stages: StageArgs,
+    #[command(flatten)]
+    pub outputs: OutputArgs,
 }
 
 #[derive(Debug, Args)]

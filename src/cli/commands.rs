@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::args::{check_tolerance, check_variations, ConvertArgs, InfoArgs, PanelizeArgs, SweepArgs};
+use super::args::{check_tolerance, check_variations, ConvertArgs, InfoArgs, OutputArgs, PanelizeArgs, SweepArgs};
 use super::progress::Bars;
 use super::CliError;
 use crate::io::export::atomic::write_atomic;
@@ -20,10 +20,11 @@ use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
 use crate::pipeline::input::extension;
 use crate::pipeline::{
     congruence_sweep, convert, load_design, panelize, read_document, sweep, Design, InputInfo, PanelizeOptions, Report,
+    RunResult,
 };
 use crate::tessellation::grid::iso_curve_lengths;
 
-fn create_dir(dir: &Path) -> Result<(), CliError> {
+pub(crate) fn create_dir(dir: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::Output(format!("{}: cannot create folder: {e}", dir.display())))
 }
 
@@ -83,16 +84,37 @@ fn panelize_one(
     let mut bars = Bars::default();
     let result = panelize(design, &info, options, &mut bars)?;
     create_dir(output)?;
+    let (report, written) = write_outputs_listed(result, output, &args.outputs)?;
+    summarise(&report, &written);
+    if args.json {
+        print_json(&report)?;
+    }
+    Ok(())
+}
+
+/// Writes the fabrication set and report.json of `result` into `output`; returns the report.
+///
+/// # Errors
+/// [`CliError`] when a file cannot be written.
+pub(crate) fn write_outputs(result: RunResult, output: &Path, flags: &OutputArgs) -> Result<Report, CliError> {
+    Ok(write_outputs_listed(result, output, flags)?.0)
+}
+
+fn write_outputs_listed(
+    result: RunResult,
+    output: &Path,
+    flags: &OutputArgs,
+) -> Result<(Report, Vec<std::path::PathBuf>), CliError> {
     let t = Instant::now();
     let outputs = Outputs {
-        glb: !args.no_glb,
-        heat_maps: !args.no_heat_maps,
-        obj: !args.no_obj,
-        csv: !args.no_csv,
-        ply: args.ply,
-        gltf: args.gltf,
-        schedule: !args.no_schedule,
-        charts: !args.no_charts,
+        glb: !flags.no_glb,
+        heat_maps: !flags.no_heat_maps,
+        obj: !flags.no_obj,
+        csv: !flags.no_csv,
+        ply: flags.ply,
+        gltf: flags.gltf,
+        schedule: !flags.no_schedule,
+        charts: !flags.no_charts,
     };
     let mut written = write_set(&result, output, outputs).map_err(crate::pipeline::PipelineError::from)?;
     let mut report = result.report;
@@ -100,12 +122,11 @@ fn panelize_one(
     let report_path = output.join("report.json");
     write_report(&report, &report_path).map_err(crate::pipeline::PipelineError::from)?;
     written.insert(0, report_path);
-    summarise(&report, &written);
-    if args.json {
-        print_json(&report)?;
-    }
-    Ok(())
+    Ok((report, written))
 }
+
+/// No progress display (batch jobs run side by side).
+pub(crate) use crate::pipeline::NoProgress as Quiet;
 
 fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     let e = &r.edge_lengths_mm;

@@ -2,9 +2,11 @@
 //! ([`progress`]) and exit codes. The only module that prints or picks an exit code.
 //!
 //! Exit codes: 0 success; 1 internal failure (a solver failed, an output could not be written);
-//! 2 bad input or arguments (unreadable or invalid input file, option out of range).
+//! 2 bad input or arguments (unreadable or invalid input file, option out of range); 3 a batch in
+//! which some inputs failed (the others were done).
 
 pub mod args;
+pub mod batch;
 pub mod commands;
 pub mod progress;
 
@@ -65,11 +67,21 @@ pub fn main() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { 0 });
         }
     };
+    if let args::Command::Batch(a) = &cli.command {
+        return match batch::batch_command(a) {
+            Ok(code) => ExitCode::from(code),
+            Err(e) => {
+                eprintln!("tessera: error: {e}");
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
     let result = match &cli.command {
         args::Command::Panelize(a) => commands::panelize_command(a),
         args::Command::Sweep(a) => commands::sweep_command(a),
         args::Command::Info(a) => commands::info_command(a),
         args::Command::Convert(a) => commands::convert_command(a),
+        args::Command::Batch(_) => unreachable!("handled above"),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -260,3 +260,82 @@ fn convert_round_trips_meshes_and_meshes_nurbs() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("cannot be written as a NURBS surface"), "{}", stderr(&o));
 }
+
+/// `tessera batch` over a folder holding a bad file: the others are done, the summary says which
+/// failed and why, the exit code is 3; two shards merged give the same rows as one run.
+#[test]
+fn batch_isolates_failures_and_shards_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = dir.path().join("in");
+    std::fs::create_dir_all(inputs.join("sub")).unwrap();
+    std::fs::copy(fixture("saddle.json"), inputs.join("saddle.json")).unwrap();
+    std::fs::copy(fixture("roof.obj"), inputs.join("sub/roof.obj")).unwrap();
+    std::fs::write(inputs.join("broken.json"), "{\"degree_u\": 2").unwrap();
+    std::fs::write(inputs.join("notes.txt"), "not an input").unwrap();
+    let quick = [
+        "--no-schedule",
+        "--no-charts",
+        "--no-glb",
+        "--no-heat-maps",
+        "--release-iterations",
+        "30",
+        "--edge-length",
+        "2000",
+    ];
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["batch", inputs.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        args.extend_from_slice(&quick);
+        args.extend_from_slice(extra);
+        tessera(&args, None)
+    };
+    let all = dir.path().join("all");
+    let o = run(&all, &["--jobs", "2"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let rows: Value = serde_json::from_str(&std::fs::read_to_string(all.join("summary.json")).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 3, "the .txt is not an input");
+    let failed: Vec<&Value> = rows.iter().filter(|r| r["status"] == "failed").collect();
+    assert_eq!(failed.len(), 1);
+    assert!(failed[0]["input"].as_str().unwrap().ends_with("broken.json"));
+    assert!(failed[0]["error"].as_str().unwrap().contains("not valid JSON"));
+    for r in rows.iter().filter(|r| r["status"] == "ok") {
+        let out = Path::new(r["output"].as_str().unwrap());
+        assert!(out.join("report.json").is_file() && out.join("panels.obj").is_file(), "{r}");
+        assert!(r["types_after"].as_u64().unwrap() > 0);
+    }
+    let csv = std::fs::read_to_string(all.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4);
+    // shards 0/2 and 1/2, merged
+    let (s0, s1, merged) = (dir.path().join("s0"), dir.path().join("s1"), dir.path().join("merged"));
+    run(&s0, &["--shard", "0/2"]);
+    run(&s1, &["--shard", "1/2"]);
+    let o = tessera(
+        &["batch", "--merge", s0.to_str().unwrap(), s1.to_str().unwrap(), "-o", merged.to_str().unwrap()],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(3));
+    let m: Value = serde_json::from_str(&std::fs::read_to_string(merged.join("summary.json")).unwrap()).unwrap();
+    let key = |v: &Value| -> Vec<(String, String, u64)> {
+        let mut k: Vec<_> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                (
+                    r["input"].as_str().unwrap().to_string(),
+                    r["status"].as_str().unwrap().to_string(),
+                    r["types_after"].as_u64().unwrap(),
+                )
+            })
+            .collect();
+        k.sort();
+        k
+    };
+    assert_eq!(key(&m), key(&Value::Array(rows.clone())));
+    let o = tessera(
+        &["batch", inputs.to_str().unwrap(), "-o", dir.path().join("x").to_str().unwrap(), "--shard", "2/2"],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("K must be below N"), "{}", stderr(&o));
+}

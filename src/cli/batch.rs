@@ -1,0 +1,316 @@
+//! `tessera batch`: many inputs, each into its own folder, in parallel; one failing input never
+//! stops the others. `--shard K/N` takes every N-th input from K (so a job array spreads a batch
+//! over machines); `--merge` joins the shards' summaries.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::args::{check_tolerance, check_variations, BatchArgs};
+use super::commands::{create_dir, write_outputs, Quiet};
+use super::CliError;
+use crate::io::export::atomic::write_atomic;
+use crate::pipeline::input::extension;
+use crate::pipeline::{load_design, panelize, InputInfo, PanelizeOptions};
+
+/// Exit code: some inputs of a batch failed (the others were done).
+pub const EXIT_SOME_FAILED: u8 = 3;
+
+/// One row of the batch summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryRow {
+    pub input: String,
+    pub surface: usize,
+    pub output: String,
+    pub status: String,
+    pub error: String,
+    pub panels: usize,
+    pub types_before: usize,
+    pub types_after: usize,
+    pub max_deviation_mm: f64,
+    pub seconds: f64,
+}
+
+const READABLE: [&str; 4] = ["json", "obj", "gltf", "glb"];
+
+/// Files, folders (searched recursively for inputs tessera reads) and glob patterns, in a stable
+/// order without repeats.
+///
+/// # Errors
+/// [`CliError::Usage`] for a path that does not exist or a malformed pattern.
+pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
+    let mut out = Vec::new();
+    for input in inputs {
+        let text = input.to_string_lossy();
+        if input.is_file() {
+            out.push(input.clone());
+        } else if input.is_dir() {
+            let mut stack = vec![input.clone()];
+            while let Some(d) = stack.pop() {
+                let entries = std::fs::read_dir(&d).map_err(|e| CliError::Usage(format!("{}: {e}", d.display())))?;
+                for e in entries {
+                    let p = e.map_err(|e| CliError::Usage(format!("{}: {e}", d.display())))?.path();
+                    if p.is_dir() {
+                        stack.push(p);
+                    } else if READABLE.contains(&extension(&p).as_str()) {
+                        out.push(p);
+                    }
+                }
+            }
+        } else if text.contains(['*', '?', '[']) {
+            let paths = glob::glob(&text).map_err(|e| CliError::Usage(format!("pattern '{text}': {e}")))?;
+            let mut any = false;
+            for p in paths.flatten() {
+                if p.is_file() {
+                    out.push(p);
+                    any = true;
+                }
+            }
+            if !any {
+                return Err(CliError::Usage(format!("pattern '{text}' matches no file")));
+            }
+        } else {
+            return Err(CliError::Usage(format!("{}: no such file or folder", input.display())));
+        }
+    }
+    out.sort();
+    out.dedup();
+    Ok(out)
+}
+
+/// Parses `K/N` (0 ≤ K < N).
+///
+/// # Errors
+/// A message for anything else.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s.split_once('/').ok_or_else(|| format!("'{s}' is not a shard like 0/4"))?;
+    let (k, n) = (
+        k.trim().parse::<usize>().map_err(|_| format!("'{k}' is not a number"))?,
+        n.trim().parse::<usize>().map_err(|_| format!("'{n}' is not a number"))?,
+    );
+    if n == 0 || k >= n {
+        return Err(format!("shard {k}/{n}: K must be below N (shards 0/{n} .. {}/{n})", n.saturating_sub(1)));
+    }
+    Ok((k, n))
+}
+
+/// Output folder names: the file stem, made unique by a numeric suffix in input order.
+fn folder_names(inputs: &[PathBuf]) -> Vec<String> {
+    let mut used = std::collections::HashSet::new();
+    inputs
+        .iter()
+        .map(|p| {
+            let stem =
+                p.file_name().map(|s| s.to_string_lossy().replace(['.', ' '], "_")).unwrap_or_else(|| "input".into());
+            let mut name = stem.clone();
+            let mut k = 2;
+            while !used.insert(name.clone()) {
+                name = format!("{stem}-{k}");
+                k += 1;
+            }
+            name
+        })
+        .collect()
+}
+
+/// Runs one input (every surface of a multi-surface file, or the one asked for).
+fn run_one(path: &Path, dir: &Path, options: &PanelizeOptions, args: &BatchArgs) -> Vec<SummaryRow> {
+    let t = Instant::now();
+    let failed = |surface: usize, output: &Path, e: String, t: Instant| SummaryRow {
+        input: path.display().to_string(),
+        surface,
+        output: output.display().to_string(),
+        status: "failed".into(),
+        error: e,
+        panels: 0,
+        types_before: 0,
+        types_after: 0,
+        max_deviation_mm: 0.0,
+        seconds: t.elapsed().as_secs_f64(),
+    };
+    let first = match load_design(path, options.units, options.surface_index) {
+        Ok(d) => d,
+        Err(e) => return vec![failed(options.surface_index, dir, e.to_string(), t)],
+    };
+    let count = first.surface_count();
+    let indices: Vec<usize> =
+        if args.stages.surface.is_some() || count == 1 { vec![options.surface_index] } else { (0..count).collect() };
+    let mut rows = Vec::new();
+    let mut first = Some(first);
+    for k in indices {
+        let t = Instant::now();
+        let out = if count > 1 && args.stages.surface.is_none() {
+            dir.join(format!("surface-{k}"))
+        } else {
+            dir.to_path_buf()
+        };
+        let design = match first.take().filter(|_| k == options.surface_index) {
+            Some(d) => d,
+            None => match load_design(path, options.units, k) {
+                Ok(d) => d,
+                Err(e) => {
+                    rows.push(failed(k, &out, e.to_string(), t));
+                    continue;
+                }
+            },
+        };
+        let info = InputInfo {
+            path: path.display().to_string(),
+            format: design.format().to_string(),
+            surface: design.name().to_string(),
+            units: "mm".into(),
+        };
+        let result = panelize(&design, &info, options, &mut Quiet).map_err(|e| e.to_string()).and_then(|r| {
+            create_dir(&out).map_err(|e| e.to_string())?;
+            write_outputs(r, &out, &args.outputs).map_err(|e| e.to_string())
+        });
+        rows.push(match result {
+            Ok(report) => SummaryRow {
+                input: path.display().to_string(),
+                surface: k,
+                output: out.display().to_string(),
+                status: "ok".into(),
+                error: String::new(),
+                panels: report.panels,
+                types_before: report.panel_types_before,
+                types_after: report.panel_types_after,
+                max_deviation_mm: report.deviation_mm.max,
+                seconds: t.elapsed().as_secs_f64(),
+            },
+            Err(e) => failed(k, &out, e, t),
+        });
+    }
+    rows
+}
+
+/// `tessera batch`.
+pub fn batch_command(args: &BatchArgs) -> Result<u8, CliError> {
+    if !args.merge.is_empty() {
+        return merge(args);
+    }
+    let mut options = args.stages.options()?;
+    options.tolerance_mm = check_tolerance(args.tolerance)?;
+    options.release.variations = check_variations(args.variations)?;
+    if args.inputs.is_empty() {
+        return Err(CliError::Usage("give at least one input file, folder or pattern".into()));
+    }
+    let mut inputs = expand_inputs(&args.inputs)?;
+    let names_all = folder_names(&inputs);
+    let mut names = names_all.clone();
+    if let Some((k, n)) = args.shard {
+        let keep: Vec<usize> = (0..inputs.len()).filter(|i| i % n == k).collect();
+        inputs = keep.iter().map(|&i| inputs[i].clone()).collect();
+        names = keep.iter().map(|&i| names_all[i].clone()).collect();
+    }
+    create_dir(&args.output)?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| CliError::Internal(format!("thread pool: {e}")))?;
+    let bar =
+        if std::io::stderr().is_terminal() { ProgressBar::new(inputs.len() as u64) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {elapsed} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_prefix("batch");
+    let started = Instant::now();
+    let rows: Vec<SummaryRow> = pool.install(|| {
+        inputs
+            .par_iter()
+            .zip(&names)
+            .flat_map_iter(|(path, name)| {
+                let dir = args.output.join(name);
+                let rows = run_one(path, &dir, &options, args);
+                bar.inc(1);
+                bar.set_message(name.clone());
+                rows
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    write_summary(&args.output, &rows)?;
+    print_table(&rows, started.elapsed().as_secs_f64());
+    Ok(if rows.iter().all(|r| r.status == "ok") { 0 } else { EXIT_SOME_FAILED })
+}
+
+fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
+    let out = |e: crate::io::export::WriteError| CliError::Output(e.to_string());
+    write_atomic(&dir.join("summary.csv"), |w| {
+        writeln!(w, "input,surface,output,status,panels,types_before,types_after,max_deviation_mm,seconds,error")?;
+        for r in rows {
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{},{:.4},{:.3},{}",
+                csv_field(&r.input),
+                r.surface,
+                csv_field(&r.output),
+                r.status,
+                r.panels,
+                r.types_before,
+                r.types_after,
+                r.max_deviation_mm,
+                r.seconds,
+                csv_field(&r.error)
+            )?;
+        }
+        Ok(())
+    })
+    .map_err(out)?;
+    let json = serde_json::to_vec_pretty(rows).map_err(|e| CliError::Internal(e.to_string()))?;
+    write_atomic(&dir.join("summary.json"), |w| w.write_all(&json)).map_err(out)
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\"").replace('\n', " "))
+    } else {
+        s.to_string()
+    }
+}
+
+fn print_table(rows: &[SummaryRow], seconds: f64) {
+    eprintln!(
+        "  {:<40} {:>7} {:>8} {:>8} {:>10} {:>7}  status",
+        "file", "panels", "before", "after", "dev_max_mm", "s"
+    );
+    for r in rows {
+        let name = if r.surface > 0 { format!("{} [{}]", r.input, r.surface) } else { r.input.clone() };
+        eprintln!(
+            "  {:<40} {:>7} {:>8} {:>8} {:>10.2} {:>7.1}  {}{}",
+            name,
+            r.panels,
+            r.types_before,
+            r.types_after,
+            r.max_deviation_mm,
+            r.seconds,
+            r.status,
+            if r.error.is_empty() { String::new() } else { format!(": {}", r.error) }
+        );
+    }
+    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    eprintln!("tessera: batch of {} done in {seconds:.1} s, {failed} failed", rows.len());
+}
+
+/// `tessera batch --merge SHARD_DIR...`: joins `summary.json` of every shard into OUTDIR.
+fn merge(args: &BatchArgs) -> Result<u8, CliError> {
+    let mut rows: Vec<SummaryRow> = Vec::new();
+    for dir in &args.merge {
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+        let part: Vec<SummaryRow> = serde_json::from_str(&text)
+            .map_err(|e| CliError::Usage(format!("{}: not a batch summary: {e}", path.display())))?;
+        rows.extend(part);
+    }
+    rows.sort_by(|a, b| a.input.cmp(&b.input).then(a.surface.cmp(&b.surface)));
+    create_dir(&args.output)?;
+    write_summary(&args.output, &rows)?;
+    print_table(&rows, rows.iter().map(|r| r.seconds).sum());
+    Ok(if rows.iter().all(|r| r.status == "ok") { 0 } else { EXIT_SOME_FAILED })
+}
