@@ -62,7 +62,8 @@ pub struct CongruenceOptions {
     pub iterations: usize,
     /// Weight of the pull toward the closest surface point, relative to one edge (default 0.05).
     pub surface_weight: f64,
-    /// Largest tilt of a panel's normal from the surface normal, degrees (default 60).
+    /// Largest tilt of a panel's normal from the surface normal under it, degrees (default 20: within a
+    /// budget of millimetres over metre-long panels a sound panel tilts by a degree or two).
     pub max_tilt_deg: f64,
     /// Levenberg–Marquardt iterations that make the members of each class congruent after the
     /// local–global rounds (default 40; 0 = off).
@@ -87,7 +88,7 @@ impl Default for CongruenceOptions {
             rounds: 4,
             iterations: 25,
             surface_weight: 0.05,
-            max_tilt_deg: 60.0,
+            max_tilt_deg: 20.0,
             polish_iterations: 40,
             polish_surface_weight: 0.01,
             polish_max_nodes: 20_000,
@@ -225,21 +226,8 @@ pub fn congruence_from(
     'starts: for (start, mesh) in starts.iter().enumerate() {
         let x0 = mesh.positions.clone();
         let uvs0 = mesh.uvs.clone().unwrap_or_default();
-        let normals: Vec<DVec3> = faces
-            .par_iter()
-            .map(|f| surface.normal(f.iter().map(|v| uvs0[*v as usize]).sum::<DVec2>() / 3.0))
-            .collect();
-        let folded = |x: &[DVec3]| -> usize {
-            faces
-                .iter()
-                .zip(&normals)
-                .filter(|(f, n)| {
-                    let [a, b, c] = f.map(|v| x[v as usize]);
-                    let area = (b - a).cross(c - a);
-                    area.length() == 0.0 || area.normalize().dot(**n) < cos_tilt
-                })
-                .count()
-        };
+        let guard = PanelGuard::new(faces, surface, &x0, &uvs0, cos_tilt);
+        let folded = |x: &[DVec3]| guard.bad(x);
         let consider = |trial: Trial, x: Vec<DVec3>, uvs: Vec<DVec2>, trials: &mut Vec<Trial>, best: &mut Best| {
             trials.push(trial);
             let valid = trial.folded_panels == 0 && trial.max_deviation_mm <= o.max_deviation_mm;
@@ -298,8 +286,7 @@ pub fn congruence_from(
                         classes,
                         w_s: o.polish_surface_weight,
                         budget: 0.9 * o.max_deviation_mm,
-                        normals: &normals,
-                        cos_tilt,
+                        guard: &guard,
                     };
                     problem.solve(&mut x, &mut uvs, o.polish_iterations)?;
                     project_onto_budget(surface, &free, &mut x, &mut uvs, o.max_deviation_mm * BUDGET_MARGIN);
@@ -443,6 +430,47 @@ fn pairs(keys: &[PanelKey], radius: f64) -> (Vec<u32>, usize) {
     (class, classes as usize)
 }
 
+/// Panels that fold, tilt past the limit from the surface normal under them, or shrink below
+/// [`MIN_AREA_FRACTION`] of their starting area: what no trial may produce.
+struct PanelGuard<'a> {
+    faces: &'a [[u32; 3]],
+    normals: Vec<DVec3>,
+    area: Vec<f64>,
+    cos_tilt: f64,
+}
+
+/// A panel may not shrink below this fraction of its area at the start.
+const MIN_AREA_FRACTION: f64 = 0.5;
+
+impl<'a> PanelGuard<'a> {
+    fn new(faces: &'a [[u32; 3]], surface: &dyn ReferenceSurface, x: &[DVec3], uvs: &[DVec2], cos_tilt: f64) -> Self {
+        let normals =
+            faces.par_iter().map(|f| surface.normal(f.iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0)).collect();
+        let area = faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|v| x[v as usize]);
+                (b - a).cross(c - a).length()
+            })
+            .collect();
+        Self { faces, normals, area, cos_tilt }
+    }
+
+    fn bad(&self, x: &[DVec3]) -> usize {
+        self.faces
+            .iter()
+            .zip(&self.normals)
+            .zip(&self.area)
+            .filter(|((f, n), a0)| {
+                let [a, b, c] = f.map(|v| x[v as usize]);
+                let area = (b - a).cross(c - a);
+                let len = area.length();
+                len == 0.0 || len < MIN_AREA_FRACTION * **a0 || area.dot(**n) < self.cos_tilt * len
+            })
+            .count()
+    }
+}
+
 /// The best state so far: types, positions, parameters.
 type Best = Option<(usize, Vec<DVec3>, Vec<DVec2>)>;
 
@@ -477,9 +505,8 @@ struct Matching<'a> {
     w_s: f64,
     /// Signed distances beyond this are penalised steeply (the budget, held inside).
     budget: f64,
-    /// The surface normal under every panel, and the tilt limit: a step may not fold a panel.
-    normals: &'a [DVec3],
-    cos_tilt: f64,
+    /// A step may not fold, tilt or squash a panel.
+    guard: &'a PanelGuard<'a>,
 }
 
 /// Weight of the penalty on distances beyond the budget.
@@ -487,15 +514,7 @@ const BUDGET_WEIGHT: f64 = 100.0;
 
 impl Matching<'_> {
     fn folded(&self, x: &[DVec3]) -> usize {
-        self.faces
-            .iter()
-            .zip(self.normals)
-            .filter(|(f, n)| {
-                let [a, b, c] = f.map(|v| x[v as usize]);
-                let area = (b - a).cross(c - a);
-                area.length() == 0.0 || area.normalize().dot(**n) < self.cos_tilt
-            })
-            .count()
+        self.guard.bad(x)
     }
 
     /// Edge pairs (by rank) to be made equal, from the current geometry.

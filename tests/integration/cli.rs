@@ -200,7 +200,7 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--surface", "3"], "surface 3"),
         (vec!["panelize", closed.to_str().unwrap(), "-o", out], "the mesh is closed"),
         (vec!["panelize", roof.to_str().unwrap(), "-o", out, "--grid", "10x10"], "--grid applies to NURBS"),
-        (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--method", "congruence"], "release method only"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--max-deviation", "5,10"], "takes one --max-deviation"),
         (
             vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--method", "congruence", "--max-deviation", "-1"],
             "--max-deviation",
