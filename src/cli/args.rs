@@ -26,6 +26,8 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Say what an input file holds.
     Info(InfoArgs),
+    /// Print the default config file (every stage's options, TOML).
+    Config(ConfigArgs),
     /// Panelise many inputs (files, folders, patterns), each into its own folder, in parallel;
     /// exit code 3 when some failed.
     Batch(BatchArgs),
@@ -37,6 +39,10 @@ pub enum Command {
 /// Options shared by every command that tessellates.
 #[derive(Debug, Args)]
 pub struct StageArgs {
+    /// Read every stage's options from this TOML file (see `tessera config --print-default`);
+    /// options given on the command line override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
     /// Quads along u and v, e.g. 40x30 (instead of --edge-length).
     #[arg(long, value_parser = parse_grid, conflicts_with = "edge_length")]
     pub grid: Option<(usize, usize)>,
@@ -317,34 +323,74 @@ fn parse_grid(s: &str) -> Result<(usize, usize), String> {
 pub struct ArgError(pub String);
 
 impl StageArgs {
-    /// Validated pipeline options (tolerance and variations set by the caller).
+    /// Validated pipeline options from the flags alone (tolerance and variations set by the
+    /// caller).
     ///
     /// # Errors
     /// [`ArgError`] for a value out of range.
     pub fn options(&self) -> Result<PanelizeOptions, ArgError> {
-        let mut o =
-            PanelizeOptions { units: self.units, surface_index: self.surface.unwrap_or(0), ..Default::default() };
-        o.grid.density = density(self.grid, self.edge_length)?;
-        o.grid.pattern = self.pattern;
-        o.keep_topology = self.keep_topology;
-        o.layout = self.layout;
-        o.relax.max_iterations = self.relax_iterations;
+        self.options_over(PanelizeOptions::default(), &Given::All)
+    }
+
+    /// Validated pipeline options: `base` (from a config file) with the flags that `given` says
+    /// were on the command line applied over it.
+    ///
+    /// # Errors
+    /// [`ArgError`] for a value out of range.
+    pub fn options_over(&self, base: PanelizeOptions, given: &Given) -> Result<PanelizeOptions, ArgError> {
+        let g = |id: &str| given.has(id);
+        let mut o = base;
+        if g("units") {
+            o.units = self.units;
+        }
+        if g("surface") {
+            o.surface_index = self.surface.unwrap_or(0);
+        }
+        if g("grid") || g("edge_length") {
+            o.grid.density = density(self.grid, self.edge_length)?;
+        }
+        if g("pattern") {
+            o.grid.pattern = self.pattern;
+        }
+        if g("keep_topology") {
+            o.keep_topology = self.keep_topology;
+        }
+        if g("layout") {
+            o.layout = self.layout;
+        }
+        if g("relax_iterations") {
+            o.relax.max_iterations = self.relax_iterations;
+        }
         if !(self.rest_length_factor.is_finite() && self.rest_length_factor >= 0.0) {
             return Err(ArgError(format!("--rest-length-factor must be >= 0, got {}", self.rest_length_factor)));
         }
-        o.relax.rest_length_factor = self.rest_length_factor;
-        o.release.max_iterations = self.release_iterations;
+        if g("rest_length_factor") {
+            o.relax.rest_length_factor = self.rest_length_factor;
+        }
+        if g("release_iterations") {
+            o.release.max_iterations = self.release_iterations;
+        }
         if !(self.surface_weight.is_finite() && self.surface_weight >= 0.0) {
             return Err(ArgError(format!("--surface-weight must be >= 0, got {}", self.surface_weight)));
         }
-        o.release.surface_weight = self.surface_weight;
-        o.release.boundary = self.boundary;
-        o.method = self.method;
+        if g("surface_weight") {
+            o.release.surface_weight = self.surface_weight;
+        }
+        if g("boundary") {
+            o.release.boundary = self.boundary;
+        }
+        if g("method") {
+            o.method = self.method;
+        }
         if let Some(b) = self.max_deviation.iter().find(|b| !(b.is_finite() && **b >= 0.0)) {
             return Err(ArgError(format!("--max-deviation must be >= 0 mm, got {b}")));
         }
-        o.congruence.max_deviation_mm = self.max_deviation.first().copied().unwrap_or(10.0);
-        o.congruence.max_types = self.types;
+        if g("max_deviation") {
+            o.congruence.max_deviation_mm = self.max_deviation.first().copied().unwrap_or(10.0);
+        }
+        if g("types") {
+            o.congruence.max_types = self.types;
+        }
         if self.structure {
             let non_negative = [
                 ("--glass-thickness", self.glass_thickness),
@@ -403,4 +449,31 @@ pub fn check_variations(n: usize) -> Result<usize, ArgError> {
     } else {
         Err(ArgError(format!("--variations must be between 1 and 1000, got {n}")))
     }
+}
+
+/// Which flags were given on the command line (the others keep a config file's values).
+#[derive(Debug, Clone, Default)]
+pub enum Given {
+    /// No config file: every flag applies (their defaults are the options' defaults).
+    #[default]
+    All,
+    /// These argument ids were on the command line.
+    Only(std::collections::HashSet<String>),
+}
+
+impl Given {
+    /// Whether the flag with this argument id applies.
+    pub fn has(&self, id: &str) -> bool {
+        match self {
+            Self::All => true,
+            Self::Only(ids) => ids.contains(id),
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct ConfigArgs {
+    /// Print the default config file (commented TOML) to stdout.
+    #[arg(long)]
+    pub print_default: bool,
 }

@@ -10,8 +10,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::args::{check_tolerance, check_variations, BatchArgs};
-use super::commands::{create_dir, write_outputs, Quiet};
+use super::args::{BatchArgs, Given};
+use super::commands::{create_dir, resolve_options, write_outputs, Quiet};
 use super::CliError;
 use crate::io::export::atomic::write_atomic;
 use crate::pipeline::input::extension;
@@ -188,13 +188,11 @@ fn run_one(path: &Path, dir: &Path, options: &PanelizeOptions, args: &BatchArgs)
 }
 
 /// `tessera batch`.
-pub fn batch_command(args: &BatchArgs) -> Result<u8, CliError> {
+pub fn batch_command(args: &BatchArgs, given: &Given) -> Result<u8, CliError> {
     if !args.merge.is_empty() {
         return merge(args);
     }
-    let mut options = args.stages.options()?;
-    options.tolerance_mm = check_tolerance(args.tolerance)?;
-    options.release.variations = check_variations(args.variations)?;
+    let options = resolve_options(&args.stages, given, args.tolerance, args.variations)?;
     if args.inputs.is_empty() {
         return Err(CliError::Usage("give at least one input file, folder or pattern".into()));
     }

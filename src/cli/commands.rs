@@ -7,7 +7,9 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::args::{check_tolerance, check_variations, ConvertArgs, InfoArgs, OutputArgs, PanelizeArgs, SweepArgs};
+use super::args::{
+    check_tolerance, check_variations, ConvertArgs, Given, InfoArgs, OutputArgs, PanelizeArgs, StageArgs, SweepArgs,
+};
 use super::progress::Bars;
 use super::CliError;
 use crate::io::export::atomic::write_atomic;
@@ -47,14 +49,38 @@ fn print_json(value: &impl Serialize) -> Result<(), CliError> {
     }
 }
 
+/// The options of a run: the config file (when given) with the command line over it.
+///
+/// # Errors
+/// [`CliError`] for a bad config file or an option out of range.
+pub(crate) fn resolve_options(
+    stages: &StageArgs,
+    given: &Given,
+    tolerance: f64,
+    variations: usize,
+) -> Result<PanelizeOptions, CliError> {
+    let mut options = match &stages.config {
+        Some(path) => {
+            let base = crate::pipeline::load_config(path).map_err(|e| CliError::Usage(e.to_string()))?;
+            stages.options_over(base, given)?
+        }
+        None => stages.options()?,
+    };
+    if given.has("tolerance") {
+        options.tolerance_mm = check_tolerance(tolerance)?;
+    }
+    if given.has("variations") {
+        options.release.variations = check_variations(variations)?;
+    }
+    Ok(options)
+}
+
 /// `tessera panelize`.
-pub fn panelize_command(args: &PanelizeArgs) -> Result<(), CliError> {
-    let mut options = args.stages.options()?;
+pub fn panelize_command(args: &PanelizeArgs, given: &Given) -> Result<(), CliError> {
     if args.stages.max_deviation.len() > 1 {
         return Err(CliError::Usage("panelize takes one --max-deviation (tessera sweep takes several)".into()));
     }
-    options.tolerance_mm = check_tolerance(args.tolerance)?;
-    options.release.variations = check_variations(args.variations)?;
+    let options = resolve_options(&args.stages, given, args.tolerance, args.variations)?;
     let design = load_design(&args.input, options.units, options.surface_index)?;
     let count = design.surface_count();
     if args.stages.surface.is_some() || count == 1 {
@@ -200,8 +226,14 @@ fn human_size(bytes: u64) -> String {
 }
 
 /// `tessera sweep`.
-pub fn sweep_command(args: &SweepArgs) -> Result<(), CliError> {
-    let options = args.stages.options()?;
+pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
+    let options = match &args.stages.config {
+        Some(path) => {
+            let base = crate::pipeline::load_config(path).map_err(|e| CliError::Usage(e.to_string()))?;
+            args.stages.options_over(base, given)?
+        }
+        None => args.stages.options()?,
+    };
     if options.method == crate::pipeline::Method::Congruence {
         return congruence_sweep_command(args, &options);
     }
@@ -487,4 +519,16 @@ pub fn convert_command(args: &ConvertArgs) -> Result<(), CliError> {
         print_json(&s)?;
     }
     Ok(())
+}
+
+/// `tessera config`.
+pub fn config_command(args: &super::args::ConfigArgs) -> Result<(), CliError> {
+    if !args.print_default {
+        return Err(CliError::Usage("tessera config: say what to do (--print-default)".into()));
+    }
+    let mut out = std::io::stdout().lock();
+    match out.write_all(crate::pipeline::default_config_text().as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Output(format!("stdout: {e}"))),
+        _ => Ok(()),
+    }
 }

@@ -12,8 +12,6 @@ pub mod progress;
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 use crate::io::import::ImportError;
 use crate::pipeline::PipelineError;
 
@@ -60,15 +58,30 @@ impl CliError {
 
 /// Runs the command line.
 pub fn main() -> ExitCode {
-    let cli = match args::Cli::try_parse() {
+    use clap::{CommandFactory, FromArgMatches};
+    let parsed = args::Cli::command().try_get_matches().and_then(|m| args::Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let (cli, matches) = match parsed {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
             return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { 0 });
         }
     };
+    // with a config file, only the flags given on the command line override it
+    let explicit = |with_config: bool| -> args::Given {
+        let Some((_, sub)) = matches.subcommand() else { return args::Given::All };
+        if !with_config {
+            return args::Given::All;
+        }
+        let ids = sub
+            .ids()
+            .filter(|id| sub.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
+            .map(|id| id.as_str().to_string())
+            .collect();
+        args::Given::Only(ids)
+    };
     if let args::Command::Batch(a) = &cli.command {
-        return match batch::batch_command(a) {
+        return match batch::batch_command(a, &explicit(a.stages.config.is_some())) {
             Ok(code) => ExitCode::from(code),
             Err(e) => {
                 eprintln!("tessera: error: {e}");
@@ -77,8 +90,9 @@ pub fn main() -> ExitCode {
         };
     }
     let result = match &cli.command {
-        args::Command::Panelize(a) => commands::panelize_command(a),
-        args::Command::Sweep(a) => commands::sweep_command(a),
+        args::Command::Panelize(a) => commands::panelize_command(a, &explicit(a.stages.config.is_some())),
+        args::Command::Sweep(a) => commands::sweep_command(a, &explicit(a.stages.config.is_some())),
+        args::Command::Config(a) => commands::config_command(a),
         args::Command::Info(a) => commands::info_command(a),
         args::Command::Convert(a) => commands::convert_command(a),
         args::Command::Batch(_) => unreachable!("handled above"),

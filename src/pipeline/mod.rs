@@ -1,6 +1,7 @@
 //! The pipeline: options of every stage, the run that chains them, the sweep, the report.
 //! Only this module knows every stage.
 
+pub mod config;
 pub mod convert;
 pub mod input;
 pub mod options;
@@ -9,6 +10,7 @@ pub mod report;
 pub mod run;
 pub mod sweep;
 
+pub use config::{default_config_text, load_config, ConfigError};
 pub use convert::{convert, ConvertSummary};
 pub use input::{load_design, read_document, read_mesh, Design, MeshFile, MeshInputReport};
 pub use options::{Layout, Method, PanelizeOptions};

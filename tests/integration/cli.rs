@@ -339,3 +339,54 @@ fn batch_isolates_failures_and_shards_merge() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("K must be below N"), "{}", stderr(&o));
 }
+
+/// The config file: `tessera config --print-default` reads back as the defaults, a value in it
+/// takes effect, the command line overrides it, and an unknown key is refused by name and line.
+#[test]
+fn config_files_hold_the_options_and_the_command_line_overrides_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tessera(&["config", "--print-default"], None);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.starts_with('#') && text.contains("version = 1") && text.contains("[panelize.relax]"), "{text}");
+    let config = dir.path().join("c.toml");
+    std::fs::write(
+        &config,
+        text.replace("tolerance_mm = 1.0", "tolerance_mm = 2.0").replace("max_iterations = 300", "max_iterations = 20"),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let saddle = fixture("saddle.json");
+    let base = [
+        "panelize",
+        saddle.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--json",
+        "--no-schedule",
+        "--no-charts",
+    ];
+    let report = |extra: &[&str]| -> Value {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend_from_slice(extra);
+        let o = tessera(&args, None);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let r = report(&[]);
+    assert_eq!(r["tolerance_mm"], 2.0);
+    assert_eq!(r["relax"]["iterations"], 20);
+    let r = report(&["--tolerance", "1", "--relax-iterations", "30"]);
+    assert_eq!(r["tolerance_mm"], 1.0);
+    assert_eq!(r["relax"]["iterations"], 30);
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "version = 1\n[panelize]\ntolerence_mm = 2\n").unwrap();
+    let o = tessera(
+        &["panelize", saddle.to_str().unwrap(), "-o", out.to_str().unwrap(), "--config", bad.to_str().unwrap()],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bad.toml: line 3, column 1: unknown field `tolerence_mm`"), "{}", stderr(&o));
+}

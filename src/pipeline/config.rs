@@ -1,0 +1,105 @@
+//! The config file: every stage's options in TOML, with a version field. Unknown keys are
+//! refused with their name and place, so a typo never silently falls back to a default.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::options::PanelizeOptions;
+
+/// The config file version this build reads and writes.
+pub const CONFIG_VERSION: u32 = 1;
+
+/// The file's layout: `version = 1` and a `[panelize]` table holding [`PanelizeOptions`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigFile {
+    pub version: u32,
+    #[serde(default)]
+    pub panelize: PanelizeOptions,
+}
+
+/// Why a config file was refused.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    #[error("{}: {source}", file.display())]
+    Io { file: std::path::PathBuf, source: std::io::Error },
+    #[error("{}: {message}", file.display())]
+    Invalid { file: std::path::PathBuf, message: String },
+}
+
+/// Reads a config file.
+///
+/// # Errors
+/// [`ConfigError`] naming the file: unreadable, not TOML, an unknown key (named, with its line),
+/// a value of the wrong type, or a version this build does not read.
+pub fn load_config(path: &Path) -> Result<PanelizeOptions, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { file: path.to_path_buf(), source })?;
+    let invalid = |message: String| ConfigError::Invalid { file: path.to_path_buf(), message };
+    let file: ConfigFile = toml::from_str(&text).map_err(|e| {
+        let place = e.span().map(|span| {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}, column {column}: ")
+        });
+        invalid(format!("{}{}", place.unwrap_or_default(), e.message()))
+    })?;
+    if file.version != CONFIG_VERSION {
+        return Err(invalid(format!(
+            "version {} is not supported (this tessera reads version {CONFIG_VERSION})",
+            file.version
+        )));
+    }
+    Ok(file.panelize)
+}
+
+/// The default config, commented, as `tessera config --print-default` prints it.
+pub fn default_config_text() -> String {
+    let file = ConfigFile { version: CONFIG_VERSION, panelize: PanelizeOptions::default() };
+    let body = toml::to_string_pretty(&file).unwrap_or_default();
+    let mut out = String::from(
+        "# tessera config: every stage's options (mm, degrees). Use it with --config FILE on\n\
+         # panelize, sweep and batch; options given on the command line override it.\n\
+         # Unknown keys are refused. Options left out take these defaults.\n\
+         #\n\
+         # [panelize]            units, surface_index, method (release | congruence), layout\n\
+         #                       (grid | lattice | delaunay), keep_topology, tolerance_mm\n\
+         # [panelize.grid]       density (edge_length.mm or grid.u / grid.v), pattern, spacing\n\
+         # [panelize.relax]      dynamic relaxation\n\
+         # [panelize.release]    the paper's spring release\n\
+         # [panelize.congruence] the congruence method (max_deviation_mm is the budget)\n\
+         # [panelize.structure]  the structural check, when present (see --structure)\n\n",
+    );
+    out.push_str(&body);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_config_reads_back_as_the_defaults() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.toml");
+        std::fs::write(&p, default_config_text()).unwrap();
+        assert_eq!(load_config(&p).unwrap(), PanelizeOptions::default());
+    }
+
+    #[test]
+    fn unknown_keys_and_versions_are_refused_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.toml");
+        std::fs::write(&p, "version = 1\n[panelize.relax]\nmax_iteratons = 10\n").unwrap();
+        let e = load_config(&p).unwrap_err().to_string();
+        assert!(e.contains("c.toml") && e.contains("max_iteratons"), "{e}");
+        std::fs::write(&p, "version = 2\n").unwrap();
+        assert!(load_config(&p).unwrap_err().to_string().contains("version 2"));
+        std::fs::write(&p, "version = 1\n[panelize]\ntolerance_mm = 0.5\nmethod = \"congruence\"\n").unwrap();
+        let o = load_config(&p).unwrap();
+        assert_eq!(o.tolerance_mm, 0.5);
+        assert_eq!(o.method, crate::pipeline::Method::Congruence);
+    }
+}
