@@ -49,32 +49,40 @@ fn at(file: &Path, line: usize, message: impl Into<String>) -> ImportError {
 pub fn read_obj(reader: impl BufRead, file: &Path, units: LengthUnit, weld_mm: f64) -> Result<ObjMesh, ImportError> {
     let scale = units.to_mm();
     let mut raw: Vec<DVec3> = Vec::new();
-    let mut polygons: Vec<(Vec<usize>, u32, usize)> = Vec::new(); // vertex indices, group, line
+    // polygons as runs of one flat index list: (start, length, group)
+    let mut corners: Vec<usize> = Vec::new();
+    let mut polygons: Vec<(usize, usize, u32)> = Vec::new();
     let mut groups: Vec<String> = Vec::new();
     let mut current: Option<u32> = None;
     let mut lines_and_points = 0;
-    for (k, line) in reader.lines().enumerate() {
-        let n = k + 1;
-        let line = line.map_err(|source| ImportError::Io { file: file.to_path_buf(), source })?;
-        let line = line.split('#').next().unwrap_or("").trim();
+    let mut reader = reader;
+    let mut buf = String::new();
+    let mut n = 0;
+    loop {
+        buf.clear();
+        let read = reader.read_line(&mut buf).map_err(|source| ImportError::Io { file: file.to_path_buf(), source })?;
+        if read == 0 {
+            break;
+        }
+        n += 1;
+        let line = buf.split('#').next().unwrap_or("").trim();
         let mut parts = line.split_whitespace();
         match parts.next() {
             Some("v") => {
-                let c: Vec<&str> = parts.collect();
-                if c.len() < 3 {
-                    return Err(at(file, n, format!("a vertex needs 3 coordinates, found {}", c.len())));
-                }
                 let mut p = [0.0; 3];
                 for i in 0..3 {
-                    p[i] = c[i].parse::<f64>().map_err(|_| at(file, n, format!("'{}' is not a number", c[i])))?;
+                    let Some(c) = parts.next() else {
+                        return Err(at(file, n, format!("a vertex needs 3 coordinates, found {i}")));
+                    };
+                    p[i] = c.parse::<f64>().map_err(|_| at(file, n, format!("'{c}' is not a number")))?;
                     if !p[i].is_finite() {
-                        return Err(at(file, n, format!("vertex coordinate '{}' is not finite", c[i])));
+                        return Err(at(file, n, format!("vertex coordinate '{c}' is not finite")));
                     }
                 }
                 raw.push(DVec3::from_array(p) * scale);
             }
             Some("f") => {
-                let mut idx = Vec::new();
+                let start = corners.len();
                 for token in parts {
                     let first = token.split('/').next().unwrap_or("");
                     let i: i64 = first.parse().map_err(|_| at(file, n, format!("'{token}' is not a vertex index")))?;
@@ -86,16 +94,17 @@ pub fn read_obj(reader: impl BufRead, file: &Path, units: LengthUnit, weld_mm: f
                     if resolved < 0 || resolved as usize >= raw.len() {
                         return Err(at(file, n, format!("face refers to vertex {i} but only {} exist", raw.len())));
                     }
-                    idx.push(resolved as usize);
+                    corners.push(resolved as usize);
                 }
-                if idx.len() < 3 {
-                    return Err(at(file, n, format!("a face needs 3 vertices, found {}", idx.len())));
+                let count = corners.len() - start;
+                if count < 3 {
+                    return Err(at(file, n, format!("a face needs 3 vertices, found {count}")));
                 }
                 let g = *current.get_or_insert_with(|| {
                     groups.push("default".into());
                     (groups.len() - 1) as u32
                 });
-                polygons.push((idx, g, n));
+                polygons.push((start, count, g));
             }
             Some("o") | Some("g") => {
                 let name = parts.collect::<Vec<_>>().join(" ");
@@ -124,8 +133,10 @@ pub fn read_obj(reader: impl BufRead, file: &Path, units: LengthUnit, weld_mm: f
     let mut faces = Vec::new();
     let mut face_group = Vec::new();
     let mut degenerate_dropped = 0;
-    for (idx, g, _) in &polygons {
-        let ring: Vec<usize> = idx.iter().map(|i| remap[*i]).collect();
+    let mut ring: Vec<usize> = Vec::new();
+    for &(start, count, g) in &polygons {
+        ring.clear();
+        ring.extend(corners[start..start + count].iter().map(|i| remap[*i]));
         for t in triangulate(&ring, &positions) {
             let [a, b, c] = t;
             let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
@@ -134,7 +145,7 @@ pub fn read_obj(reader: impl BufRead, file: &Path, units: LengthUnit, weld_mm: f
                 continue;
             }
             faces.push([a as u32, b as u32, c as u32]);
-            face_group.push(*g);
+            face_group.push(g);
         }
     }
     Ok(ObjMesh {
