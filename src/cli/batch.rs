@@ -11,11 +11,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::args::{BatchArgs, Given};
-use super::commands::{create_dir, resolve_options, write_outputs, Quiet};
+use super::commands::{create_dir, resolve_options, write_outputs};
 use super::CliError;
 use crate::io::export::atomic::write_atomic;
 use crate::pipeline::input::extension;
-use crate::pipeline::{load_design, panelize, InputInfo, PanelizeOptions};
+use crate::pipeline::{load_design, panelize, InputInfo, NoProgress, PanelizeOptions};
 
 /// Exit code: some inputs of a batch failed (the others were done).
 pub const EXIT_SOME_FAILED: u8 = 3;
@@ -164,7 +164,7 @@ fn run_one(path: &Path, dir: &Path, options: &PanelizeOptions, args: &BatchArgs)
             surface: design.name().to_string(),
             units: "mm".into(),
         };
-        let result = panelize(&design, &info, options, &mut Quiet).map_err(|e| e.to_string()).and_then(|r| {
+        let result = panelize(&design, &info, options, &mut NoProgress).map_err(|e| e.to_string()).and_then(|r| {
             create_dir(&out).map_err(|e| e.to_string())?;
             write_outputs(r, &out, &args.outputs).map_err(|e| e.to_string())
         });

@@ -59,13 +59,7 @@ pub(crate) fn resolve_options(
     tolerance: f64,
     variations: usize,
 ) -> Result<PanelizeOptions, CliError> {
-    let mut options = match &stages.config {
-        Some(path) => {
-            let base = crate::pipeline::load_config(path).map_err(|e| CliError::Usage(e.to_string()))?;
-            stages.options_over(base, given)?
-        }
-        None => stages.options()?,
-    };
+    let mut options = stage_options(stages, given)?;
     if given.has("tolerance") {
         options.tolerance_mm = check_tolerance(tolerance)?;
     }
@@ -73,6 +67,18 @@ pub(crate) fn resolve_options(
         options.release.variations = check_variations(variations)?;
     }
     Ok(options)
+}
+
+/// The stage options: the config file (when given) with the flags given on the command line over
+/// it.
+fn stage_options(stages: &StageArgs, given: &Given) -> Result<PanelizeOptions, CliError> {
+    match &stages.config {
+        Some(path) => {
+            let base = crate::pipeline::load_config(path).map_err(|e| CliError::Usage(e.to_string()))?;
+            Ok(stages.options_over(base, given)?)
+        }
+        None => Ok(stages.options()?),
+    }
 }
 
 /// `tessera panelize`.
@@ -151,9 +157,6 @@ fn write_outputs_listed(
     Ok((report, written))
 }
 
-/// No progress display (batch jobs run side by side).
-pub(crate) use crate::pipeline::NoProgress as Quiet;
-
 fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     let e = &r.edge_lengths_mm;
     eprintln!("tessera: {} ({}, {})", r.input, r.input_format, r.surface);
@@ -227,13 +230,7 @@ fn human_size(bytes: u64) -> String {
 
 /// `tessera sweep`.
 pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
-    let options = match &args.stages.config {
-        Some(path) => {
-            let base = crate::pipeline::load_config(path).map_err(|e| CliError::Usage(e.to_string()))?;
-            args.stages.options_over(base, given)?
-        }
-        None => args.stages.options()?,
-    };
+    let options = stage_options(&args.stages, given)?;
     if options.method == crate::pipeline::Method::Congruence {
         return congruence_sweep_command(args, &options);
     }

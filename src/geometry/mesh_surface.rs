@@ -160,14 +160,6 @@ impl ReferenceSurface for MeshSurface {
         ClosestPoint { uv, point: proj.point, distance: proj.point.distance(target) }
     }
 
-    fn clamp_to_domain(&self, uv: DVec2) -> DVec2 {
-        self.region.clamp(uv)
-    }
-
-    fn snap_to_boundary(&self, uv: DVec2) -> DVec2 {
-        self.region.nearest_boundary_point(uv).point
-    }
-
     fn region(&self) -> Option<&UvRegion> {
         Some(&self.region)
     }

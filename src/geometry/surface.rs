@@ -55,14 +55,21 @@ pub trait ReferenceSurface: Sync {
         du.cross(dv).normalize_or_zero()
     }
 
-    /// Projects a parameter pair onto the domain (for a rectangular domain: clamping).
+    /// Projects a parameter pair onto the domain: into the region when there is one, else
+    /// clamped into the rectangle.
     fn clamp_to_domain(&self, uv: DVec2) -> DVec2 {
-        self.domain().clamp(uv)
+        match self.region() {
+            Some(r) => r.clamp(uv),
+            None => self.domain().clamp(uv),
+        }
     }
 
-    /// The nearest point of the domain's boundary (for a rectangular domain: of its nearest
-    /// side). Boundary nodes are kept on the boundary with it.
+    /// The nearest point of the domain's boundary: of the region's loops when there is one, else
+    /// of the rectangle's nearest side. Boundary nodes are kept on the boundary with it.
     fn snap_to_boundary(&self, uv: DVec2) -> DVec2 {
+        if let Some(r) = self.region() {
+            return r.nearest_boundary_point(uv).point;
+        }
         let d = self.domain();
         let p = d.clamp(uv);
         let gaps = [p.x - d.min.x, d.max.x - p.x, p.y - d.min.y, d.max.y - p.y];

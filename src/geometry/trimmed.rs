@@ -38,14 +38,6 @@ impl ReferenceSurface for TrimmedSurface {
         ClosestPoint { uv, point, distance: point.distance(target) }
     }
 
-    fn clamp_to_domain(&self, uv: DVec2) -> DVec2 {
-        self.region.clamp(uv)
-    }
-
-    fn snap_to_boundary(&self, uv: DVec2) -> DVec2 {
-        self.region.nearest_boundary_point(uv).point
-    }
-
     fn region(&self) -> Option<&UvRegion> {
         Some(&self.region)
     }

@@ -118,22 +118,10 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<(Mesh, T
     match design {
         Design::Nurbs { .. } if options.layout == Layout::Delaunay => {
             let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
-            let Density::EdgeLength { mm } = options.grid.density else {
-                return Err(PipelineError::Options("--layout delaunay takes --edge-length MM, not --grid".into()));
-            };
             let d = ReferenceSurface::domain(surface);
             let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
             let region = UvRegion::new(vec![rect]).map_err(|e| PipelineError::Options(e.to_string()))?;
-            let (mesh, r) = delaunay(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
-            let report = TessellationReport {
-                method: "delaunay".into(),
-                quads_u: None,
-                quads_v: None,
-                pattern: None,
-                vertices: mesh.vertex_count(),
-                delaunay: Some(r),
-            };
-            Ok((mesh, report))
+            delaunay_tessellation(surface, &region, options, "--layout delaunay takes --edge-length MM, not --grid")
         }
         Design::Nurbs { .. } => {
             let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
@@ -153,53 +141,54 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<(Mesh, T
         Design::Trimmed { .. } | Design::Mesh { .. } if options.layout == Layout::Lattice => Err(PipelineError::Options(
             "--layout lattice applies to untrimmed NURBS surfaces; trimmed faces and meshes take the Delaunay layout".into(),
         )),
-        Design::Trimmed { surface, .. } => {
-            let Density::EdgeLength { mm } = options.grid.density else {
-                return Err(PipelineError::Options(
-                    "--grid applies to untrimmed NURBS surfaces: a trimmed face is triangulated at --edge-length MM"
-                        .into(),
-                ));
-            };
-            let (mesh, r) = delaunay(
-                surface.as_ref(),
-                &surface.region,
-                &DelaunayOptions { edge_length_mm: mm, ..Default::default() },
-            )?;
+        Design::Trimmed { surface, .. } => delaunay_tessellation(
+            surface.as_ref(),
+            &surface.region,
+            options,
+            "--grid applies to untrimmed NURBS surfaces: a trimmed face is triangulated at --edge-length MM",
+        ),
+        Design::Mesh { surface, .. } if options.keep_topology => {
+            let mesh = surface.source_with_uvs();
             let report = TessellationReport {
-                method: "delaunay".into(),
+                method: "source".into(),
                 quads_u: None,
                 quads_v: None,
                 pattern: None,
                 vertices: mesh.vertex_count(),
-                delaunay: Some(r),
+                delaunay: None,
             };
             Ok((mesh, report))
         }
-        Design::Mesh { surface, .. } => {
-            let (mesh, delaunay_report, method) = if options.keep_topology {
-                (surface.source_with_uvs(), None, "source")
-            } else {
-                let Density::EdgeLength { mm } = options.grid.density else {
-                    return Err(PipelineError::Options(
-                        "--grid applies to NURBS surfaces: a mesh is retriangulated at --edge-length MM (or kept with --keep-topology)".into(),
-                    ));
-                };
-                let region = surface.region().expect("a mesh surface has a region");
-                let (mesh, r) =
-                    delaunay(surface.as_ref(), region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
-                (mesh, Some(r), "delaunay")
-            };
-            let report = TessellationReport {
-                method: method.into(),
-                quads_u: None,
-                quads_v: None,
-                pattern: None,
-                vertices: mesh.vertex_count(),
-                delaunay: delaunay_report,
-            };
-            Ok((mesh, report))
-        }
+        Design::Mesh { surface, .. } => delaunay_tessellation(
+            surface.as_ref(),
+            surface.region().expect("a mesh surface has a region"),
+            options,
+            "--grid applies to NURBS surfaces: a mesh is retriangulated at --edge-length MM (or kept with --keep-topology)",
+        ),
     }
+}
+
+/// The constrained Delaunay triangulation of `region` at the options' edge length; `not_a_grid`
+/// is the message when the options ask for a grid instead.
+fn delaunay_tessellation(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &PanelizeOptions,
+    not_a_grid: &str,
+) -> Result<(Mesh, TessellationReport), PipelineError> {
+    let Density::EdgeLength { mm } = options.grid.density else {
+        return Err(PipelineError::Options(not_a_grid.into()));
+    };
+    let (mesh, r) = delaunay(surface, region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
+    let report = TessellationReport {
+        method: "delaunay".into(),
+        quads_u: None,
+        quads_v: None,
+        pattern: None,
+        vertices: mesh.vertex_count(),
+        delaunay: Some(r),
+    };
+    Ok((mesh, report))
 }
 
 /// Tessellates and relaxes.

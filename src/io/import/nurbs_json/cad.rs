@@ -5,7 +5,7 @@
 
 use glam::DVec2;
 
-use super::{build, NamedSurface, Paths, RawSurface};
+use super::{build, check_flat_count, NamedSurface, Paths, RawSurface};
 use crate::geometry::curve::NurbsCurve2;
 use crate::geometry::nurbs::Direction;
 use crate::io::import::json_path::{Node, PathError, PathResult};
@@ -67,16 +67,7 @@ fn read_face(face: &Node<'_>, to_mm: f64) -> PathResult<NamedSurface> {
     let count_v = knots_v.len().saturating_sub(q + 1);
     let cp = s.get("control_points")?;
     let flat = cp.items()?.iter().map(weighted_point).collect::<PathResult<Vec<_>>>()?;
-    if flat.len() != count_u * count_v || flat.is_empty() {
-        return Err(PathError::new(
-            &cp.path,
-            format!(
-                "holds {} points but the knot vectors and degrees imply {count_u} × {count_v} = {}",
-                flat.len(),
-                count_u * count_v
-            ),
-        ));
-    }
+    check_flat_count(&cp, flat.len(), count_u, count_v)?;
     let at = |i: usize, j: usize| flat[i + count_u * j];
     let points = (0..count_u).map(|i| (0..count_v).map(|j| at(i, j).0.into()).collect()).collect();
     let weights = Some((0..count_u).map(|i| (0..count_v).map(|j| at(i, j).1).collect()).collect());

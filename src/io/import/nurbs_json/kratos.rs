@@ -1,7 +1,7 @@
 //! Kratos SBM NURBS files: `Surfaces[k]` with `pDegreeU/V`, complete `knotVectors.Xi/Eta`, flat
 //! `CPCoordinates` with u varying fastest and flat `Weights`.
 
-use super::{build, point3, NamedSurface, Paths, RawSurface};
+use super::{build, check_flat_count, point3, NamedSurface, Paths, RawSurface};
 use crate::geometry::nurbs::Direction;
 use crate::io::import::json_path::{Node, PathError, PathResult};
 
@@ -40,16 +40,7 @@ pub(super) fn read(root: &Node<'_>, to_mm: f64) -> PathResult<Vec<NamedSurface>>
         let count_v = knots_v.len().saturating_sub(degree_v + 1);
         let cp = s.get("CPCoordinates")?;
         let flat = cp.items()?.iter().map(point3).collect::<PathResult<Vec<_>>>()?;
-        if flat.len() != count_u * count_v || flat.is_empty() {
-            return Err(PathError::new(
-                &cp.path,
-                format!(
-                    "holds {} points but the knot vectors and degrees imply {count_u} × {count_v} = {}",
-                    flat.len(),
-                    count_u * count_v
-                ),
-            ));
-        }
+        check_flat_count(&cp, flat.len(), count_u, count_v)?;
         let points: Vec<Vec<_>> = (0..count_u).map(|i| (0..count_v).map(|j| flat[i + count_u * j]).collect()).collect();
         let weights = match s.opt("Weights") {
             Some(w) => {

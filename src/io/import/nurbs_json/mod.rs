@@ -119,6 +119,21 @@ pub(crate) fn build(raw: RawSurface, to_mm: f64, paths: &dyn Paths) -> PathResul
         })
 }
 
+/// Checks that a flat control-point list (u varying fastest) holds `count_u × count_v` points, as
+/// the knot vectors and degrees imply.
+pub(crate) fn check_flat_count(node: &Node<'_>, found: usize, count_u: usize, count_v: usize) -> PathResult<()> {
+    if found == count_u * count_v && found > 0 {
+        return Ok(());
+    }
+    Err(PathError::new(
+        &node.path,
+        format!(
+            "holds {found} points but the knot vectors and degrees imply {count_u} × {count_v} = {}",
+            count_u * count_v
+        ),
+    ))
+}
+
 /// Reads a point of 3 coordinates at `node`.
 pub(crate) fn point3(node: &Node<'_>) -> PathResult<DVec3> {
     let v = node.point(3, 3)?;
