@@ -23,7 +23,7 @@ use tessera::io::import::gltf::read_gltf_file;
 use tessera::io::import::obj::read_obj_file;
 use tessera::optimise::{relax, RelaxOptions};
 use tessera::panels::{bin, panel_key};
-use tessera::pipeline::{load_design, run::tessellate, PanelizeOptions};
+use tessera::pipeline::{load_design, tessellate, PanelizeOptions};
 use tessera::tessellation::{Density, GridOptions};
 
 fn best<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
@@ -47,7 +47,7 @@ fn main() -> anyhow::Result<()> {
         grid: GridOptions { density: Density::EdgeLength { mm: 150.0 }, ..Default::default() },
         ..Default::default()
     };
-    let (mesh, _) = tessellate(&design, &options)?;
+    let mesh = tessellate(&design, &options)?.mesh;
     // shared inputs
     let obj = out.join("mesh.obj");
     let mut w = std::io::BufWriter::new(std::fs::File::create(&obj)?);

@@ -12,6 +12,13 @@
 //!   courtyard (a disc with one hole), a smooth height field up to 5.3 m high with slopes up to
 //!   about 20°, triangulated irregularly at about 1,300 mm; the same triangles in both files (mm
 //!   in the OBJ, metres in the GLB).
+//! - `greatcourt.obj`: a Great-Court-like roof — a 73 × 97 m courtyard around a 44 m circular
+//!   reading room set 5 m off centre along the long axis, so mirror-symmetric across one axis
+//!   only; the height rises from 0 at the rectangle to 2 m at the rim with a 3 m bulge between
+//!   (a blend in the manner of Williams 2001, not his exact surface), triangulated finely
+//!   (about 750 mm) as the design surface.
+//! - `greatcourt_mesh.obj`: a designer's irregular mesh of the same roof near 2 m edges (about
+//!   3,300 triangles), as a paneliser would be handed it.
 
 use std::io::Write;
 use std::path::Path;
@@ -64,22 +71,7 @@ fn roof_mesh() -> anyhow::Result<Mesh> {
     let region = UvRegion::new(vec![outer, hole])?;
     let (mut mesh, _) = delaunay(&Plan, &region, &DelaunayOptions { edge_length_mm: 1_300.0, ..Default::default() })?;
     // a designer's mesh is irregular: jitter the interior vertices in plan by up to 300 mm
-    // (a fixed hash, so the fixture is reproducible), keeping every triangle the right way up
-    let boundary = mesh.topology().is_boundary_vertex;
-    for (v, p) in mesh.positions.iter_mut().enumerate() {
-        if !boundary[v] {
-            let h = |k: u64| {
-                ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0
-            };
-            p.x += 600.0 * (h(1) - 0.5);
-            p.y += 600.0 * (h(2) - 0.5);
-        }
-    }
-    let up = |f: &[u32; 3], pos: &[DVec3]| {
-        let [a, b, c] = f.map(|i| pos[i as usize].truncate());
-        (b - a).perp_dot(c - a) > 0.0
-    };
-    anyhow::ensure!(mesh.faces.iter().all(|f| up(f, &mesh.positions)), "the jitter turned a triangle over");
+    jitter(&mut mesh, 300.0)?;
     for p in &mut mesh.positions {
         p.z = roof_height(p.truncate());
     }
@@ -87,9 +79,68 @@ fn roof_mesh() -> anyhow::Result<Mesh> {
     Ok(mesh)
 }
 
-fn write_obj(mesh: &Mesh, path: &Path) -> anyhow::Result<()> {
+/// Half sides of the Great-Court-like courtyard, the reading room's radius and its centre, mm.
+const COURT_A: f64 = 36_500.0;
+const COURT_B: f64 = 48_500.0;
+const COURT_R: f64 = 22_000.0;
+const COURT_CENTRE: DVec2 = DVec2::new(0.0, 5_000.0);
+
+/// Height of the Great-Court-like roof over plan point `p`, mm: `g` blends from 0 on the
+/// rectangle to 1 on the rim (the rectangle's bubble function divided by its value where the ray
+/// from the centre meets the rim), and the height is `2000 g + 3000 g (1 − g)`.
+fn court_height(p: DVec2) -> f64 {
+    let bubble = |q: DVec2| (1.0 - (q.x / COURT_A).powi(2)) * (1.0 - (q.y / COURT_B).powi(2));
+    let rim = COURT_CENTRE + COURT_R * (p - COURT_CENTRE).normalize();
+    let g = bubble(p) / bubble(rim);
+    2_000.0 * g + 3_000.0 * g * (1.0 - g)
+}
+
+/// The Great-Court-like roof triangulated at `edge_mm`; `jitter_mm` moves interior vertices in
+/// plan by up to that much (a fixed hash, so the fixture is reproducible).
+fn court_mesh(edge_mm: f64, jitter_mm: f64) -> anyhow::Result<Mesh> {
+    let (a, b) = (COURT_A, COURT_B);
+    let outer = vec![DVec2::new(-a, -b), DVec2::new(a, -b), DVec2::new(a, b), DVec2::new(-a, b)];
+    let segments = (std::f64::consts::TAU * COURT_R / edge_mm).ceil() as usize;
+    let hole: Vec<DVec2> = (0..segments)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / segments as f64;
+            COURT_CENTRE + COURT_R * DVec2::new(t.cos(), t.sin())
+        })
+        .collect();
+    let region = UvRegion::new(vec![outer, hole])?;
+    let (mut mesh, _) = delaunay(&Plan, &region, &DelaunayOptions { edge_length_mm: edge_mm, ..Default::default() })?;
+    jitter(&mut mesh, jitter_mm)?;
+    for p in &mut mesh.positions {
+        p.z = court_height(p.truncate());
+    }
+    mesh.uvs = None;
+    Ok(mesh)
+}
+
+/// Moves the interior vertices of a plan mesh by up to `amount_mm` in x and y (a fixed hash),
+/// refusing a jitter that turns a triangle over.
+fn jitter(mesh: &mut Mesh, amount_mm: f64) -> anyhow::Result<()> {
+    let boundary = mesh.topology().is_boundary_vertex;
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        if !boundary[v] {
+            let h = |k: u64| {
+                ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0
+            };
+            p.x += 2.0 * amount_mm * (h(1) - 0.5);
+            p.y += 2.0 * amount_mm * (h(2) - 0.5);
+        }
+    }
+    let up = |f: &[u32; 3], pos: &[DVec3]| {
+        let [a, b, c] = f.map(|i| pos[i as usize].truncate());
+        (b - a).perp_dot(c - a) > 0.0
+    };
+    anyhow::ensure!(mesh.faces.iter().all(|f| up(f, &mesh.positions)), "the jitter turned a triangle over");
+    Ok(())
+}
+
+fn write_obj(mesh: &Mesh, path: &Path, title: &str) -> anyhow::Result<()> {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "# tessera fixture: a 48 x 36 m roof around a circular courtyard, mm")?;
+    writeln!(w, "# tessera fixture: {title}, mm")?;
     writeln!(w, "o roof")?;
     for p in &mesh.positions {
         writeln!(w, "v {:.3} {:.3} {:.3}", p.x, p.y, p.z)?;
@@ -106,7 +157,7 @@ fn main() -> anyhow::Result<()> {
     write_native_json(&shapes::saddle(), "saddle", &dir.join("saddle.json"))?;
     write_native_json(&shapes::dome(), "dome", &dir.join("dome.json"))?;
     let roof = roof_mesh()?;
-    write_obj(&roof, &dir.join("roof.obj"))?;
+    write_obj(&roof, &dir.join("roof.obj"), "a 48 x 36 m roof around a circular courtyard")?;
     let group = Group {
         name: "roof".into(),
         colour: [0.7, 0.75, 0.8],
@@ -115,5 +166,18 @@ fn main() -> anyhow::Result<()> {
     };
     write_glb(&dir.join("roof.glb"), &roof, &[group], &json!({"fixture": "roof around a courtyard"}))?;
     println!("wrote {} ({} vertices, {} triangles in the roof)", dir.display(), roof.vertex_count(), roof.faces.len());
+    let court = court_mesh(750.0, 0.0)?;
+    write_obj(&court, &dir.join("greatcourt.obj"), "a Great-Court-like roof, 73 x 97 m around a 44 m reading room")?;
+    let designer = court_mesh(2_000.0, 450.0)?;
+    write_obj(
+        &designer,
+        &dir.join("greatcourt_mesh.obj"),
+        "a designer's irregular mesh of the Great-Court-like roof near 2 m edges",
+    )?;
+    println!(
+        "great court: {} triangles in the design surface, {} in the designer's mesh",
+        court.faces.len(),
+        designer.faces.len()
+    );
     Ok(())
 }

@@ -49,10 +49,15 @@ pub struct StageArgs {
     /// Target edge length along the surface, mm [default: 1000].
     #[arg(long, value_name = "MM")]
     pub edge_length: Option<f64>,
-    /// Tessellation of an untrimmed NURBS surface: grid (equal parameter steps), lattice (equal
-    /// arc length: congruent rows on surfaces of revolution) or delaunay.
-    #[arg(long, default_value = "grid")]
-    pub layout: Layout,
+    /// Tessellation: grid (equal parameter steps, NURBS), lattice (equal arc length: congruent
+    /// rows on surfaces of revolution, NURBS), delaunay, symmetric (one half of a
+    /// mirror-symmetric design triangulated and mirrored) or auto (each that applies, keeping the
+    /// fewest types) [default: grid with --method release, auto with --method congruence].
+    #[arg(long)]
+    pub layout: Option<Layout>,
+    /// Symmetries are searched within this distance, mm (symmetric and auto layouts).
+    #[arg(long, default_value_t = 5.0, value_name = "MM")]
+    pub symmetry_tolerance: f64,
     /// For a mesh input: keep its own triangles and only move their vertices (instead of
     /// retriangulating at --edge-length).
     #[arg(long)]
@@ -355,8 +360,14 @@ impl StageArgs {
         if g("keep_topology") {
             o.keep_topology = self.keep_topology;
         }
-        if g("layout") {
+        if g("layout") && self.layout.is_some() {
             o.layout = self.layout;
+        }
+        if !(self.symmetry_tolerance.is_finite() && self.symmetry_tolerance >= 0.0) {
+            return Err(ArgError(format!("--symmetry-tolerance must be >= 0 mm, got {}", self.symmetry_tolerance)));
+        }
+        if g("symmetry_tolerance") {
+            o.symmetry_tolerance_mm = self.symmetry_tolerance;
         }
         if g("relax_iterations") {
             o.relax.max_iterations = self.relax_iterations;

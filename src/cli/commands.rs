@@ -170,10 +170,23 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     let t = &r.tessellation;
     let how = match (t.quads_u, t.quads_v, &t.pattern, &t.delaunay) {
         (Some(u), Some(v), Some(p), _) => format!("{} {u} x {v} quads ({p})", t.method),
+        (_, _, _, Some(d)) if t.method == "symmetric" => {
+            format!("one half at {} mm (constrained Delaunay) and its mirror image", d.target_edge_mm)
+        }
         (_, _, _, Some(d)) => format!("constrained Delaunay at {} mm", d.target_edge_mm),
         _ => "the mesh's own triangles".to_string(),
     };
     eprintln!("  tessellation   {how}, {} panels, {} nodes", r.panels, t.vertices);
+    if let Some(s) = &t.symmetry {
+        let errors = r.symmetry_error_mm.map_or(String::new(), |e| {
+            format!("; twins {:.2} mm apart at most before, {:.2} mm after", e.initial, e.after)
+        });
+        eprintln!("  symmetry       {}{errors}", s.found.summary());
+    }
+    if !t.candidates.is_empty() {
+        let list: Vec<String> = t.candidates.iter().map(|c| format!("{} {}", c.layout, c.types)).collect();
+        eprintln!("  layout auto    types per layout: {}; kept {}", list.join(", "), t.method);
+    }
     eprintln!(
         "  relaxation     {} iterations: edge length range {:.1} -> {:.1} mm, std {:.1} -> {:.1} mm",
         r.relax.iterations,

@@ -8,8 +8,9 @@ use serde::Serialize;
 use serde_json::json;
 
 use super::input::{extension, load_design, read_mesh, Design};
+use super::layout::tessellate;
 use super::options::PanelizeOptions;
-use super::run::{tessellate, PipelineError};
+use super::run::PipelineError;
 use crate::geometry::{LengthUnit, Mesh};
 use crate::io::export::atomic::write_atomic;
 use crate::io::export::gltf::{write_glb, write_gltf, Group};
@@ -90,7 +91,7 @@ pub fn convert(
             control_points: cu * cv,
         });
     }
-    let (mesh, _) = tessellate(&design, options)?;
+    let mesh = tessellate(&design, options)?.mesh;
     let mesh = Mesh { uvs: None, ..mesh };
     write_mesh(output, &mesh, &[design.name().to_string()], &vec![0; mesh.faces.len()], output_units)?;
     Ok(summary("tessellated", &mesh))

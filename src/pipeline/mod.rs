@@ -4,6 +4,7 @@
 pub mod config;
 pub mod convert;
 pub mod input;
+pub mod layout;
 pub mod options;
 pub mod progress;
 pub mod report;
@@ -13,6 +14,7 @@ pub mod sweep;
 pub use config::{default_config_text, load_config, ConfigError};
 pub use convert::{convert, ConvertSummary};
 pub use input::{load_design, read_document, read_mesh, Design, MeshFile, MeshInputReport};
+pub use layout::{tessellate, Tessellation};
 pub use options::{Layout, Method, PanelizeOptions};
 pub use progress::{NoProgress, Progress, Stage};
 pub use report::Report;

@@ -17,9 +17,11 @@ pub struct PanelizeOptions {
     pub surface_index: usize,
     /// Tessellation (for meshes: only the edge length of `density` applies).
     pub grid: GridOptions,
-    /// How an untrimmed NURBS patch is tessellated (meshes and trimmed faces always take the
-    /// Delaunay triangulation of their region).
-    pub layout: Layout,
+    /// How the design is tessellated (meshes and trimmed faces take the Delaunay triangulation
+    /// of their region, or its symmetric form); unset, the method's default ([`Self::layout`]).
+    pub layout: Option<Layout>,
+    /// Symmetries are searched within this distance, mm (default 5; `symmetric` and `auto` layouts).
+    pub symmetry_tolerance_mm: f64,
     /// Keep a mesh input's own triangles and only move its vertices (default false: retriangulate).
     pub keep_topology: bool,
     /// Dynamic relaxation.
@@ -42,7 +44,8 @@ impl Default for PanelizeOptions {
             units: LengthUnit::Mm,
             surface_index: 0,
             grid: GridOptions::default(),
-            layout: Layout::Grid,
+            layout: None,
+            symmetry_tolerance_mm: 5.0,
             keep_topology: false,
             relax: RelaxOptions::default(),
             method: Method::Release,
@@ -51,6 +54,17 @@ impl Default for PanelizeOptions {
             tolerance_mm: 1.0,
             structure: None,
         }
+    }
+}
+
+impl PanelizeOptions {
+    /// The layout in effect: the one set, else the paper's grid for the release and `auto` for
+    /// the congruence method.
+    pub fn layout(&self) -> Layout {
+        self.layout.unwrap_or(match self.method {
+            Method::Release => Layout::Grid,
+            Method::Congruence => Layout::Auto,
+        })
     }
 }
 
@@ -87,7 +101,7 @@ impl std::str::FromStr for Method {
     }
 }
 
-/// The tessellation of an untrimmed NURBS patch.
+/// The initial tessellation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Layout {
@@ -99,6 +113,24 @@ pub enum Layout {
     Lattice,
     /// A constrained Delaunay triangulation of the domain at the edge length.
     Delaunay,
+    /// One half of a mirror-symmetric design triangulated at the edge length and mirrored, so
+    /// that every panel has a congruent twin.
+    Symmetric,
+    /// Each layout that applies, keeping the one with the fewest panel types.
+    Auto,
+}
+
+impl Layout {
+    /// The name used in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Grid => "grid",
+            Self::Lattice => "lattice",
+            Self::Delaunay => "delaunay",
+            Self::Symmetric => "symmetric",
+            Self::Auto => "auto",
+        }
+    }
 }
 
 impl std::str::FromStr for Layout {
@@ -109,7 +141,9 @@ impl std::str::FromStr for Layout {
             "grid" => Ok(Self::Grid),
             "lattice" => Ok(Self::Lattice),
             "delaunay" => Ok(Self::Delaunay),
-            _ => Err(format!("unknown layout '{s}' (expected grid, lattice or delaunay)")),
+            "symmetric" => Ok(Self::Symmetric),
+            "auto" => Ok(Self::Auto),
+            _ => Err(format!("unknown layout '{s}' (expected grid, lattice, delaunay, symmetric or auto)")),
         }
     }
 }

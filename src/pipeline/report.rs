@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use super::input::MeshInputReport;
+use super::layout::{LayoutCandidate, SymmetryLayoutReport};
 use crate::analysis::frame::StructureReport;
 use crate::analysis::{EdgeStats, HeatScale, Summary};
 use crate::optimise::{CongruenceReport, RelaxReport, ReleaseReport};
@@ -51,18 +52,47 @@ pub struct Timings {
     pub export: f64,
 }
 
+/// How far a symmetric layout is from exact symmetry, mm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SymmetryError {
+    pub initial: f64,
+    #[serde(rename = "final")]
+    pub after: f64,
+}
+
 /// The tessellation that was used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TessellationReport {
     /// `grid` or `lattice` (NURBS patch), `delaunay` (mesh, trimmed domain, or a patch with
-    /// `--layout delaunay`) or `source` (the mesh's own
-    /// triangles, `--keep-topology`).
+    /// `--layout delaunay`), `symmetric` (one half triangulated and mirrored) or `source` (the
+    /// mesh's own triangles, `--keep-topology`).
     pub method: String,
     pub quads_u: Option<usize>,
     pub quads_v: Option<usize>,
     pub pattern: Option<String>,
     pub vertices: usize,
     pub delaunay: Option<DelaunayReport>,
+    /// The symmetry search (`symmetric` and `auto` layouts).
+    pub symmetry: Option<SymmetryLayoutReport>,
+    /// The layouts `auto` tried, with their panel and type counts.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub candidates: Vec<LayoutCandidate>,
+}
+
+impl TessellationReport {
+    /// A report of `method` for `mesh`, with nothing else known yet.
+    pub fn new(method: &str, mesh: &crate::geometry::Mesh) -> Self {
+        Self {
+            method: method.into(),
+            quads_u: None,
+            quads_v: None,
+            pattern: None,
+            vertices: mesh.vertex_count(),
+            delaunay: None,
+            symmetry: None,
+            candidates: Vec::new(),
+        }
+    }
 }
 
 /// Cost of substituting mother panels: corner gaps and area differences over all slots.
@@ -137,5 +167,8 @@ pub struct Report {
     /// The structural check (with `--structure`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub structure: Option<StructureReport>,
+    /// Symmetric layout: the largest distance between a node's mirror image and its twin, in the
+    /// initial tessellation and in the final mesh, mm.
+    pub symmetry_error_mm: Option<SymmetryError>,
     pub timings_s: Timings,
 }

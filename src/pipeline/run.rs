@@ -6,16 +6,16 @@ use std::time::Instant;
 use thiserror::Error;
 
 use super::input::Design;
-use super::options::Layout;
+use super::layout::{tessellate, MeshMirror, Tessellation};
 use super::options::Method;
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
 use super::report::{
-    EdgeLengthReport, HeatMapReport, KinkReport, MappingReport, MeshReport, Report, TessellationReport, Timings,
+    EdgeLengthReport, HeatMapReport, KinkReport, MappingReport, MeshReport, Report, SymmetryError, TessellationReport,
+    Timings,
 };
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
-use crate::geometry::UvRegion;
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::{
@@ -23,10 +23,7 @@ use crate::optimise::{
     ReleaseReport,
 };
 use crate::panels::{bin, panel_key, BinError, PanelLayout};
-use crate::tessellation::{
-    delaunay, grid, quad_counts, DelaunayError, DelaunayOptions, Density, GridError, GridOptions, Spacing,
-};
-use glam::DVec2;
+use crate::tessellation::{symmetry_error_mm, DelaunayError, GridError};
 
 /// Why a run failed.
 #[derive(Debug, Error)]
@@ -104,91 +101,10 @@ pub struct Prepared {
     pub relaxed: Mesh,
     pub topology: Topology,
     pub tessellation: TessellationReport,
+    /// The mirror of a symmetric layout, with each vertex's twin.
+    pub mirror: Option<MeshMirror>,
     pub relax: crate::optimise::RelaxReport,
     pub timings: Timings,
-}
-
-/// The initial triangulation of the design: a grid over a NURBS patch; for a mesh, a
-/// constrained Delaunay triangulation of its flattened domain at the target edge length, or the
-/// designer's own triangles with `keep_topology`.
-///
-/// # Errors
-/// [`PipelineError`] from the tessellation, or `--grid` asked of a mesh.
-pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<(Mesh, TessellationReport), PipelineError> {
-    match design {
-        Design::Nurbs { .. } if options.layout == Layout::Delaunay => {
-            let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
-            let d = ReferenceSurface::domain(surface);
-            let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
-            let region = UvRegion::new(vec![rect]).map_err(|e| PipelineError::Options(e.to_string()))?;
-            delaunay_tessellation(surface, &region, options, "--layout delaunay takes --edge-length MM, not --grid")
-        }
-        Design::Nurbs { .. } => {
-            let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
-            let (quads_u, quads_v) = quad_counts(surface, options.grid.density)?;
-            let spacing = if options.layout == Layout::Lattice { Spacing::ArcLength } else { Spacing::Parameter };
-            let mesh = grid(surface, &GridOptions { spacing, ..options.grid })?;
-            let report = TessellationReport {
-                method: if spacing == Spacing::ArcLength { "lattice" } else { "grid" }.into(),
-                quads_u: Some(quads_u),
-                quads_v: Some(quads_v),
-                pattern: Some(format!("{:?}", options.grid.pattern).to_lowercase()),
-                vertices: mesh.vertex_count(),
-                delaunay: None,
-            };
-            Ok((mesh, report))
-        }
-        Design::Trimmed { .. } | Design::Mesh { .. } if options.layout == Layout::Lattice => Err(PipelineError::Options(
-            "--layout lattice applies to untrimmed NURBS surfaces; trimmed faces and meshes take the Delaunay layout".into(),
-        )),
-        Design::Trimmed { surface, .. } => delaunay_tessellation(
-            surface.as_ref(),
-            &surface.region,
-            options,
-            "--grid applies to untrimmed NURBS surfaces: a trimmed face is triangulated at --edge-length MM",
-        ),
-        Design::Mesh { surface, .. } if options.keep_topology => {
-            let mesh = surface.source_with_uvs();
-            let report = TessellationReport {
-                method: "source".into(),
-                quads_u: None,
-                quads_v: None,
-                pattern: None,
-                vertices: mesh.vertex_count(),
-                delaunay: None,
-            };
-            Ok((mesh, report))
-        }
-        Design::Mesh { surface, .. } => delaunay_tessellation(
-            surface.as_ref(),
-            surface.region().expect("a mesh surface has a region"),
-            options,
-            "--grid applies to NURBS surfaces: a mesh is retriangulated at --edge-length MM (or kept with --keep-topology)",
-        ),
-    }
-}
-
-/// The constrained Delaunay triangulation of `region` at the options' edge length; `not_a_grid`
-/// is the message when the options ask for a grid instead.
-fn delaunay_tessellation(
-    surface: &dyn ReferenceSurface,
-    region: &UvRegion,
-    options: &PanelizeOptions,
-    not_a_grid: &str,
-) -> Result<(Mesh, TessellationReport), PipelineError> {
-    let Density::EdgeLength { mm } = options.grid.density else {
-        return Err(PipelineError::Options(not_a_grid.into()));
-    };
-    let (mesh, r) = delaunay(surface, region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
-    let report = TessellationReport {
-        method: "delaunay".into(),
-        quads_u: None,
-        quads_v: None,
-        pattern: None,
-        vertices: mesh.vertex_count(),
-        delaunay: Some(r),
-    };
-    Ok((mesh, report))
 }
 
 /// Tessellates and relaxes.
@@ -204,7 +120,7 @@ pub fn prepare(
     let mut timings = Timings::default();
     let t = Instant::now();
     progress.start(Stage::Tessellate, 0);
-    let (initial, tessellation) = tessellate(design, options)?;
+    let Tessellation { mesh: initial, report: tessellation, mirror } = tessellate(design, options)?;
     let defects = initial.validate();
     if !defects.is_empty() {
         let list: Vec<String> = defects.iter().take(5).map(ToString::to_string).collect();
@@ -220,7 +136,7 @@ pub fn prepare(
     let relax_report = relax(&mut relaxed, &topology, surface, &options.relax, &mut |done, _| progress.advance(done))?;
     progress.finish();
     timings.relax = t.elapsed().as_secs_f64();
-    Ok(Prepared { initial, relaxed, topology, tessellation, relax: relax_report, timings })
+    Ok(Prepared { initial, relaxed, topology, tessellation, mirror, relax: relax_report, timings })
 }
 
 /// The released mesh and what the release (or the congruence solve) did.
@@ -407,6 +323,10 @@ pub fn panelize(
             stress_mpa: panel_stress_mpa.as_deref().map(HeatScale::from_values),
         },
         structure,
+        symmetry_error_mm: prepared.mirror.as_ref().map(|m| SymmetryError {
+            initial: symmetry_error_mm(&prepared.initial, &m.twin, &m.symmetry),
+            after: symmetry_error_mm(&released.mesh, &m.twin, &m.symmetry),
+        }),
         timings_s: timings,
     };
     Ok(RunResult {

@@ -16,7 +16,7 @@ use serde::Serialize;
 use spade::{AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation};
 use thiserror::Error;
 
-use crate::geometry::{Mesh, ReferenceSurface, RegionError, UvRegion};
+use crate::geometry::{Mesh, ReferenceSurface, RegionError, UvMirror, UvRegion};
 
 /// Options of [`delaunay`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,6 +76,30 @@ pub fn delaunay(
     region: &UvRegion,
     options: &DelaunayOptions,
 ) -> Result<(Mesh, DelaunayReport), DelaunayError> {
+    triangulate(surface, region, options, None).map(|(m, r, _)| (m, r))
+}
+
+/// Triangulates the part of `region` on the positive side of `mirror`'s fixed line (the line is a
+/// constraint, resampled at the edge length like the boundary); returns the half mesh, the
+/// report, and which vertices lie on the line.
+///
+/// # Errors
+/// As [`delaunay`].
+pub fn delaunay_half(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    mirror: &UvMirror,
+) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
+    triangulate(surface, region, options, Some(mirror))
+}
+
+fn triangulate(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    cut: Option<&UvMirror>,
+) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
     let h = options.edge_length_mm;
     if !(h.is_finite() && h > 0.0) {
         return Err(DelaunayError::BadEdgeLength(h));
@@ -85,25 +109,87 @@ pub fn delaunay(
     if estimate.is_nan() || estimate >= MAX_VERTICES as f64 {
         return Err(DelaunayError::TooMany(estimate as usize));
     }
+    // points closer to the cut line than this (in (u, v)) are on it
+    let on_line_eps = 1e-9 * region.bounds().size().max_element();
+    let side = |uv: DVec2| cut.map_or(1.0, |m| m.side(uv));
+    // the loops, with their crossings of the cut line inserted as corners
+    let (loops, forced): (Vec<Vec<DVec2>>, Vec<Vec<bool>>) = match cut {
+        None => region.loops().iter().map(|lp| (lp.clone(), vec![false; lp.len()])).unzip(),
+        Some(m) => region.loops().iter().map(|lp| insert_crossings(lp, m, on_line_eps)).unzip(),
+    };
     // boundary loops resampled on the surface: (u, v) on the original loop, and the same points
     // in the flattened plane
     let resampled: Vec<Vec<(DVec2, DVec2)>> =
-        region.loops().iter().map(|lp| resample_loop(surface, &metric, lp, h)).collect();
+        loops.iter().zip(&forced).map(|(lp, f)| resample_loop(surface, &metric, lp, f, h)).collect();
     let boundary = UvRegion::new(resampled.iter().map(|lp| lp.iter().map(|q| q.1).collect()).collect())
         .map_err(DelaunayError::Boundary)?;
     let mut vertices: Vec<Point2<f64>> = Vec::new();
     let mut known_uv: Vec<DVec2> = Vec::new();
     let mut edges = Vec::new();
+    // the vertex of each crossing of the cut line, by its exact (u, v)
+    let mut crossing_vertex: std::collections::HashMap<[u64; 2], usize> = std::collections::HashMap::new();
     for lp in &resampled {
-        let first = vertices.len();
-        for (k, (uv, p)) in lp.iter().enumerate() {
-            vertices.push(Point2::new(p.x, p.y));
-            known_uv.push(*uv);
-            edges.push([first + k, first + (k + 1) % lp.len()]);
+        let index: Vec<Option<usize>> = lp
+            .iter()
+            .map(|(uv, p)| {
+                (side(*uv) >= -on_line_eps).then(|| {
+                    vertices.push(Point2::new(p.x, p.y));
+                    known_uv.push(*uv);
+                    if side(*uv).abs() <= on_line_eps {
+                        crossing_vertex.insert([uv.x.to_bits(), uv.y.to_bits()], vertices.len() - 1);
+                    }
+                    vertices.len() - 1
+                })
+            })
+            .collect();
+        for k in 0..lp.len() {
+            if let (Some(a), Some(b)) = (index[k], index[(k + 1) % lp.len()]) {
+                edges.push([a, b]);
+            }
+        }
+    }
+    // the cut line inside the region, resampled on the surface
+    if let Some(m) = cut {
+        let dir = -m.line_normal.perp();
+        let mut crossings: Vec<(f64, DVec2)> = loops
+            .iter()
+            .zip(&forced)
+            .flat_map(|(lp, f)| lp.iter().zip(f).filter(|(_, f)| **f).map(|(uv, _)| *uv))
+            .map(|uv| ((uv - m.line_point).dot(dir), uv))
+            .collect();
+        crossings.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for pair in crossings.windows(2) {
+            let ((t0, a), (t1, b)) = (pair[0], pair[1]);
+            let mid = m.line_point + dir * (0.5 * (t0 + t1));
+            if t1 - t0 <= on_line_eps || !region.contains(mid) {
+                continue;
+            }
+            let (Some(&first), Some(&last)) = (
+                crossing_vertex.get(&[a.x.to_bits(), a.y.to_bits()]),
+                crossing_vertex.get(&[b.x.to_bits(), b.y.to_bits()]),
+            ) else {
+                continue;
+            };
+            let length: f64 = (0..64)
+                .map(|k| {
+                    surface.point(a.lerp(b, k as f64 / 64.0)).distance(surface.point(a.lerp(b, (k + 1) as f64 / 64.0)))
+                })
+                .sum();
+            let pieces = ((length / h).round() as usize).max(1);
+            let mut previous = first;
+            for k in 1..pieces {
+                let uv = a.lerp(b, k as f64 / pieces as f64);
+                let p = metric.to_plane(uv);
+                vertices.push(Point2::new(p.x, p.y));
+                known_uv.push(uv);
+                edges.push([previous, vertices.len() - 1]);
+                previous = vertices.len() - 1;
+            }
+            edges.push([previous, last]);
         }
     }
     let boundary_vertices = vertices.len();
-    // equilateral lattice, clear of the boundary
+    // equilateral lattice, clear of the boundary (and of the cut line)
     let b = boundary.bounds();
     let row = h * 3f64.sqrt() / 2.0;
     let rows = ((b.size().y / row).ceil() as usize) + 1;
@@ -113,10 +199,18 @@ pub fn delaunay(
         let shift = if j % 2 == 1 { 0.5 * h } else { 0.0 };
         for i in 0..cols {
             let p = DVec2::new(b.min.x + shift + i as f64 * h, y);
-            if boundary.contains(p) && boundary.nearest_boundary_point(p).distance >= CLEARANCE * h {
-                vertices.push(Point2::new(p.x, p.y));
-                known_uv.push(metric.to_uv(p));
+            if !(boundary.contains(p) && boundary.nearest_boundary_point(p).distance >= CLEARANCE * h) {
+                continue;
             }
+            let uv = metric.to_uv(p);
+            if let Some(m) = cut {
+                let s = m.side(uv);
+                if s <= 0.0 || p.distance(metric.to_plane(uv - s * m.line_normal)) < CLEARANCE * h {
+                    continue;
+                }
+            }
+            vertices.push(Point2::new(p.x, p.y));
+            known_uv.push(uv);
         }
     }
     let lattice_vertices = vertices.len() - boundary_vertices;
@@ -167,7 +261,28 @@ pub fn delaunay(
         refinement_vertices: cdt.num_vertices() - before_refinement,
         holes: region.hole_count(),
     };
-    Ok((Mesh { positions, uvs: Some(uvs), faces }, report))
+    let on_line = uvs.iter().map(|uv| cut.is_some() && side(*uv).abs() <= on_line_eps).collect();
+    Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
+}
+
+/// `lp` with its crossings of `mirror`'s fixed line inserted, and which points are on the line
+/// (they are kept as corners by the resampling).
+fn insert_crossings(lp: &[DVec2], mirror: &UvMirror, eps: f64) -> (Vec<DVec2>, Vec<bool>) {
+    let mut points = Vec::with_capacity(lp.len() + 4);
+    let mut on = Vec::with_capacity(lp.len() + 4);
+    for k in 0..lp.len() {
+        let (a, b) = (lp[k], lp[(k + 1) % lp.len()]);
+        let (sa, sb) = (mirror.side(a), mirror.side(b));
+        points.push(a);
+        on.push(sa.abs() <= eps);
+        if (sa > eps && sb < -eps) || (sa < -eps && sb > eps) {
+            let q = a.lerp(b, sa / (sa - sb));
+            // exactly on the line
+            points.push(q - mirror.side(q) * mirror.line_normal);
+            on.push(true);
+        }
+    }
+    (points, on)
 }
 
 /// Lattice points closer to the boundary than this fraction of the edge length are dropped.
@@ -291,7 +406,13 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 /// Resamples a closed (u, v) polyline at spacing `h` measured on the surface (chords between
 /// lifted loop points), keeping corners; returns each new point in (u, v) — on the original
 /// polyline — and in the flattened plane.
-fn resample_loop(surface: &dyn ReferenceSurface, metric: &Flattening, lp: &[DVec2], h: f64) -> Vec<(DVec2, DVec2)> {
+fn resample_loop(
+    surface: &dyn ReferenceSurface,
+    metric: &Flattening,
+    lp: &[DVec2],
+    forced: &[bool],
+    h: f64,
+) -> Vec<(DVec2, DVec2)> {
     let n = lp.len();
     let plane: Vec<DVec2> = lp.iter().map(|p| metric.to_plane(*p)).collect();
     let lifted: Vec<DVec3> = lp.iter().map(|p| surface.point(*p)).collect();
@@ -299,6 +420,9 @@ fn resample_loop(surface: &dyn ReferenceSurface, metric: &Flattening, lp: &[DVec
     let cos_corner = CORNER_DEG.to_radians().cos();
     let mut corners: Vec<usize> = (0..n)
         .filter(|&k| {
+            if forced[k] {
+                return true;
+            }
             let a = (plane[k] - plane[(k + n - 1) % n]).normalize_or_zero();
             let b = (plane[(k + 1) % n] - plane[k]).normalize_or_zero();
             a.dot(b) < cos_corner

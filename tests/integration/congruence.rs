@@ -178,3 +178,86 @@ fn the_lattice_layout_gives_two_types_per_ring_on_the_dome() {
     assert!(report["panel_types_after"].as_u64().unwrap() <= 40, "{}", report["panel_types_after"]);
     assert!(report["deviation_mm"]["max"].as_f64().unwrap() < 1e-6);
 }
+
+/// Vertices of an OBJ, for a design surface given as a mesh.
+fn obj_triangles(path: &Path) -> Vec<[DVec3; 3]> {
+    let (v, faces) = read_obj(path);
+    faces.iter().map(|(_, f)| f.map(|i| v[i])).collect()
+}
+
+/// Distance from `p` to triangle `t` (closest point by the regions of the triangle's plane).
+fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+    let n = (b - a).cross(c - a);
+    let q = p - n * (p - a).dot(n) / n.length_squared();
+    let inside = [(a, b), (b, c), (c, a)].iter().all(|(s, e)| (*e - *s).cross(q - *s).dot(n) >= 0.0);
+    if inside {
+        return p.distance(q);
+    }
+    let seg = |s: DVec3, e: DVec3| {
+        let t = ((p - s).dot(e - s) / (e - s).length_squared()).clamp(0.0, 1.0);
+        p.distance(s + (e - s) * t)
+    };
+    seg(a, b).min(seg(b, c)).min(seg(c, a))
+}
+
+#[test]
+fn the_great_court_roof_is_laid_out_symmetric_and_meets_its_target_by_an_independent_recount() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tol, budget) = (1.0, 20.0);
+    let design = fixture("greatcourt.obj");
+    let report = run(&design, dir.path(), &["--edge-length", "2000", "--max-deviation", "20"], None);
+    // auto found the mirror x -> -x and kept the symmetric layout
+    let t = &report["tessellation"];
+    assert_eq!(t["method"], "symmetric", "{t}");
+    let used = &t["symmetry"]["used"];
+    assert_eq!(used["kind"], "mirror");
+    assert!(used["normal"][0].as_f64().unwrap().abs() > 0.9999, "{used}");
+    assert!(used["point"][0].as_f64().unwrap().abs() < 5.0, "{used}");
+    let candidates = t["candidates"].as_array().unwrap();
+    let types_of = |name: &str| candidates.iter().find(|c| c["layout"] == name).unwrap()["types"].as_u64().unwrap();
+    assert!(types_of("symmetric") < types_of("delaunay"), "{candidates:?}");
+    // every panel of a group within 2 × tolerance of every other
+    let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
+    let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
+    for (g, f) in &faces {
+        groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
+    }
+    for keys in groups.values() {
+        for k in keys {
+            for j in keys {
+                assert!((0..3).all(|i| (k[i] - j[i]).abs() <= 2.0 * tol + 1e-6));
+            }
+        }
+    }
+    let (panels, types) = (faces.len(), groups.len());
+    assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
+    // the target: at most 20% of the panels as types
+    assert!(5 * types <= panels, "{types} types for {panels} panels");
+    // every node within the budget of the design mesh (brute force over its triangles)
+    let surface = obj_triangles(&design);
+    let worst = positions
+        .iter()
+        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
+        .fold(0.0, f64::max);
+    assert!(worst <= budget + 1e-6, "a node is {worst} mm from the design surface");
+    // the result is still mirror-symmetric: every node's mirror image has a node near it
+    let x0 = used["point"][0].as_f64().unwrap();
+    for p in &positions {
+        let image = DVec3::new(2.0 * x0 - p.x, p.y, p.z);
+        let nearest = positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
+        assert!(nearest <= 10.0, "no twin within 10 mm of the mirror image of {p}: {nearest}");
+    }
+}
+
+#[test]
+fn the_symmetric_layout_refuses_a_design_without_a_mirror() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", fixture("saddle.json").to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
+        .args(["--layout", "symmetric", "--edge-length", "1500"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no mirror symmetry within 5 mm"), "{err}");
+}

@@ -242,7 +242,8 @@ fn retriangulation_keeps_the_hole_lies_on_the_source_and_meets_the_edge_length()
             },
             ..Default::default()
         };
-        let (mesh, report) = tessera::pipeline::run::tessellate(&design, &options).unwrap();
+        let tessera::pipeline::Tessellation { mesh, report, .. } =
+            tessera::pipeline::tessellate(&design, &options).unwrap();
         assert!(mesh.validate().is_empty(), "{:?}", mesh.validate().first());
         let topo = mesh.topology();
         assert_eq!(topo.boundary_loops.len(), 2, "the outer edge and exactly one hole");
@@ -271,7 +272,8 @@ fn retriangulation_keeps_the_hole_lies_on_the_source_and_meets_the_edge_length()
 fn keep_topology_moves_the_designers_vertices_only() {
     let design = roof("roof.obj");
     let options = PanelizeOptions { keep_topology: true, ..Default::default() };
-    let (mesh, report) = tessera::pipeline::run::tessellate(&design, &options).unwrap();
+    let tessera::pipeline::Tessellation { mesh, report, .. } =
+        tessera::pipeline::tessellate(&design, &options).unwrap();
     let Design::Mesh { surface, .. } = &design else { unreachable!() };
     assert_eq!(report.method, "source");
     assert_eq!(mesh.faces, surface.source().faces);

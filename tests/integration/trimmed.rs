@@ -150,7 +150,7 @@ fn a_trim_with_a_hole_keeps_it() {
     // the polygon lies within the sampling tolerance (1e-4 of the domain) inside the circle
     assert!((surface.region.area() - expected).abs() < 0.02, "{}", surface.region.area());
     let options = PanelizeOptions::default();
-    let (mesh, _) = tessera::pipeline::run::tessellate(&design, &options).unwrap();
+    let mesh = tessera::pipeline::tessellate(&design, &options).unwrap().mesh;
     let topo = mesh.topology();
     assert_eq!(topo.boundary_loops.len(), 2);
     // no node inside the hole (radius 2 m about (5, 5))

@@ -1,0 +1,403 @@
+//! Mirror and rotational symmetries of a reference surface, found within a tolerance.
+//!
+//! The surface is sampled over its domain (area-weighted), and the candidates are the planes
+//! and axes of its principal frame: a mirror plane through the centroid normal to each principal
+//! axis (and, where two principal moments are equal, normal to every 7.5° in their plane), and a
+//! rotation about each principal axis by 2π/n, n = 2, and n = 3 to 12 where the other two
+//! moments are equal. A candidate holds when every sample's image lies within the tolerance of
+//! the surface (closest point); the error reported is the largest such distance. A symmetry of
+//! the surface therefore also maps its boundary onto its boundary, within the tolerance.
+//!
+//! For the symmetric layout a mirror is also expressed in the surface's (u, v) domain: an affine
+//! map fitted to the samples' images and checked against them, with the line it fixes.
+
+use faer::{Mat, Side};
+use glam::{DMat3, DQuat, DVec2, DVec3};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::surface::ReferenceSurface;
+
+/// A symmetry of a surface.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Symmetry {
+    /// Reflection in the plane through `point` with unit `normal`.
+    Mirror { point: DVec3, normal: DVec3, max_error_mm: f64 },
+    /// Rotation by 2π / `order` about the axis through `point` along unit `axis`.
+    Rotation { point: DVec3, axis: DVec3, order: u32, max_error_mm: f64 },
+}
+
+impl Symmetry {
+    /// The image of `p`.
+    pub fn apply(&self, p: DVec3) -> DVec3 {
+        match *self {
+            Self::Mirror { point, normal, .. } => p - 2.0 * (p - point).dot(normal) * normal,
+            Self::Rotation { point, axis, order, .. } => {
+                point + DQuat::from_axis_angle(axis, std::f64::consts::TAU / f64::from(order)) * (p - point)
+            }
+        }
+    }
+
+    /// The largest distance of a sample's image to the surface, mm.
+    pub fn max_error_mm(&self) -> f64 {
+        match *self {
+            Self::Mirror { max_error_mm, .. } | Self::Rotation { max_error_mm, .. } => max_error_mm,
+        }
+    }
+}
+
+/// What the search found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SymmetryReport {
+    pub tolerance_mm: f64,
+    pub samples: usize,
+    /// Mirror planes found, best (smallest error) first.
+    pub mirrors: Vec<Symmetry>,
+    /// The rotation of highest order found, if any.
+    pub rotation: Option<Symmetry>,
+}
+
+impl SymmetryReport {
+    /// A one-line summary: "mirror (error 0.8 mm)", "none", …
+    pub fn summary(&self) -> String {
+        let mut parts = Vec::new();
+        if !self.mirrors.is_empty() {
+            parts.push(format!(
+                "{} mirror plane(s) (error ≤ {:.2} mm)",
+                self.mirrors.len(),
+                self.mirrors[0].max_error_mm()
+            ));
+        }
+        if let Some(Symmetry::Rotation { order, max_error_mm, .. }) = self.rotation {
+            parts.push(format!("{order}-fold rotation (error {max_error_mm:.2} mm)"));
+        }
+        if parts.is_empty() {
+            format!("none within {} mm", self.tolerance_mm)
+        } else {
+            parts.join(", ")
+        }
+    }
+}
+
+/// Samples per side of the (u, v) sampling grid.
+const GRID: usize = 48;
+
+/// An area-weighted sample of the surface.
+struct Sample {
+    uv: DVec2,
+    point: DVec3,
+    weight: f64,
+}
+
+fn samples(surface: &dyn ReferenceSurface) -> Vec<Sample> {
+    let bounds = match surface.region() {
+        Some(r) => r.bounds(),
+        None => surface.domain(),
+    };
+    let cell = bounds.size() / GRID as f64;
+    let mut out = Vec::with_capacity(GRID * GRID);
+    for j in 0..GRID {
+        for i in 0..GRID {
+            let uv = bounds.min + cell * DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+            if surface.region().is_some_and(|r| !r.contains(uv)) {
+                continue;
+            }
+            let (point, du, dv) = surface.jacobian(uv);
+            let weight = du.cross(dv).length() * cell.x * cell.y;
+            if point.is_finite() && weight.is_finite() && weight > 0.0 {
+                out.push(Sample { uv, point, weight });
+            }
+        }
+    }
+    out
+}
+
+/// Centroid, principal axes (largest moment first) and moments of the samples.
+fn principal_frame(samples: &[Sample]) -> (DVec3, [DVec3; 3], [f64; 3]) {
+    let total: f64 = samples.iter().map(|s| s.weight).sum();
+    let centroid = samples.iter().map(|s| s.point * s.weight).sum::<DVec3>() / total;
+    let mut c = DMat3::ZERO;
+    for s in samples {
+        let d = s.point - centroid;
+        c += DMat3::from_cols(d * d.x, d * d.y, d * d.z) * (s.weight / total);
+    }
+    let m = Mat::<f64>::from_fn(3, 3, |i, j| c.col(j)[i]);
+    let Ok(eig) = m.self_adjoint_eigen(Side::Lower) else {
+        return (centroid, [DVec3::X, DVec3::Y, DVec3::Z], [1.0, 1.0, 1.0]);
+    };
+    let (u, s) = (eig.U(), eig.S().column_vector());
+    // faer sorts ascending; largest first here
+    let axis = |k: usize| DVec3::new(u[(0, k)], u[(1, k)], u[(2, k)]).normalize();
+    (centroid, [axis(2), axis(1), axis(0)], [s[2], s[1], s[0]])
+}
+
+/// The largest distance of an image to the surface, or `None` once one exceeds `tolerance`.
+fn image_error(
+    surface: &dyn ReferenceSurface,
+    samples: &[Sample],
+    map: impl Fn(DVec3) -> DVec3 + Sync,
+    tolerance: f64,
+) -> Option<f64> {
+    samples
+        .par_iter()
+        .map(|s| {
+            let d = surface.closest_point(map(s.point), None).distance;
+            if d.is_finite() && d <= tolerance {
+                Some(d)
+            } else {
+                None
+            }
+        })
+        .try_reduce(|| 0.0, |a, b| Some(a.max(b)))
+}
+
+/// Mirror candidates within this many tolerances are refined before the check.
+const REFINE_FROM: f64 = 20.0;
+
+/// Refinement rounds of a mirror plane.
+const REFINEMENTS: usize = 2;
+
+/// Golden-section steps per parameter and round.
+const GOLDEN_STEPS: usize = 24;
+
+/// One refinement of the mirror plane `(point, normal)`: the normal is turned toward each of two
+/// directions across it and the plane shifted along it, one parameter at a time, each by a
+/// golden-section search minimising the mean squared distance of the images to the surface
+/// (an in-plane tilt shows only through the surface's slope, so the pairs alone cannot fix it).
+fn refine_mirror(
+    surface: &dyn ReferenceSurface,
+    samples: &[Sample],
+    (point, normal): (DVec3, DVec3),
+) -> (DVec3, DVec3) {
+    let step = (samples.len() / 400).max(1);
+    let subset: Vec<&Sample> = samples.iter().step_by(step).collect();
+    let size = subset.iter().map(|s| (s.point - point).length()).fold(0.0, f64::max).max(1e-9);
+    let cost = |(c, n): (DVec3, DVec3)| -> f64 {
+        // summed in order, so that the result does not depend on the thread count
+        let d: Vec<f64> = subset
+            .par_iter()
+            .map(|s| {
+                let image = s.point - 2.0 * (s.point - c).dot(n) * n;
+                surface.closest_point(image, Some(s.uv)).distance.powi(2)
+            })
+            .collect();
+        d.iter().sum::<f64>()
+    };
+    let helper = if normal.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let t1 = normal.cross(helper).normalize();
+    let t2 = normal.cross(t1);
+    let mut plane = (point, normal);
+    let max_turn = 0.02;
+    for t in [t1, t2] {
+        let base = plane;
+        let at = |x: f64| (base.0, (base.1 + t * x.tan()).normalize());
+        plane = at(golden(|x| cost(at(x)), -max_turn, max_turn));
+    }
+    let base = plane;
+    let at = |x: f64| (base.0 + base.1 * x, base.1);
+    at(golden(|x| cost(at(x)), -max_turn * size, max_turn * size))
+}
+
+/// The minimiser of `f` over `[lo, hi]` by golden-section search (the midpoint when `f` is flat).
+fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut fa, mut fb) = (f(a), f(b));
+    for _ in 0..GOLDEN_STEPS {
+        if fa <= fb {
+            hi = b;
+            b = a;
+            fb = fa;
+            a = hi - r * (hi - lo);
+            fa = f(a);
+        } else {
+            lo = a;
+            a = b;
+            fa = fb;
+            b = lo + r * (hi - lo);
+            fb = f(b);
+        }
+    }
+    let mid = 0.5 * (lo + hi);
+    // keep zero (no change) when it is as good: a flat cost must not move the plane
+    if f(0.0) <= f(mid) {
+        0.0
+    } else {
+        mid
+    }
+}
+
+/// Two moments this close (relative) are treated as equal: the axes in their plane are not
+/// determined by the moments, so more directions are tried.
+const EQUAL_MOMENTS: f64 = 0.05;
+
+/// Finds the mirror planes and the highest-order rotation of `surface` within `tolerance_mm`.
+///
+/// # Complexity
+/// O(S) closest-point queries per candidate for S = 48² samples and at most a few dozen
+/// candidates: independent of the panel count.
+pub fn detect(surface: &dyn ReferenceSurface, tolerance_mm: f64) -> SymmetryReport {
+    let samples = samples(surface);
+    let mut report = SymmetryReport { tolerance_mm, samples: samples.len(), mirrors: Vec::new(), rotation: None };
+    if samples.len() < 16 {
+        return report;
+    }
+    let (centroid, axes, moments) = principal_frame(&samples);
+    let equal = |a: f64, b: f64| (a - b).abs() <= EQUAL_MOMENTS * a.abs().max(b.abs());
+    // mirror normals: the principal axes, and a fan in any plane of two equal moments
+    let mut normals: Vec<DVec3> = axes.to_vec();
+    for (i, j) in [(0, 1), (1, 2), (0, 2)] {
+        if equal(moments[i], moments[j]) {
+            for k in 1..24 {
+                let t = std::f64::consts::PI * k as f64 / 24.0;
+                normals.push((axes[i] * t.cos() + axes[j] * t.sin()).normalize());
+            }
+        }
+    }
+    for normal in normals {
+        // the principal frame of a sample is only nearly the true one: a candidate close enough
+        // to pass at a looser tolerance is refined on its sample pairs, then checked
+        let mut plane = (centroid, normal);
+        let mirror = |(c, n): (DVec3, DVec3)| move |p: DVec3| p - 2.0 * (p - c).dot(n) * n;
+        if image_error(surface, &samples, mirror(plane), REFINE_FROM * tolerance_mm.max(1e-3)).is_none() {
+            continue;
+        }
+        for _ in 0..REFINEMENTS {
+            plane = refine_mirror(surface, &samples, plane);
+        }
+        if let Some(e) = image_error(surface, &samples, mirror(plane), tolerance_mm) {
+            report.mirrors.push(Symmetry::Mirror { point: plane.0, normal: plane.1, max_error_mm: e });
+        }
+    }
+    report.mirrors.sort_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()));
+    for (k, axis) in axes.iter().enumerate() {
+        let others: Vec<f64> = (0..3).filter(|i| *i != k).map(|i| moments[i]).collect();
+        let max_order = if equal(others[0], others[1]) { 12 } else { 2 };
+        for order in (2..=max_order).rev() {
+            let candidate = Symmetry::Rotation { point: centroid, axis: *axis, order, max_error_mm: 0.0 };
+            if let Some(e) = image_error(surface, &samples, |p| candidate.apply(p), tolerance_mm) {
+                let better = match report.rotation {
+                    Some(Symmetry::Rotation { order: o, .. }) => order > o,
+                    _ => true,
+                };
+                if better {
+                    report.rotation = Some(Symmetry::Rotation { point: centroid, axis: *axis, order, max_error_mm: e });
+                }
+                break;
+            }
+        }
+    }
+    report
+}
+
+/// A mirror as an affine map of the (u, v) domain: `uv ↦ a · uv + b`, with the line it fixes
+/// (through `line_point`, normal `line_normal`, unit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvMirror {
+    pub a: glam::DMat2,
+    pub b: DVec2,
+    pub line_point: DVec2,
+    pub line_normal: DVec2,
+}
+
+impl UvMirror {
+    /// The image of `uv`.
+    pub fn apply(&self, uv: DVec2) -> DVec2 {
+        self.a * uv + self.b
+    }
+
+    /// Signed distance of `uv` from the fixed line (positive on the side the normal points to).
+    pub fn side(&self, uv: DVec2) -> f64 {
+        (uv - self.line_point).dot(self.line_normal)
+    }
+}
+
+/// The mirror `symmetry` as an affine map of `surface`'s (u, v) domain, when the
+/// parametrisation carries it (a plane projection, a symmetric control net): every sample's
+/// mapped (u, v) must land within `tolerance_mm` (in 3D) of the surface point closest to the
+/// sample's mirror image. `None`
+/// when the parametrisation does not carry the mirror.
+pub fn uv_mirror(surface: &dyn ReferenceSurface, symmetry: &Symmetry, tolerance_mm: f64) -> Option<UvMirror> {
+    let Symmetry::Mirror { .. } = symmetry else {
+        return None;
+    };
+    let samples = samples(surface);
+    if samples.len() < 16 {
+        return None;
+    }
+    let closest: Vec<(DVec2, DVec3)> = samples
+        .par_iter()
+        .map(|s| {
+            let c = surface.closest_point(symmetry.apply(s.point), Some(s.uv));
+            (c.uv, c.point)
+        })
+        .collect();
+    let images: Vec<DVec2> = closest.iter().map(|c| c.0).collect();
+    // least squares for each image coordinate as a + b u + c v
+    let mut ata = DMat3::ZERO;
+    let (mut atx, mut aty) = (DVec3::ZERO, DVec3::ZERO);
+    let scale = {
+        let b = surface.domain();
+        b.size().max_element().max(f64::MIN_POSITIVE)
+    };
+    let origin = samples[0].uv;
+    for (s, im) in samples.iter().zip(&images) {
+        let r = DVec3::new(1.0, (s.uv.x - origin.x) / scale, (s.uv.y - origin.y) / scale);
+        ata += DMat3::from_cols(r * r.x, r * r.y, r * r.z);
+        atx += r * ((im.x - origin.x) / scale);
+        aty += r * ((im.y - origin.y) / scale);
+    }
+    if ata.determinant().abs() < 1e-18 {
+        return None;
+    }
+    let inv = ata.inverse();
+    let (cx, cy) = (inv * atx, inv * aty);
+    // in unscaled coordinates: im = origin + scale * (c0 + c1 (u - o) / scale + c2 (v - o) / scale)
+    let a = glam::DMat2::from_cols(DVec2::new(cx.y, cy.y), DVec2::new(cx.z, cy.z));
+    let b = origin + scale * DVec2::new(cx.x, cy.x) - a * origin;
+    // a reflection: a² = 1, det a = −1
+    if (a.determinant() + 1.0).abs() > 1e-3
+        || !(a * a - glam::DMat2::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3)
+    {
+        return None;
+    }
+    // the affine map must reproduce the closest-point map of the mirror
+    let fits = samples.par_iter().zip(&closest).all(|(s, c)| surface.point(a * s.uv + b).distance(c.1) <= tolerance_mm);
+    if !fits {
+        return None;
+    }
+    // the fixed line: direction along a + 1 (rank one for a reflection), through the midpoints
+    let fix = a + glam::DMat2::IDENTITY;
+    let dir = if fix.x_axis.length() >= fix.y_axis.length() { fix.x_axis } else { fix.y_axis }.normalize();
+    let line_normal = dir.perp();
+    let line_point = samples.iter().map(|s| 0.5 * (s.uv + a * s.uv + b)).sum::<DVec2>() / samples.len() as f64;
+    Some(UvMirror { a, b, line_point, line_normal })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes;
+
+    #[test]
+    fn the_dome_patch_is_mirror_symmetric_about_its_middle_meridian() {
+        // the dome fixture spans a quarter turn: one mirror plane through its middle meridian
+        let dome = shapes::dome();
+        let r = detect(&dome, 1.0);
+        assert!(!r.mirrors.is_empty(), "{r:?}");
+        let Symmetry::Mirror { normal, max_error_mm, .. } = r.mirrors[0] else { panic!() };
+        assert!(max_error_mm < 1.0);
+        // the meridian plane at 45° contains the z axis: its normal is horizontal
+        assert!(normal.z.abs() < 1e-3, "{normal}");
+        let m = uv_mirror(&dome, &r.mirrors[0], 1.0).expect("the dome's parametrisation carries its mirror");
+        // the fixed line is an iso-line of the parameter along the turn
+        assert!(m.line_normal.x.abs() > 0.999 || m.line_normal.y.abs() > 0.999, "{m:?}");
+    }
+
+    #[test]
+    fn the_saddle_fixture_has_no_symmetry_at_a_millimetre() {
+        let r = detect(&shapes::saddle(), 1.0);
+        assert!(r.mirrors.is_empty() && r.rotation.is_none(), "{}", r.summary());
+    }
+}
