@@ -6,16 +6,17 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::args::{BatchArgs, Given};
 use super::commands::{create_dir, resolve_options, write_outputs};
+use super::progress::JobBar;
 use super::CliError;
 use crate::io::export::atomic::write_atomic;
 use crate::pipeline::input::extension;
-use crate::pipeline::{load_design, panelize, InputInfo, NoProgress, PanelizeOptions};
+use crate::pipeline::{load_design, panelize, InputInfo, PanelizeOptions, Progress};
 
 /// Exit code: some inputs of a batch failed (the others were done).
 pub const EXIT_SOME_FAILED: u8 = 3;
@@ -118,7 +119,13 @@ fn folder_names(inputs: &[PathBuf]) -> Vec<String> {
 }
 
 /// Runs one input (every surface of a multi-surface file, or the one asked for).
-fn run_one(path: &Path, dir: &Path, options: &PanelizeOptions, args: &BatchArgs) -> Vec<SummaryRow> {
+fn run_one(
+    path: &Path,
+    dir: &Path,
+    options: &PanelizeOptions,
+    args: &BatchArgs,
+    progress: &mut dyn Progress,
+) -> Vec<SummaryRow> {
     let t = Instant::now();
     let failed = |surface: usize, output: &Path, e: String, t: Instant| SummaryRow {
         input: path.display().to_string(),
@@ -164,7 +171,7 @@ fn run_one(path: &Path, dir: &Path, options: &PanelizeOptions, args: &BatchArgs)
             surface: design.name().to_string(),
             units: "mm".into(),
         };
-        let result = panelize(&design, &info, options, &mut NoProgress).map_err(|e| e.to_string()).and_then(|r| {
+        let result = panelize(&design, &info, options, progress).map_err(|e| e.to_string()).and_then(|r| {
             create_dir(&out).map_err(|e| e.to_string())?;
             write_outputs(r, &out, &args.outputs).map_err(|e| e.to_string())
         });
@@ -210,8 +217,13 @@ pub fn batch_command(args: &BatchArgs, given: &Given) -> Result<u8, CliError> {
         .num_threads(jobs)
         .build()
         .map_err(|e| CliError::Internal(format!("thread pool: {e}")))?;
-    let bar =
-        if std::io::stderr().is_terminal() { ProgressBar::new(inputs.len() as u64) } else { ProgressBar::hidden() };
+    // an overall bar and, under it, one bar per running input showing its stage
+    let multi = if std::io::stderr().is_terminal() {
+        MultiProgress::new()
+    } else {
+        MultiProgress::with_draw_target(ProgressDrawTarget::hidden())
+    };
+    let bar = multi.add(ProgressBar::new(inputs.len() as u64));
     bar.set_style(
         ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {elapsed} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -225,7 +237,9 @@ pub fn batch_command(args: &BatchArgs, given: &Given) -> Result<u8, CliError> {
             .zip(&names)
             .flat_map_iter(|(path, name)| {
                 let dir = args.output.join(name);
-                let rows = run_one(path, &dir, &options, args);
+                let mut job = JobBar::new(&multi, name);
+                let rows = run_one(path, &dir, &options, args, &mut job);
+                job.done(&multi);
                 bar.inc(1);
                 bar.set_message(name.clone());
                 rows
