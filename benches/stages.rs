@@ -1,5 +1,7 @@
-//! Per-stage benchmarks on the saddle fixture at three sizes: the default density (~1.5k
-//! triangles), ~100k and ~1M triangles.
+//! Per-stage benchmarks on the saddle fixture at four sizes: the default density (~1.5k
+//! triangles), ~10k, ~100k and ~1M triangles; the export (GLB and OBJ of the panel layout, in
+//! memory) at each; and the mesh-input stages (OBJ read, flattening, Delaunay retriangulation)
+//! on the grid written as an OBJ, at ~10k and ~100k triangles.
 //!
 //! ```text
 //! cargo bench --bench stages
@@ -9,15 +11,20 @@
 //! so it is measured as factorisation + 5 local–global steps).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use serde_json::json;
 use std::hint::black_box;
-use tessera::geometry::shapes;
+use tessera::geometry::{shapes, LengthUnit, MeshSurface, ReferenceSurface};
+use tessera::io::export::gltf::{glb_bytes, Group};
+use tessera::io::export::obj::{write_mesh_obj, write_obj};
+use tessera::io::import::obj::read_obj;
 use tessera::optimise::{relax, release, RelaxOptions, ReleaseOptions};
 use tessera::panels::PanelLayout;
-use tessera::tessellation::{grid, Density, GridOptions};
+use tessera::tessellation::{delaunay, grid, DelaunayOptions, Density, GridOptions};
 
 fn sizes() -> Vec<(&'static str, GridOptions)> {
     vec![
         ("1.5k", GridOptions::default()),
+        ("10k", GridOptions { density: Density::Grid { u: 71, v: 71 }, ..Default::default() }),
         ("100k", GridOptions { density: Density::Grid { u: 224, v: 224 }, ..Default::default() }),
         ("1M", GridOptions { density: Density::Grid { u: 707, v: 707 }, ..Default::default() }),
     ]
@@ -51,6 +58,38 @@ fn stages(c: &mut Criterion) {
         g.bench_function("bin_mother_map", |b| {
             b.iter_batched(|| mesh.clone(), |m| PanelLayout::build(m, 1.0).unwrap(), BatchSize::LargeInput)
         });
+        let layout = PanelLayout::build(mesh.clone(), 1.0).unwrap();
+        let groups: Vec<Group> = (0..layout.types.len())
+            .map(|t| Group { name: format!("T{t}"), colour: [0.5, 0.5, 0.5], faces: Vec::new(), extras: json!({}) })
+            .collect();
+        let groups = layout.panel_type.iter().enumerate().fold(groups, |mut g, (f, t)| {
+            g[*t as usize].faces.push(f as u32);
+            g
+        });
+        g.bench_function("export_glb_and_obj", |b| {
+            b.iter(|| {
+                let glb = glb_bytes(&layout.mesh, &groups, &json!({})).unwrap();
+                let mut obj = Vec::new();
+                write_obj(&layout, LengthUnit::Mm, "panels.mtl", &mut obj).unwrap();
+                black_box((glb.len(), obj.len()))
+            })
+        });
+        if mesh.faces.len() <= 200_000 {
+            let mut text = Vec::new();
+            write_mesh_obj(&mesh, &[], &vec![0; mesh.faces.len()], LengthUnit::Mm, &mut text).unwrap();
+            let path = std::path::Path::new("bench.obj");
+            g.bench_function("mesh_read_obj", |b| {
+                b.iter(|| black_box(read_obj(std::io::Cursor::new(&text), path, LengthUnit::Mm, 0.01).unwrap()))
+            });
+            let source = read_obj(std::io::Cursor::new(&text), path, LengthUnit::Mm, 0.01).unwrap().mesh;
+            g.bench_function("mesh_flatten", |b| b.iter(|| black_box(MeshSurface::new(source.clone()).unwrap())));
+            let surface = MeshSurface::new(source.clone()).unwrap();
+            let region = surface.region().unwrap().clone();
+            // about as many panels as the source has triangles
+            let edge = (2.0 * region.area() / (3f64.sqrt() * source.faces.len() as f64 / 2.0)).sqrt();
+            let o = DelaunayOptions { edge_length_mm: edge, ..Default::default() };
+            g.bench_function("mesh_retriangulate", |b| b.iter(|| black_box(delaunay(&surface, &region, &o).unwrap())));
+        }
         g.finish();
     }
 }
