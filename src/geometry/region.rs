@@ -144,6 +144,18 @@ impl UvRegion {
 
     /// The boundary point nearest to `p`.
     pub fn nearest_boundary_point(&self, p: DVec2) -> BoundaryPoint {
+        self.nearest_within(p, f64::INFINITY)
+    }
+
+    /// Whether the boundary comes within `radius` of `p`: a bounded search, O(1) for a radius
+    /// of the order of the boundary's segment length however far `p` is from the boundary.
+    pub fn is_within_of_boundary(&self, p: DVec2, radius: f64) -> bool {
+        self.nearest_within(p, radius).distance <= radius
+    }
+
+    /// The boundary point nearest to `p` among those within `max` (distance infinite if none),
+    /// searching the grid's rings outward only as far as `max` needs.
+    fn nearest_within(&self, p: DVec2, max: f64) -> BoundaryPoint {
         let g = &self.grid;
         let centre = g.cell_of(p);
         let mut best = BoundaryPoint { point: self.loops[0][0], distance: f64::INFINITY, loop_index: 0 };
@@ -158,7 +170,7 @@ impl UvRegion {
                     }
                 }
             }
-            if best.distance <= g.ring_clearance(r) {
+            if best.distance <= g.ring_clearance(r) || g.ring_clearance(r) > max {
                 break;
             }
         }
@@ -340,6 +352,10 @@ mod tests {
                 .map(|i| closest_on_segment(p, all[i], all[(i + 1) % n]).distance(p))
                 .fold(f64::INFINITY, f64::min);
             assert!((r.nearest_boundary_point(p).distance - scan).abs() < 1e-12, "{p}");
+            // the bounded search agrees with the scan on either side of the radius
+            for radius in [0.05, 0.5, 2.0, 7.0] {
+                assert_eq!(r.is_within_of_boundary(p, radius), scan <= radius, "{p} at {radius}");
+            }
         }
     }
 

@@ -199,7 +199,7 @@ fn triangulate(
         let shift = if j % 2 == 1 { 0.5 * h } else { 0.0 };
         for i in 0..cols {
             let p = DVec2::new(b.min.x + shift + i as f64 * h, y);
-            if !(boundary.contains(p) && boundary.nearest_boundary_point(p).distance >= CLEARANCE * h) {
+            if !boundary.contains(p) || boundary.is_within_of_boundary(p, CLEARANCE * h) {
                 continue;
             }
             let uv = metric.to_uv(p);
