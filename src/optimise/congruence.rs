@@ -431,7 +431,8 @@ fn pairs(keys: &[PanelKey], radius: f64) -> (Vec<u32>, usize) {
 }
 
 /// Panels that fold, tilt past the limit from the surface normal under them, or shrink below
-/// [`MIN_AREA_FRACTION`] of their starting area: what no trial may produce.
+/// [`MIN_AREA_FRACTION`] or grow beyond [`MAX_AREA_FACTOR`] of their starting area: what no
+/// trial may produce.
 struct PanelGuard<'a> {
     faces: &'a [[u32; 3]],
     normals: Vec<DVec3>,
@@ -441,6 +442,9 @@ struct PanelGuard<'a> {
 
 /// A panel may not shrink below this fraction of its area at the start.
 const MIN_AREA_FRACTION: f64 = 0.5;
+
+/// Nor grow beyond this multiple of it.
+const MAX_AREA_FACTOR: f64 = 2.0;
 
 impl<'a> PanelGuard<'a> {
     fn new(faces: &'a [[u32; 3]], surface: &dyn ReferenceSurface, x: &[DVec3], uvs: &[DVec2], cos_tilt: f64) -> Self {
@@ -465,7 +469,10 @@ impl<'a> PanelGuard<'a> {
                 let [a, b, c] = f.map(|v| x[v as usize]);
                 let area = (b - a).cross(c - a);
                 let len = area.length();
-                len == 0.0 || len < MIN_AREA_FRACTION * **a0 || area.dot(**n) < self.cos_tilt * len
+                len == 0.0
+                    || len < MIN_AREA_FRACTION * **a0
+                    || len > MAX_AREA_FACTOR * **a0
+                    || area.dot(**n) < self.cos_tilt * len
             })
             .count()
     }
@@ -547,12 +554,20 @@ impl Matching<'_> {
         out
     }
 
-    fn energy(&self, x: &[DVec3], pairs: &[(u32, u32)], signed: &[f64]) -> f64 {
+    fn energy(&self, x: &[DVec3], anchor: &[DVec3], pairs: &[(u32, u32)], signed: &[f64]) -> f64 {
+        let drift: f64 = x
+            .iter()
+            .zip(anchor)
+            .zip(self.free)
+            .filter(|(_, f)| **f)
+            .map(|((p, q), _)| DRIFT_WEIGHT * p.distance_squared(*q))
+            .sum();
         let len = |e: u32| {
             let [a, b] = self.topo.edges[e as usize];
             x[a as usize].distance(x[b as usize])
         };
-        pairs.iter().map(|(p, q)| (len(*p) - len(*q)).powi(2)).sum::<f64>()
+        drift
+            + pairs.iter().map(|(p, q)| (len(*p) - len(*q)).powi(2)).sum::<f64>()
             + signed
                 .iter()
                 .zip(self.free)
@@ -585,10 +600,11 @@ impl Matching<'_> {
         let mut lambda = 1e-3;
         let mut feet = signed_distances(x, uvs);
         let folded_before = self.folded(x);
+        let anchor = x.clone();
         for _ in 0..iterations {
             let pairs = self.residual_pairs(x);
             let signed: Vec<f64> = feet.iter().map(|f| f.0).collect();
-            let e_cur = self.energy(x, &pairs, &signed);
+            let e_cur = self.energy(x, &anchor, &pairs, &signed);
             // assemble JᵀJ (lower triangle) and Jᵀr
             let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
             let mut grad = vec![0.0; dim];
@@ -618,8 +634,15 @@ impl Matching<'_> {
                     self.w_s * s + BUDGET_WEIGHT * over * s.signum(),
                 );
                 push(index[v], index[v], outer(nrm, nrm, curv), &mut diag);
+                // the drift term: DRIFT_WEIGHT |x − anchor|²
+                let mut drift = [[0.0; 3]; 3];
+                for (i, row) in drift.iter_mut().enumerate() {
+                    row[i] = DRIFT_WEIGHT;
+                }
+                push(index[v], index[v], drift, &mut diag);
+                let away = x[v] - anchor[v];
                 for i in 0..3 {
-                    grad[3 * index[v] + i] += slope * nrm[i];
+                    grad[3 * index[v] + i] += slope * nrm[i] + DRIFT_WEIGHT * away[i];
                 }
             }
             for &(p, q) in &pairs {
@@ -684,7 +707,7 @@ impl Matching<'_> {
                 let cand_uvs: Vec<DVec2> = feet.iter().map(|f| f.2).collect();
                 let cand_feet = signed_distances(&cand, &cand_uvs);
                 let cand_signed: Vec<f64> = cand_feet.iter().map(|f| f.0).collect();
-                let e_new = self.energy(&cand, &pairs, &cand_signed);
+                let e_new = self.energy(&cand, &anchor, &pairs, &cand_signed);
                 if e_new < e_cur && self.folded(&cand) <= folded_before {
                     improved = (e_cur - e_new) > 1e-9 * e_cur;
                     *x = cand;
@@ -703,6 +726,12 @@ impl Matching<'_> {
         Ok(())
     }
 }
+
+/// Weight of a node's squared move (mm²) in the matching solve. Only differences between a class's
+/// members are penalised, so a whole class may drift (its members growing or sliding together)
+/// at no cost; on a net of equal edges such drifts ran to metres. At this weight a 10 mm move
+/// costs what a 0.1 mm edge mismatch does.
+const DRIFT_WEIGHT: f64 = 1e-4;
 
 /// `s · a bᵀ`.
 fn outer(a: DVec3, b: DVec3, s: f64) -> [[f64; 3]; 3] {

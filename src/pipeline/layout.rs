@@ -13,7 +13,7 @@ use super::run::{type_count, PipelineError};
 use crate::geometry::symmetry::{self, uv_mirror};
 use crate::geometry::{Mesh, ReferenceSurface, Symmetry, SymmetryReport, UvRegion};
 use crate::tessellation::{
-    delaunay, delaunay_half, grid, mirror_half, quad_counts, DelaunayOptions, Density, GridOptions, Spacing,
+    chebyshev, delaunay, delaunay_half, grid, mirror_half, quad_counts, DelaunayOptions, Density, GridOptions, Spacing,
 };
 
 /// The initial mesh, what made it, and (symmetric layout) each vertex's mirror twin.
@@ -66,6 +66,21 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
 /// A layout without symmetry.
 fn plain(design: &Design, options: &PanelizeOptions, layout: Layout) -> Result<Tessellation, PipelineError> {
     let (mesh, report) = match design {
+        _ if layout == Layout::Chebyshev => {
+            if options.keep_topology {
+                return Err(PipelineError::Options(
+                    "--layout chebyshev retriangulates the design; it cannot keep the mesh's own triangles (--keep-topology)"
+                        .into(),
+                ));
+            }
+            let Density::EdgeLength { mm } = options.grid.density else {
+                return Err(PipelineError::Options("--layout chebyshev takes --edge-length MM, not --grid".into()));
+            };
+            let (surface, region) = design_region(design)?;
+            let (mesh, r, _) = chebyshev(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
+            let report = TessellationReport { delaunay: Some(r), ..TessellationReport::new("chebyshev", &mesh) };
+            (mesh, report)
+        }
         Design::Nurbs { .. } if layout == Layout::Delaunay => {
             let surface = design.nurbs().expect("a NURBS design has a NURBS surface");
             let region = domain_region(surface)?;
@@ -182,10 +197,10 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     if design.nurbs().is_some() {
         layouts.extend([Layout::Lattice, Layout::Grid]);
         if by_edge_length {
-            layouts.push(Layout::Delaunay);
+            layouts.extend([Layout::Delaunay, Layout::Chebyshev]);
         }
     } else {
-        layouts.push(Layout::Delaunay);
+        layouts.extend([Layout::Delaunay, Layout::Chebyshev]);
     }
     let mut best: Option<(usize, Tessellation)> = None;
     let mut candidates = Vec::new();

@@ -116,6 +116,9 @@ pub enum Layout {
     /// One half of a mirror-symmetric design triangulated at the edge length and mirrored, so
     /// that every panel has a congruent twin.
     Symmetric,
+    /// A Chebyshev net of equal edges laid on the surface from its centre (every net panel is
+    /// (L, L, d): one free length), with a Delaunay strip along the boundary.
+    Chebyshev,
     /// Each layout that applies, keeping the one with the fewest panel types.
     Auto,
 }
@@ -128,6 +131,7 @@ impl Layout {
             Self::Lattice => "lattice",
             Self::Delaunay => "delaunay",
             Self::Symmetric => "symmetric",
+            Self::Chebyshev => "chebyshev",
             Self::Auto => "auto",
         }
     }
@@ -142,8 +146,9 @@ impl std::str::FromStr for Layout {
             "lattice" => Ok(Self::Lattice),
             "delaunay" => Ok(Self::Delaunay),
             "symmetric" => Ok(Self::Symmetric),
+            "chebyshev" => Ok(Self::Chebyshev),
             "auto" => Ok(Self::Auto),
-            _ => Err(format!("unknown layout '{s}' (expected grid, lattice, delaunay, symmetric or auto)")),
+            _ => Err(format!("unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, chebyshev or auto)")),
         }
     }
 }

@@ -94,11 +94,46 @@ pub fn delaunay_half(
     triangulate(surface, region, options, Some(mirror))
 }
 
+/// What fills the inside of the region.
+enum Interior<'a> {
+    /// An equilateral lattice of the edge length in the flattened plane.
+    Lattice,
+    /// Given points in (u, v) with edges between them that must stay edges (a net).
+    Net { uvs: &'a [DVec2], edges: &'a [[u32; 2]] },
+}
+
+/// Triangulates `region` with the boundary resampled at the edge length and the inside filled
+/// with `net`'s points, keeping those clear of the boundary; the net's edges between kept points
+/// are constraints (any that would cross another constraint is dropped). Returns the mesh, the
+/// report and which output vertex each net point became (`u32::MAX` when dropped).
+///
+/// # Errors
+/// As [`delaunay`].
+pub fn delaunay_with_net(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    uvs: &[DVec2],
+    edges: &[[u32; 2]],
+) -> Result<(Mesh, DelaunayReport), DelaunayError> {
+    triangulate_with(surface, region, options, None, Interior::Net { uvs, edges }).map(|(m, r, _)| (m, r))
+}
+
 fn triangulate(
     surface: &dyn ReferenceSurface,
     region: &UvRegion,
     options: &DelaunayOptions,
     cut: Option<&UvMirror>,
+) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
+    triangulate_with(surface, region, options, cut, Interior::Lattice)
+}
+
+fn triangulate_with(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    cut: Option<&UvMirror>,
+    interior: Interior<'_>,
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
     let h = options.edge_length_mm;
     if !(h.is_finite() && h > 0.0) {
@@ -189,32 +224,74 @@ fn triangulate(
         }
     }
     let boundary_vertices = vertices.len();
-    // equilateral lattice, clear of the boundary (and of the cut line)
-    let b = boundary.bounds();
-    let row = h * 3f64.sqrt() / 2.0;
-    let rows = ((b.size().y / row).ceil() as usize) + 1;
-    let cols = ((b.size().x / h).ceil() as usize) + 2;
-    for j in 0..rows {
-        let y = b.min.y + j as f64 * row;
-        let shift = if j % 2 == 1 { 0.5 * h } else { 0.0 };
-        for i in 0..cols {
-            let p = DVec2::new(b.min.x + shift + i as f64 * h, y);
-            if !boundary.contains(p) || boundary.is_within_of_boundary(p, CLEARANCE * h) {
-                continue;
-            }
-            let uv = metric.to_uv(p);
-            if let Some(m) = cut {
+    // the inside: a lattice or the given net, clear of the boundary (and of the cut line)
+    let clear = |p: DVec2, uv: DVec2| -> bool {
+        if !boundary.contains(p) || boundary.is_within_of_boundary(p, CLEARANCE * h) {
+            return false;
+        }
+        match cut {
+            Some(m) => {
                 let s = m.side(uv);
-                if s <= 0.0 || p.distance(metric.to_plane(uv - s * m.line_normal)) < CLEARANCE * h {
-                    continue;
+                s > 0.0 && p.distance(metric.to_plane(uv - s * m.line_normal)) >= CLEARANCE * h
+            }
+            None => true,
+        }
+    };
+    // with a net, constraint edges also run inside the region, so spade's parity rule for outer
+    // faces marks some net faces as outer: that only spares them the refinement (they are sound),
+    // and faces are kept by whether their centroid is inside
+    let with_net = matches!(interior, Interior::Net { .. });
+    // the net's points (clear of the boundary) with its edges between kept points as constraints
+    let mut net_cells: std::collections::HashMap<(i64, i64), Vec<DVec2>> = std::collections::HashMap::new();
+    let cell = |p: DVec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
+    if let Interior::Net { uvs, edges: net_edges } = interior {
+        let mut index = vec![usize::MAX; uvs.len()];
+        for (k, uv) in uvs.iter().enumerate() {
+            let p = metric.to_plane(*uv);
+            if clear(p, *uv) {
+                index[k] = vertices.len();
+                vertices.push(Point2::new(p.x, p.y));
+                known_uv.push(*uv);
+                net_cells.entry(cell(p)).or_default().push(p);
+            }
+        }
+        for [a, b] in net_edges {
+            let (a, b) = (index[*a as usize], index[*b as usize]);
+            if a != usize::MAX && b != usize::MAX {
+                edges.push([a, b]);
+            }
+        }
+    }
+    let near_net = |p: DVec2| {
+        let (i, j) = cell(p);
+        (-1..=1).any(|di| {
+            (-1..=1).any(|dj| {
+                net_cells.get(&(i + di, j + dj)).is_some_and(|v| v.iter().any(|q| q.distance(p) < NET_CLEARANCE * h))
+            })
+        })
+    };
+    // an equilateral lattice wherever there is no net (everywhere without one)
+    {
+        let b = boundary.bounds();
+        let row = h * 3f64.sqrt() / 2.0;
+        let rows = ((b.size().y / row).ceil() as usize) + 1;
+        let cols = ((b.size().x / h).ceil() as usize) + 2;
+        for j in 0..rows {
+            let y = b.min.y + j as f64 * row;
+            let shift = if j % 2 == 1 { 0.5 * h } else { 0.0 };
+            for i in 0..cols {
+                let p = DVec2::new(b.min.x + shift + i as f64 * h, y);
+                let uv = metric.to_uv(p);
+                if clear(p, uv) && (net_cells.is_empty() || !near_net(p)) {
+                    vertices.push(Point2::new(p.x, p.y));
+                    known_uv.push(uv);
                 }
             }
-            vertices.push(Point2::new(p.x, p.y));
-            known_uv.push(uv);
         }
     }
     let lattice_vertices = vertices.len() - boundary_vertices;
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::bulk_load_cdt(vertices, edges)
+    // a net edge that would cross another constraint (a net folding near the boundary) is dropped
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(vertices, edges, |_| {})
         .map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
     let before_refinement = cdt.num_vertices();
     // spade keeps the input order (it would only drop duplicates, which there are none of): the
@@ -236,7 +313,14 @@ fn triangulate(
     let mut uvs = Vec::with_capacity(cdt.num_vertices());
     let mut faces = Vec::with_capacity(cdt.num_inner_faces());
     for face in cdt.inner_faces() {
-        if excluded[face.fix().index()] {
+        // (the hull's slivers of collinear boundary points have no area and a centroid on the
+        // boundary: dropped too)
+        let outside = with_net && {
+            let c = face.center();
+            let area = face.area();
+            !boundary.contains(DVec2::new(c.x, c.y)) || area < 1e-6 * h * h
+        };
+        if (!with_net && excluded[face.fix().index()]) || outside {
             continue;
         }
         let corners = face.vertices().map(|v| {
@@ -287,6 +371,10 @@ fn insert_crossings(lp: &[DVec2], mirror: &UvMirror, eps: f64) -> (Vec<DVec2>, V
 
 /// Lattice points closer to the boundary than this fraction of the edge length are dropped.
 const CLEARANCE: f64 = 0.6;
+
+/// Lattice points filling where a net did not reach keep this fraction of the edge length from
+/// its nodes.
+const NET_CLEARANCE: f64 = 0.75;
 
 /// Corners sharper than this turn (degrees) are kept when a boundary loop is resampled.
 const CORNER_DEG: f64 = 25.0;

@@ -1,11 +1,14 @@
 //! Tessellation: the initial triangulation of the design surface's parameter domain — a
 //! structured grid over a rectangle, a constrained Delaunay triangulation of a polygonal
-//! region (flattened meshes, trimmed surfaces), or one half of it mirrored (the symmetric layout).
+//! region (flattened meshes, trimmed surfaces), one half of it mirrored (the symmetric layout), or
+//! a Chebyshev net of equal edges with a Delaunay boundary strip.
 
+pub mod chebyshev;
 pub mod delaunay;
 pub mod grid;
 pub mod symmetric;
 
-pub use delaunay::{delaunay, delaunay_half, DelaunayError, DelaunayOptions, DelaunayReport};
+pub use chebyshev::{chebyshev, chebyshev_net, NetReport};
+pub use delaunay::{delaunay, delaunay_half, delaunay_with_net, DelaunayError, DelaunayOptions, DelaunayReport};
 pub use grid::{grid, quad_counts, Density, DiagonalPattern, GridError, GridOptions, Spacing};
 pub use symmetric::{mirror_half, symmetry_error_mm, MirroredMesh};
