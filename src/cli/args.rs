@@ -51,8 +51,9 @@ pub struct StageArgs {
     pub edge_length: Option<f64>,
     /// Tessellation: grid (equal parameter steps, NURBS), lattice (equal arc length: congruent
     /// rows on surfaces of revolution, NURBS), delaunay, symmetric (one half of a
-    /// mirror-symmetric design triangulated and mirrored) or auto (each that applies, keeping the
-    /// fewest types) [default: grid with --method release, auto with --method congruence].
+    /// mirror-symmetric design triangulated and mirrored), chebyshev (a net of equal edges: every
+    /// net panel (L, L, d)) or auto (each that applies, keeping the fewest types) [default: grid
+    /// with --method release, auto with --method congruence].
     #[arg(long)]
     pub layout: Option<Layout>,
     /// Symmetries are searched within this distance, mm (symmetric and auto layouts).

@@ -65,7 +65,7 @@ pub fn default_config_text() -> String {
          # Unknown keys are refused. Options left out take these defaults.\n\
          #\n\
          # [panelize]            units, surface_index, method (release | congruence), layout\n\
-         #                       (grid | lattice | delaunay | symmetric | auto; unset: grid for the release,\n\
+         #                       (grid | lattice | delaunay | symmetric | chebyshev | auto; unset: grid for the release,\n\
          #                       auto for congruence), symmetry_tolerance_mm, keep_topology, tolerance_mm\n\
          # [panelize.grid]       density (edge_length.mm or grid.u / grid.v), pattern, spacing\n\
          # [panelize.relax]      dynamic relaxation\n\

@@ -230,4 +230,38 @@ mod tests {
         });
         assert!(sides.count() * 3 >= edges.len() * 2 - 200, "most edges are sides of length L");
     }
+
+    #[test]
+    fn the_layout_triangulates_the_whole_saddle_with_sound_panels() {
+        let s = shapes::saddle();
+        let d = ReferenceSurface::domain(&s);
+        let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
+        let region = UvRegion::new(vec![rect]).unwrap();
+        let (m, _, net) =
+            chebyshev(&s, &region, &DelaunayOptions { edge_length_mm: 1_000.0, ..Default::default() }).unwrap();
+        assert!(m.validate().is_empty(), "{:?}", m.validate());
+        let topo = m.topology();
+        assert_eq!(topo.boundary_loops.len(), 1);
+        assert!(net.nodes * 10 >= m.vertex_count() * 7, "the net makes most of the nodes");
+        // the surface's area is covered: the panels' area is that of a fine grid
+        let fine = crate::tessellation::grid(
+            &s,
+            &crate::tessellation::GridOptions {
+                density: crate::tessellation::Density::Grid { u: 120, v: 120 },
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let area = |m: &Mesh| (0..m.faces.len()).map(|f| 0.5 * m.face_area_vector(f).length()).sum::<f64>();
+        let (a, b) = (area(&m), area(&fine));
+        assert!((a - b).abs() < 0.01 * b, "{a} against {b}");
+        for f in 0..m.faces.len() {
+            let [p, q, r] = m.triangle(f);
+            let smallest = [(p, q, r), (q, r, p), (r, p, q)]
+                .map(|(a, b, c)| (b - a).angle_between(c - a).to_degrees())
+                .into_iter()
+                .fold(180.0, f64::min);
+            assert!(smallest > 15.0, "face {f}: {smallest}");
+        }
+    }
 }

@@ -261,3 +261,55 @@ fn the_symmetric_layout_refuses_a_design_without_a_mirror() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no mirror symmetry within 5 mm"), "{err}");
 }
+
+/// The smallest interior angle of each panel, degrees.
+fn min_angles(positions: &[DVec3], faces: &[(String, [usize; 3])]) -> Vec<f64> {
+    faces
+        .iter()
+        .map(|(_, f)| {
+            let [a, b, c] = f.map(|i| positions[i]);
+            [(a, b, c), (b, c, a), (c, a, b)]
+                .map(|(p, q, r)| (q - p).angle_between(r - p).to_degrees())
+                .into_iter()
+                .fold(180.0, f64::min)
+        })
+        .collect()
+}
+
+#[test]
+fn the_chebyshev_layout_halves_the_saddles_grid_types_with_sound_panels() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tol, budget) = (1.0, 10.0);
+    let report = run(&fixture("saddle.json"), dir.path(), &["--edge-length", "1000", "--max-deviation", "10"], None);
+    let t = &report["tessellation"];
+    assert_eq!(t["method"], "chebyshev", "{t}");
+    let candidates = t["candidates"].as_array().unwrap();
+    let types_of = |name: &str| candidates.iter().find(|c| c["layout"] == name).unwrap()["types"].as_u64().unwrap();
+    // the saddle has no symmetry: auto tried grid, lattice, delaunay and chebyshev only
+    assert!(candidates.iter().all(|c| c["layout"] != "symmetric"), "{candidates:?}");
+    let after = report["panel_types_after"].as_u64().unwrap();
+    assert!(2 * after <= types_of("grid"), "{after} types against the grid's {}", types_of("grid"));
+    // an independent recount, the budget, and panels still sound (no slivers, no stretched edges)
+    let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
+    let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
+    for (g, f) in &faces {
+        groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
+    }
+    assert_eq!(groups.len() as u64, after);
+    for keys in groups.values() {
+        for k in keys {
+            assert!(keys.iter().all(|j| (0..3).all(|i| (k[i] - j[i]).abs() <= 2.0 * tol + 1e-6)));
+        }
+    }
+    let surface = tessera::io::import::read_nurbs_json_file(&fixture("saddle.json"), tessera::geometry::LengthUnit::Mm)
+        .unwrap()
+        .surfaces
+        .remove(0)
+        .surface;
+    let worst = positions.iter().map(|p| surface.closest_point(*p, None).distance).fold(0.0, f64::max);
+    assert!(worst <= budget + 1e-6, "a node is {worst} mm from the surface");
+    let smallest = min_angles(&positions, &faces).into_iter().fold(180.0, f64::min);
+    assert!(smallest >= 15.0, "a panel has a {smallest:.1}° corner");
+    let longest = faces.iter().flat_map(|(_, f)| sorted_edges(f.map(|i| positions[i]))).fold(0.0, f64::max);
+    assert!(longest <= 2_500.0, "an edge of {longest:.0} mm at a 1,000 mm edge length");
+}
