@@ -106,12 +106,17 @@ impl MeshSurface {
         let centre = g.cell_of(uv);
         let mut best: Option<(f64, usize)> = None;
         for r in 0..=g.ring_count() {
+            // a triangle holding the point first (the common case), distances only without one
             for (i, j) in g.ring(centre, r) {
                 for &f in g.items(i, j) {
                     let b = barycentric(tri(f), uv);
                     if b.iter().all(|x| *x >= 0.0) {
                         return (f as usize, b);
                     }
+                }
+            }
+            for (i, j) in g.ring(centre, r) {
+                for &f in g.items(i, j) {
                     let d = clamped_distance(tri(f), uv);
                     if best.is_none_or(|(bd, bf)| d < bd || (d == bd && (f as usize) < bf)) {
                         best = Some((d, f as usize));
