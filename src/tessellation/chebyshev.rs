@@ -1,9 +1,11 @@
 //! The Chebyshev-net layout: a net of equal edges laid on the surface (the "compass method"),
 //! split into triangles along the short diagonal of each quad.
 //!
-//! Two generator curves leave a seed point at 60° to each other, stepping the edge length `L`
-//! along normal sections; every further node is the surface point at distance `L` from two
-//! neighbours already placed, opposite the quad's fourth corner. Every net edge has length `L`
+//! Two generator curves leave a seed point at right angles, stepping the edge length `L` along
+//! normal sections; every further node is the surface point at distance `L` from two neighbours
+//! already placed, opposite the quad's fourth corner. A square net can shear by ±65° before its
+//! panels get a corner under 25°, where a 60° net would stop at +35° (on the saddle it covered
+//! about 70% of the surface, the square one nearly all of it: 300 types against 543). Every net edge has length `L`
 //! exactly, so every net triangle is `(L, L, d)` with only its diagonal `d` free: the panel types
 //! form a one-parameter family instead of the three-parameter one of a generic mesh, and a
 //! tolerance of ±t groups them by `d` alone. The net follows the surface's curvature (its angles
@@ -85,7 +87,7 @@ pub fn chebyshev_net(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) 
         return (Vec::new(), Vec::new());
     }
     let t1 = su.normalize();
-    let t2 = (t1 * 0.5 + normal.cross(t1) * (3f64.sqrt() / 2.0)).normalize();
+    let t2 = normal.cross(t1).normalize();
     // the net's extent in steps: the farthest lifted boundary point from the seed
     let reach = region.loops().iter().flatten().map(|uv| surface.point(*uv).distance(seed_p)).fold(0.0, f64::max);
     let n = ((reach / (l * 0.5)).ceil() as i64 + 2).min(4_000);
