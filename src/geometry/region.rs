@@ -34,6 +34,8 @@ pub struct UvRegion {
     grid: UvGrid,
     /// Segments by horizontal strip, for the crossing-number test.
     strips: Strips,
+    /// Per grid cell that no segment touches: whether it lies inside (false for the others).
+    cell_inside: Vec<bool>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -96,7 +98,8 @@ impl UvRegion {
         let boxes: Vec<_> = segments.iter().map(|s| (s.a.min(s.b), s.a.max(s.b))).collect();
         let grid = UvGrid::with_cell_size(bounds, 2.0 * mean, &boxes);
         let strips = Strips::build(&segments, bounds);
-        let region = Self { loops, segments, bounds, grid, strips };
+        let mut region = Self { loops, segments, bounds, grid, strips, cell_inside: Vec::new() };
+        region.cell_inside = region.classify_cells();
         if let Some((a, b, p)) = region.first_crossing() {
             return Err(RegionError::Crossing { a, b, u: p.x, v: p.y });
         }
@@ -124,11 +127,40 @@ impl UvRegion {
     }
 
     /// Whether `p` lies inside (crossing-number test; points exactly on the boundary may go
-    /// either way).
+    /// either way). O(1) in a grid cell that no boundary segment touches.
     pub fn contains(&self, p: DVec2) -> bool {
         if !(p.cmpge(self.bounds.min).all() && p.cmple(self.bounds.max).all()) {
             return false;
         }
+        let (i, j) = self.grid.cell_of(p);
+        if self.grid.items(i, j).is_empty() {
+            return self.cell_inside[j * self.grid.nx + i];
+        }
+        self.crossing_test(p)
+    }
+
+    /// Whether each grid cell that no segment touches lies inside: along each row the answer can
+    /// only change across a cell that a segment touches, so the crossing test runs once per such
+    /// run of cells.
+    fn classify_cells(&self) -> Vec<bool> {
+        let g = &self.grid;
+        let mut inside = vec![false; g.nx * g.ny];
+        for j in 0..g.ny {
+            let mut known: Option<bool> = None;
+            for i in 0..g.nx {
+                if !g.items(i, j).is_empty() {
+                    known = None;
+                    continue;
+                }
+                let state = *known.get_or_insert_with(|| self.crossing_test(g.centre(i, j)));
+                inside[j * g.nx + i] = state;
+            }
+        }
+        inside
+    }
+
+    /// The crossing-number test through the horizontal strips.
+    fn crossing_test(&self, p: DVec2) -> bool {
         let mut inside = false;
         for &s in self.strips.items(p.y) {
             let Segment { a, b, .. } = self.segments[s as usize];
@@ -356,6 +388,27 @@ mod tests {
             for radius in [0.05, 0.5, 2.0, 7.0] {
                 assert_eq!(r.is_within_of_boundary(p, radius), scan <= radius, "{p} at {radius}");
             }
+        }
+    }
+
+    #[test]
+    fn containment_agrees_with_a_scan_of_every_segment() {
+        let outer = circle(DVec2::new(1.0, 0.5), 10.0, 300);
+        let holes = [circle(DVec2::new(4.0, 0.0), 2.0, 60), circle(DVec2::new(-4.0, 2.0), 1.5, 7)];
+        let loops: Vec<Vec<DVec2>> = std::iter::once(outer).chain(holes).collect();
+        let r = UvRegion::new(loops.clone()).unwrap();
+        for k in 0..20_000 {
+            let p = DVec2::new((k as f64 * 0.6180339).fract() * 24.0 - 11.0, (k as f64 * 0.7548776).fract() * 24.0 - 11.5);
+            let mut inside = false;
+            for lp in &loops {
+                for i in 0..lp.len() {
+                    let (a, b) = (lp[i], lp[(i + 1) % lp.len()]);
+                    if (a.y > p.y) != (b.y > p.y) && a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) > p.x {
+                        inside = !inside;
+                    }
+                }
+            }
+            assert_eq!(r.contains(p), inside, "{p}");
         }
     }
 

@@ -77,6 +77,11 @@ impl UvGrid {
         (i, j)
     }
 
+    /// The centre of cell (i, j).
+    pub fn centre(&self, i: usize, j: usize) -> DVec2 {
+        self.origin + self.cell * DVec2::new(i as f64 + 0.5, j as f64 + 0.5)
+    }
+
     /// Items listed in cell (i, j).
     pub fn items(&self, i: usize, j: usize) -> &[u32] {
         let c = j * self.nx + i;
