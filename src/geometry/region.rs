@@ -398,7 +398,8 @@ mod tests {
         let loops: Vec<Vec<DVec2>> = std::iter::once(outer).chain(holes).collect();
         let r = UvRegion::new(loops.clone()).unwrap();
         for k in 0..20_000 {
-            let p = DVec2::new((k as f64 * 0.6180339).fract() * 24.0 - 11.0, (k as f64 * 0.7548776).fract() * 24.0 - 11.5);
+            let p =
+                DVec2::new((k as f64 * 0.6180339).fract() * 24.0 - 11.0, (k as f64 * 0.7548776).fract() * 24.0 - 11.5);
             let mut inside = false;
             for lp in &loops {
                 for i in 0..lp.len() {

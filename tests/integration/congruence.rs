@@ -120,24 +120,36 @@ fn congruence_is_the_same_with_one_and_two_threads() {
         v.as_object_mut().unwrap().remove("timings_s");
         v
     };
-    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let args = ["--edge-length", "2000", "--max-deviation", "20"];
-    let ra = strip(run(&fixture("roof.obj"), a.path(), &args, Some(1)));
-    let rb = strip(run(&fixture("roof.obj"), b.path(), &args, Some(2)));
-    assert_eq!(ra, rb);
-    assert_eq!(
-        std::fs::read(a.path().join("panels.obj")).unwrap(),
-        std::fs::read(b.path().join("panels.obj")).unwrap()
-    );
+    // the roof mesh (auto: Delaunay) and the Great-Court-like roof (auto: symmetric, after the
+    // symmetry search) and the saddle (auto: Chebyshev net)
+    for (name, edge) in [("roof.obj", "2000"), ("greatcourt.obj", "3000"), ("saddle.json", "1500")] {
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let args = ["--edge-length", edge, "--max-deviation", "20"];
+        let ra = strip(run(&fixture(name), a.path(), &args, Some(1)));
+        let rb = strip(run(&fixture(name), b.path(), &args, Some(2)));
+        assert_eq!(ra, rb, "{name}");
+        assert_eq!(
+            std::fs::read(a.path().join("panels.obj")).unwrap(),
+            std::fs::read(b.path().join("panels.obj")).unwrap(),
+            "{name}"
+        );
+    }
 }
 
 /// `tessera sweep --method congruence`: types never rise with the budget (each budget keeps the
 /// smaller one's result when it cannot beat it), every row meets its tolerance and budget.
 #[test]
 fn the_congruence_sweep_is_monotone_in_the_budget() {
+    // a generic doubly curved patch and a sphere patch
+    for name in ["saddle.json", "dome.json"] {
+        monotone_sweep(name);
+    }
+}
+
+fn monotone_sweep(name: &str) {
     let dir = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
-        .args(["sweep", fixture("saddle.json").to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
+        .args(["sweep", fixture(name).to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
         .args(["--method", "congruence", "--max-deviation", "2,10,40", "--tolerances", "1,2", "--edge-length", "2000"])
         .output()
         .unwrap();
@@ -151,7 +163,10 @@ fn the_congruence_sweep_is_monotone_in_the_budget() {
     for pair in rows.windows(2) {
         let (a, b) = (&pair[0], &pair[1]);
         if a[col("tolerance_mm")] == b[col("tolerance_mm")] {
-            assert!(b[col("panel_types")] <= a[col("panel_types")], "types rose with the budget: {a:?} -> {b:?}");
+            assert!(
+                b[col("panel_types")] <= a[col("panel_types")],
+                "{name}: types rose with the budget: {a:?} -> {b:?}"
+            );
         }
     }
     for r in &rows {
