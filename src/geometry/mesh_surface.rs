@@ -155,6 +155,23 @@ impl ReferenceSurface for MeshSurface {
         (self.lift(f, b), du, dv)
     }
 
+    fn jacobian_cached(&self, uv: DVec2, cache: &mut u32) -> (DVec3, DVec3, DVec3) {
+        // strictly inside the cached triangle: no other triangle holds the point, so the grid
+        // would find this one too
+        if let Some(face) = self.mesh.faces.get(*cache as usize) {
+            let b = barycentric(face.map(|v| self.uvs[v as usize]), uv);
+            if b.iter().all(|x| *x > 0.0) {
+                let f = *cache as usize;
+                let (du, dv) = self.frames[f];
+                return (self.lift(f, b), du, dv);
+            }
+        }
+        let (f, b) = self.locate(uv);
+        *cache = f as u32;
+        let (du, dv) = self.frames[f];
+        (self.lift(f, b), du, dv)
+    }
+
     fn closest_point(&self, target: DVec3, _hint: Option<DVec2>) -> ClosestPoint {
         let (proj, (f, _)) = self.bvh.project_local_point_and_get_location(target, false);
         let f = f as usize;

@@ -45,6 +45,14 @@ pub trait ReferenceSurface: Sync {
     /// Point and first partial derivatives (the columns of the Jacobian) at (u, v).
     fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3);
 
+    /// As [`Self::jacobian`], with `cache` a per-caller hint kept between calls for the same
+    /// moving point (a mesh keeps the triangle found last time in it; start from `u32::MAX`).
+    /// The result is the same as without the hint.
+    fn jacobian_cached(&self, uv: DVec2, cache: &mut u32) -> (DVec3, DVec3, DVec3) {
+        let _ = cache;
+        self.jacobian(uv)
+    }
+
     /// Closest point of the surface to `target`, seeded by `hint` when the caller knows a nearby
     /// parameter pair.
     fn closest_point(&self, target: DVec3, hint: Option<DVec2>) -> ClosestPoint;

@@ -163,9 +163,12 @@ pub fn relax(
     let vertex_faces = vertex_faces(mesh);
     let area_floor: Vec<f64> = mesh.faces.iter().map(|f| MIN_AREA_FRACTION * signed_area(&uvs, *f)).collect();
     let mut velocity = vec![DVec2::ZERO; n];
-    // point and Jacobian of every node, evaluated once per iteration
-    let evaluate =
-        |uvs: &[DVec2]| -> Vec<(DVec3, DVec3, DVec3)> { uvs.par_iter().map(|uv| surface.jacobian(*uv)).collect() };
+    // point and Jacobian of every node, evaluated once per iteration (each node keeps the
+    // surface's location hint from the last one)
+    let mut hints = vec![u32::MAX; n];
+    let mut evaluate = |uvs: &[DVec2]| -> Vec<(DVec3, DVec3, DVec3)> {
+        uvs.par_iter().zip(hints.par_iter_mut()).map(|(uv, h)| surface.jacobian_cached(*uv, h)).collect()
+    };
     let mut frames = evaluate(&uvs);
     let mut previous_energy = 0.0;
     let mut report = RelaxReport {
