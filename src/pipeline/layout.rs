@@ -67,15 +67,7 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
 fn plain(design: &Design, options: &PanelizeOptions, layout: Layout) -> Result<Tessellation, PipelineError> {
     let (mesh, report) = match design {
         _ if layout == Layout::Chebyshev => {
-            if options.keep_topology {
-                return Err(PipelineError::Options(
-                    "--layout chebyshev retriangulates the design; it cannot keep the mesh's own triangles (--keep-topology)"
-                        .into(),
-                ));
-            }
-            let Density::EdgeLength { mm } = options.grid.density else {
-                return Err(PipelineError::Options("--layout chebyshev takes --edge-length MM, not --grid".into()));
-            };
+            let mm = retriangulation_edge(options, "chebyshev")?;
             let (surface, region) = design_region(design)?;
             let (mesh, r, _) = chebyshev(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
             let report = TessellationReport { delaunay: Some(r), ..TessellationReport::new("chebyshev", &mesh) };
@@ -128,6 +120,22 @@ fn plain(design: &Design, options: &PanelizeOptions, layout: Layout) -> Result<T
     Ok(Tessellation { mesh, report, mirror: None })
 }
 
+/// The edge length of a layout that retriangulates the design (`symmetric`, `chebyshev`): it
+/// needs `--edge-length` and cannot keep a mesh's own triangles.
+fn retriangulation_edge(options: &PanelizeOptions, layout: &str) -> Result<f64, PipelineError> {
+    if options.keep_topology {
+        return Err(PipelineError::Options(format!(
+            "--layout {layout} retriangulates the design; it cannot keep the mesh's own triangles (--keep-topology)"
+        )));
+    }
+    match options.grid.density {
+        Density::EdgeLength { mm } => Ok(mm),
+        Density::Grid { .. } => {
+            Err(PipelineError::Options(format!("--layout {layout} takes --edge-length MM, not --grid")))
+        }
+    }
+}
+
 /// The rectangle of a patch's domain as a region.
 fn domain_region(surface: &dyn ReferenceSurface) -> Result<UvRegion, PipelineError> {
     let d = surface.domain();
@@ -151,15 +159,7 @@ fn design_region(design: &Design) -> Result<(&dyn ReferenceSurface, UvRegion), P
 
 /// One half of the domain, on one side of the best mirror plane, triangulated and mirrored.
 fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> Result<Tessellation, PipelineError> {
-    if options.keep_topology {
-        return Err(PipelineError::Options(
-            "--layout symmetric retriangulates the design; it cannot keep the mesh's own triangles (--keep-topology)"
-                .into(),
-        ));
-    }
-    let Density::EdgeLength { mm } = options.grid.density else {
-        return Err(PipelineError::Options("--layout symmetric takes --edge-length MM, not --grid".into()));
-    };
+    let mm = retriangulation_edge(options, "symmetric")?;
     let (surface, region) = design_region(design)?;
     let tol = options.symmetry_tolerance_mm;
     // the best mirror the (u, v) parametrisation carries

@@ -94,18 +94,13 @@ pub fn delaunay_half(
     triangulate(surface, region, options, Some(mirror))
 }
 
-/// What fills the inside of the region.
-enum Interior<'a> {
-    /// An equilateral lattice of the edge length in the flattened plane.
-    Lattice,
-    /// Given points in (u, v) with edges between them that must stay edges (a net).
-    Net { uvs: &'a [DVec2], edges: &'a [[u32; 2]] },
-}
+/// Points in (u, v) with edges between them that must stay edges (a net).
+type Net<'a> = (&'a [DVec2], &'a [[u32; 2]]);
 
 /// Triangulates `region` with the boundary resampled at the edge length and the inside filled
-/// with `net`'s points, keeping those clear of the boundary; the net's edges between kept points
-/// are constraints (any that would cross another constraint is dropped). Returns the mesh, the
-/// report and which output vertex each net point became (`u32::MAX` when dropped).
+/// with the net's points `uvs`, keeping those clear of the boundary, and an equilateral lattice
+/// where the net does not reach; the net's `edges` between kept points are constraints (any that
+/// would cross another constraint is dropped).
 ///
 /// # Errors
 /// As [`delaunay`].
@@ -116,7 +111,7 @@ pub fn delaunay_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport), DelaunayError> {
-    triangulate_with(surface, region, options, None, Interior::Net { uvs, edges }).map(|(m, r, _)| (m, r))
+    triangulate_with(surface, region, options, None, Some((uvs, edges))).map(|(m, r, _)| (m, r))
 }
 
 fn triangulate(
@@ -125,7 +120,7 @@ fn triangulate(
     options: &DelaunayOptions,
     cut: Option<&UvMirror>,
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate_with(surface, region, options, cut, Interior::Lattice)
+    triangulate_with(surface, region, options, cut, None)
 }
 
 fn triangulate_with(
@@ -133,7 +128,7 @@ fn triangulate_with(
     region: &UvRegion,
     options: &DelaunayOptions,
     cut: Option<&UvMirror>,
-    interior: Interior<'_>,
+    net: Option<Net<'_>>,
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
     let h = options.edge_length_mm;
     if !(h.is_finite() && h > 0.0) {
@@ -240,11 +235,11 @@ fn triangulate_with(
     // with a net, constraint edges also run inside the region, so spade's parity rule for outer
     // faces marks some net faces as outer: that only spares them the refinement (they are sound),
     // and faces are kept by whether their centroid is inside
-    let with_net = matches!(interior, Interior::Net { .. });
+    let with_net = net.is_some();
     // the net's points (clear of the boundary) with its edges between kept points as constraints
     let mut net_cells: std::collections::HashMap<(i64, i64), Vec<DVec2>> = std::collections::HashMap::new();
     let cell = |p: DVec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
-    if let Interior::Net { uvs, edges: net_edges } = interior {
+    if let Some((uvs, net_edges)) = net {
         let mut index = vec![usize::MAX; uvs.len()];
         for (k, uv) in uvs.iter().enumerate() {
             let p = metric.to_plane(*uv);

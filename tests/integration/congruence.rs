@@ -46,6 +46,34 @@ fn read_obj(path: &Path) -> (Vec<DVec3>, Vec<(String, [usize; 3])>) {
     (v, faces)
 }
 
+/// The panel types recounted from an OBJ's groups: every panel of a group must lie within
+/// 2 × `tol` of every other (each is within the tolerance of the group's reference); returns the
+/// number of groups.
+fn recount_types(positions: &[DVec3], faces: &[(String, [usize; 3])], tol: f64) -> usize {
+    let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
+    for (g, f) in faces {
+        groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
+    }
+    for (g, keys) in &groups {
+        for k in keys {
+            for j in keys {
+                let gap = (0..3).map(|i| (k[i] - j[i]).abs()).fold(0.0, f64::max);
+                assert!(gap <= 2.0 * tol + 1e-6, "{g}: two members differ by {gap} mm");
+            }
+        }
+    }
+    groups.len()
+}
+
+/// The saddle fixture's NURBS surface, read with tessera's reader.
+fn saddle_surface() -> tessera::geometry::NurbsSurface {
+    tessera::io::import::read_nurbs_json_file(&fixture("saddle.json"), tessera::geometry::LengthUnit::Mm)
+        .unwrap()
+        .surfaces
+        .remove(0)
+        .surface
+}
+
 fn sorted_edges(p: [DVec3; 3]) -> [f64; 3] {
     let mut e = [p[0].distance(p[1]), p[1].distance(p[2]), p[2].distance(p[0])];
     e.sort_by(f64::total_cmp);
@@ -62,28 +90,11 @@ fn congruence_on_the_saddle_meets_tolerance_and_budget_by_an_independent_recount
     assert_eq!(report["max_deviation_mm"], budget);
     let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
     assert_eq!(faces.len() as u64, report["panels"].as_u64().unwrap());
-    // every panel of a group lies within 2 × tolerance of every other (each is within the
-    // tolerance of the group's reference); the group count is the type count
-    let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
-    for (g, f) in &faces {
-        groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
-    }
-    assert_eq!(groups.len() as u64, report["panel_types_after"].as_u64().unwrap());
-    for (g, keys) in &groups {
-        for k in keys {
-            for j in keys {
-                let gap = (0..3).map(|i| (k[i] - j[i]).abs()).fold(0.0, f64::max);
-                assert!(gap <= 2.0 * tol + 1e-6, "{g}: two members differ by {gap} mm");
-            }
-        }
-    }
+    // the group count is the type count
+    assert_eq!(recount_types(&positions, &faces, tol) as u64, report["panel_types_after"].as_u64().unwrap());
     assert!(report["worst_gap_mm"].as_f64().unwrap() <= tol + 1e-9);
     // every node within the budget, and no panel turned against the surface
-    let surface = tessera::io::import::read_nurbs_json_file(&fixture("saddle.json"), tessera::geometry::LengthUnit::Mm)
-        .unwrap()
-        .surfaces
-        .remove(0)
-        .surface;
+    let surface = saddle_surface();
     let worst = positions.iter().map(|p| surface.closest_point(*p, None).distance).fold(0.0, f64::max);
     assert!(worst <= budget + 1e-6, "a node is {worst} mm from the surface");
     for (_, f) in &faces {
@@ -233,18 +244,7 @@ fn the_great_court_roof_is_laid_out_symmetric_and_meets_its_target_by_an_indepen
     assert!(types_of("symmetric") < types_of("delaunay"), "{candidates:?}");
     // every panel of a group within 2 × tolerance of every other
     let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
-    let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
-    for (g, f) in &faces {
-        groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
-    }
-    for keys in groups.values() {
-        for k in keys {
-            for j in keys {
-                assert!((0..3).all(|i| (k[i] - j[i]).abs() <= 2.0 * tol + 1e-6));
-            }
-        }
-    }
-    let (panels, types) = (faces.len(), groups.len());
+    let (panels, types) = (faces.len(), recount_types(&positions, &faces, tol));
     assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
     // the target: at most 20% of the panels as types
     assert!(5 * types <= panels, "{types} types for {panels} panels");
@@ -306,21 +306,8 @@ fn the_chebyshev_layout_halves_the_saddles_grid_types_with_sound_panels() {
     assert!(2 * after <= types_of("grid"), "{after} types against the grid's {}", types_of("grid"));
     // an independent recount, the budget, and panels still sound (no slivers, no stretched edges)
     let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
-    let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
-    for (g, f) in &faces {
-        groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
-    }
-    assert_eq!(groups.len() as u64, after);
-    for keys in groups.values() {
-        for k in keys {
-            assert!(keys.iter().all(|j| (0..3).all(|i| (k[i] - j[i]).abs() <= 2.0 * tol + 1e-6)));
-        }
-    }
-    let surface = tessera::io::import::read_nurbs_json_file(&fixture("saddle.json"), tessera::geometry::LengthUnit::Mm)
-        .unwrap()
-        .surfaces
-        .remove(0)
-        .surface;
+    assert_eq!(recount_types(&positions, &faces, tol) as u64, after);
+    let surface = saddle_surface();
     let worst = positions.iter().map(|p| surface.closest_point(*p, None).distance).fold(0.0, f64::max);
     assert!(worst <= budget + 1e-6, "a node is {worst} mm from the surface");
     let smallest = min_angles(&positions, &faces).into_iter().fold(180.0, f64::min);
