@@ -34,8 +34,12 @@ pub struct UvRegion {
     grid: UvGrid,
     /// Segments by horizontal strip, for the crossing-number test.
     strips: Strips,
-    /// Per grid cell that no segment touches: whether it lies inside (false for the others).
+    /// Per grid cell: whether its anchor lies inside.
     cell_inside: Vec<bool>,
+    /// Per grid cell that segments touch: a point of it well away from them, whose side is known
+    /// (`cell_inside`); a query in the cell counts crossings on its way there. Cells no segment
+    /// touches lie wholly on one side and need no anchor.
+    cell_anchor: Vec<DVec2>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -98,8 +102,9 @@ impl UvRegion {
         let boxes: Vec<_> = segments.iter().map(|s| (s.a.min(s.b), s.a.max(s.b))).collect();
         let grid = UvGrid::with_cell_size(bounds, 2.0 * mean, &boxes);
         let strips = Strips::build(&segments, bounds);
-        let mut region = Self { loops, segments, bounds, grid, strips, cell_inside: Vec::new() };
-        region.cell_inside = region.classify_cells();
+        let mut region =
+            Self { loops, segments, bounds, grid, strips, cell_inside: Vec::new(), cell_anchor: Vec::new() };
+        (region.cell_inside, region.cell_anchor) = region.classify_cells();
         if let Some((a, b, p)) = region.first_crossing() {
             return Err(RegionError::Crossing { a, b, u: p.x, v: p.y });
         }
@@ -133,30 +138,70 @@ impl UvRegion {
             return false;
         }
         let (i, j) = self.grid.cell_of(p);
-        if self.grid.items(i, j).is_empty() {
-            return self.cell_inside[j * self.grid.nx + i];
+        let k = j * self.grid.nx + i;
+        let items = self.grid.items(i, j);
+        let mut inside = self.cell_inside[k];
+        if items.is_empty() {
+            return inside;
         }
-        self.crossing_test(p)
-    }
-
-    /// Whether each grid cell that no segment touches lies inside: along each row the answer can
-    /// only change across a cell that a segment touches, so the crossing test runs once per such
-    /// run of cells.
-    fn classify_cells(&self) -> Vec<bool> {
-        let g = &self.grid;
-        let mut inside = vec![false; g.nx * g.ny];
-        for j in 0..g.ny {
-            let mut known: Option<bool> = None;
-            for i in 0..g.nx {
-                if !g.items(i, j).is_empty() {
-                    known = None;
-                    continue;
-                }
-                let state = *known.get_or_insert_with(|| self.crossing_test(g.centre(i, j)));
-                inside[j * g.nx + i] = state;
+        // the path from p to the cell's anchor stays in the cell, so only the cell's segments
+        // can cross it
+        let anchor = self.cell_anchor[k];
+        for &s in items {
+            let Segment { a, b, .. } = self.segments[s as usize];
+            if crosses(p, anchor, a, b) {
+                inside = !inside;
             }
         }
         inside
+    }
+
+    /// Per grid cell, whether it lies inside (a cell no segment touches) or whether its anchor
+    /// does (a cell segments touch), and the anchors. Along each row the answer for untouched
+    /// cells can only change across a touched one, so the crossing test runs once per run of
+    /// untouched cells and once per touched cell.
+    fn classify_cells(&self) -> (Vec<bool>, Vec<DVec2>) {
+        let g = &self.grid;
+        let mut inside = vec![false; g.nx * g.ny];
+        let mut anchors = vec![DVec2::ZERO; g.nx * g.ny];
+        for j in 0..g.ny {
+            let mut known: Option<bool> = None;
+            for i in 0..g.nx {
+                let k = j * g.nx + i;
+                if g.items(i, j).is_empty() {
+                    inside[k] = *known.get_or_insert_with(|| self.crossing_test(g.centre(i, j)));
+                } else {
+                    known = None;
+                    anchors[k] = self.anchor_of(i, j);
+                    inside[k] = self.crossing_test(anchors[k]);
+                }
+            }
+        }
+        (inside, anchors)
+    }
+
+    /// Of a few points spread over cell (i, j), the one farthest from the cell's segments (so
+    /// that its side is not in doubt).
+    fn anchor_of(&self, i: usize, j: usize) -> DVec2 {
+        const FRACTIONS: [f64; 4] = [0.2, 0.4, 0.6, 0.8];
+        let clearance = |p: DVec2| {
+            self.grid.items(i, j).iter().map(|&s| {
+                let Segment { a, b, .. } = self.segments[s as usize];
+                closest_on_segment(p, a, b).distance(p)
+            })
+            .fold(f64::INFINITY, f64::min)
+        };
+        let mut best = (f64::NEG_INFINITY, self.grid.centre(i, j));
+        for fy in FRACTIONS {
+            for fx in FRACTIONS {
+                let p = self.grid.point_in(i, j, DVec2::new(fx, fy));
+                let c = clearance(p);
+                if c > best.0 {
+                    best = (c, p);
+                }
+            }
+        }
+        best.1
     }
 
     /// The crossing-number test through the horizontal strips.
@@ -267,6 +312,19 @@ pub fn closest_on_segment(p: DVec2, a: DVec2, b: DVec2) -> DVec2 {
 }
 
 /// Intersection point when segments `a`–`b` and `c`–`d` cross or overlap (touching counts).
+/// Whether the path from `p` to `q` crosses segment `ab`. Each endpoint's side of the line pq is
+/// decided by one half-open rule, so a path through a vertex of the boundary counts the two
+/// segments meeting there consistently (once when the boundary passes through, none or twice
+/// when it only touches).
+fn crosses(p: DVec2, q: DVec2, a: DVec2, b: DVec2) -> bool {
+    let side = |x: DVec2| (q - p).perp_dot(x - p) > 0.0;
+    if side(a) == side(b) {
+        return false;
+    }
+    let d = b - a;
+    (d.perp_dot(p - a) > 0.0) != (d.perp_dot(q - a) > 0.0)
+}
+
 fn proper_crossing(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> Option<DVec2> {
     let r = b - a;
     let s = d - c;
@@ -410,6 +468,29 @@ mod tests {
                 }
             }
             assert_eq!(r.contains(p), inside, "{p}");
+        }
+    }
+
+    /// A rectilinear staircase puts boundary vertices and axis-parallel segments exactly on
+    /// the lines the containment paths run along; a point's side is still its parity.
+    #[test]
+    fn containment_on_a_staircase_agrees_with_a_closed_form() {
+        // the region under the staircase y = floor(x) + 1 over 0 <= x <= 12
+        let mut lp = vec![DVec2::new(12.0, 0.0), DVec2::new(12.0, 12.0)];
+        for k in (0..12).rev() {
+            lp.push(DVec2::new(k as f64 + 1.0, k as f64 + 1.0));
+            lp.push(DVec2::new(k as f64, k as f64 + 1.0));
+        }
+        lp.push(DVec2::new(0.0, 0.0));
+        lp.dedup();
+        let r = UvRegion::new(vec![lp]).unwrap();
+        for i in -4..104 {
+            for j in -4..104 {
+                // odd multiples of 1/8: never on the boundary
+                let p = DVec2::new((2 * i + 1) as f64 / 8.0, (2 * j + 1) as f64 / 8.0);
+                let inside = (0.0..12.0).contains(&p.x) && p.y > 0.0 && p.y < p.x.floor() + 1.0;
+                assert_eq!(r.contains(p), inside, "{p}");
+            }
         }
     }
 

@@ -79,7 +79,12 @@ impl UvGrid {
 
     /// The centre of cell (i, j).
     pub fn centre(&self, i: usize, j: usize) -> DVec2 {
-        self.origin + self.cell * DVec2::new(i as f64 + 0.5, j as f64 + 0.5)
+        self.point_in(i, j, DVec2::splat(0.5))
+    }
+
+    /// The point of cell (i, j) at fractions `t` (each in [0, 1]) of its sides.
+    pub fn point_in(&self, i: usize, j: usize, t: DVec2) -> DVec2 {
+        self.origin + self.cell * (DVec2::new(i as f64, j as f64) + t)
     }
 
     /// Items listed in cell (i, j).

@@ -160,16 +160,26 @@ pub fn relax(
     }
     let constraints = boundary_constraints(mesh, topo, &uvs, options.corner_angle_deg);
     let n = mesh.vertex_count();
+    let neighbours = Neighbours::of(topo, n);
     let vertex_faces = vertex_faces(mesh);
     let area_floor: Vec<f64> = mesh.faces.iter().map(|f| MIN_AREA_FRACTION * signed_area(&uvs, *f)).collect();
     let mut velocity = vec![DVec2::ZERO; n];
-    // point and Jacobian of every node, evaluated once per iteration (each node keeps the
-    // surface's location hint from the last one)
+    // point and tangents of every node, evaluated once per iteration (each node keeps the
+    // surface's location hint from the last one); the points apart, as the force loop reads
+    // them for every neighbour
     let mut hints = vec![u32::MAX; n];
-    let mut evaluate = |uvs: &[DVec2]| -> Vec<(DVec3, DVec3, DVec3)> {
-        uvs.par_iter().zip(hints.par_iter_mut()).map(|(uv, h)| surface.jacobian_cached(*uv, h)).collect()
+    let mut points = vec![DVec3::ZERO; n];
+    let mut tangents = vec![(DVec3::ZERO, DVec3::ZERO); n];
+    let mut evaluate = |uvs: &[DVec2], points: &mut [DVec3], tangents: &mut [(DVec3, DVec3)]| {
+        (uvs, &mut hints[..], points, tangents).into_par_iter().for_each(|(uv, h, p, t)| {
+            let (x, du, dv) = surface.jacobian_cached(*uv, h);
+            (*p, *t) = (x, (du, dv));
+        });
     };
-    let mut frames = evaluate(&uvs);
+    evaluate(&uvs, &mut points, &mut tangents);
+    let mut steps = vec![(DVec2::ZERO, 0.0, 1.0); n];
+    let mut energies = vec![0.0; n];
+    let mut candidate = uvs.clone();
     let mut previous_energy = 0.0;
     let mut report = RelaxReport {
         iterations: 0,
@@ -184,35 +194,33 @@ pub fn relax(
         // 1. forces, mapped into (u, v)
         // fictitious mass (dt = 1): the incident stiffness, axial (1 per spring) plus geometric
         // (|l − rest| / l), recomputed every step so that short, stiff edges stay stable
-        let steps: Vec<(DVec2, f64, f64)> = (0..n)
-            .into_par_iter()
-            .map(|v| {
-                if constraints[v] == NodeConstraint::Fixed {
-                    return (DVec2::ZERO, 0.0, 1.0);
+        steps.par_iter_mut().enumerate().for_each(|(v, step)| {
+            if constraints[v] == NodeConstraint::Fixed {
+                *step = (DVec2::ZERO, 0.0, 1.0);
+                return;
+            }
+            let x = points[v];
+            let (du, dv) = tangents[v];
+            let mut f = DVec3::ZERO;
+            let mut mass = 0.0;
+            for &o in neighbours.of_vertex(v) {
+                let d = points[o as usize] - x;
+                let l = d.length();
+                if l > 0.0 {
+                    f += d * ((l - rest) / l);
+                    mass += 1.0 + ((l - rest) / l).abs();
                 }
-                let (x, du, dv) = frames[v];
-                let mut f = DVec3::ZERO;
-                let mut mass = 0.0;
-                for &e in topo.vertex_edges(v) {
-                    let o = topo.other(e, v as u32) as usize;
-                    let d = frames[o].0 - x;
-                    let l = d.length();
-                    if l > 0.0 {
-                        f += d * ((l - rest) / l);
-                        mass += 1.0 + ((l - rest) / l).abs();
-                    }
-                }
-                let g = [du.dot(du), du.dot(dv), dv.dot(dv)];
-                let rhs = DVec2::new(du.dot(f), dv.dot(f));
-                let mut duv = solve_sym2(g, rhs);
-                if let NodeConstraint::Slide(t) = constraints[v] {
-                    duv = t * duv.dot(t);
-                }
-                let tangential = (du * duv.x + dv * duv.y).length();
-                let mass = mass.max(1.0);
-                (duv / mass, tangential, mass)
-            })
-            .collect();
+            }
+            let g = [du.dot(du), du.dot(dv), dv.dot(dv)];
+            let rhs = DVec2::new(du.dot(f), dv.dot(f));
+            let mut duv = solve_sym2(g, rhs);
+            if let NodeConstraint::Slide(t) = constraints[v] {
+                duv = t * duv.dot(t);
+            }
+            let tangential = (du * duv.x + dv * duv.y).length();
+            let mass = mass.max(1.0);
+            *step = (duv / mass, tangential, mass);
+        });
         let residual = steps.iter().map(|s| s.1).fold(0.0, f64::max) / mean_length;
         report.residual = residual;
         report.iterations = it + 1;
@@ -222,19 +230,18 @@ pub fn relax(
             break;
         }
         // 2. integrate
-        for v in 0..n {
-            velocity[v] = match options.damping {
-                Damping::Kinetic => velocity[v] + steps[v].0,
-                Damping::Viscous { factor } => velocity[v] * factor + steps[v].0,
+        velocity.par_iter_mut().zip(&steps).for_each(|(w, step)| {
+            *w = match options.damping {
+                Damping::Kinetic => *w + step.0,
+                Damping::Viscous { factor } => *w * factor + step.0,
             };
-        }
+        });
         if let Damping::Kinetic = options.damping {
-            let energy: f64 = (0..n)
-                .map(|v| {
-                    let (_, du, dv) = frames[v];
-                    steps[v].2 * (du * velocity[v].x + dv * velocity[v].y).length_squared()
-                })
-                .sum();
+            (&mut energies, &tangents, &velocity, &steps).into_par_iter().for_each(|(e, (du, dv), w, step)| {
+                *e = step.2 * (*du * w.x + *dv * w.y).length_squared();
+            });
+            // summed in node order whatever the thread count
+            let energy: f64 = energies.iter().sum();
             if energy < previous_energy {
                 // past the energy peak: restart from rest
                 velocity.iter_mut().for_each(|w| *w = DVec2::ZERO);
@@ -245,27 +252,50 @@ pub fn relax(
             previous_energy = energy;
         }
         // free nodes stay in the domain; sliding nodes stay on its boundary
-        let mut candidate: Vec<DVec2> = (0..n)
-            .into_par_iter()
-            .map(|v| match constraints[v] {
-                NodeConstraint::Fixed => uvs[v],
-                NodeConstraint::Slide(_) => surface.snap_to_boundary(uvs[v] + velocity[v]),
-                NodeConstraint::Free => surface.clamp_to_domain(uvs[v] + velocity[v]),
-            })
-            .collect();
+        (&mut candidate, &uvs, &velocity, &constraints).into_par_iter().for_each(|(c, uv, w, constraint)| {
+            *c = match constraint {
+                NodeConstraint::Fixed => *uv,
+                NodeConstraint::Slide(_) => surface.snap_to_boundary(*uv + *w),
+                NodeConstraint::Free => surface.clamp_to_domain(*uv + *w),
+            };
+        });
         // 3. refuse moves that flip a triangle in (u, v)
         let refused = refuse_flips(mesh, &vertex_faces, &area_floor, &uvs, &mut candidate);
         for &v in &refused {
             velocity[v] = DVec2::ZERO;
         }
         report.refused_moves += refused.len();
-        uvs = candidate;
-        frames = evaluate(&uvs);
+        std::mem::swap(&mut uvs, &mut candidate);
+        evaluate(&uvs, &mut points, &mut tangents);
         on_iteration(it + 1, options.max_iterations);
     }
-    mesh.positions = frames.into_iter().map(|f| f.0).collect();
+    mesh.positions = points;
     mesh.uvs = Some(uvs);
     Ok(report)
+}
+
+/// The vertices joined to each vertex, in the order of [`Topology::vertex_edges`] (so that
+/// force sums keep their order), as one flat list.
+struct Neighbours {
+    offsets: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Neighbours {
+    fn of(topo: &Topology, n: usize) -> Self {
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut items = Vec::with_capacity(2 * topo.edges.len());
+        offsets.push(0);
+        for v in 0..n {
+            items.extend(topo.vertex_edges(v).iter().map(|&e| topo.other(e, v as u32)));
+            offsets.push(items.len() as u32);
+        }
+        Self { offsets, items }
+    }
+
+    fn of_vertex(&self, v: usize) -> &[u32] {
+        &self.items[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
 }
 
 /// Minimum signed uv area, relative to its area before relaxation, that a triangle must keep.
@@ -290,30 +320,28 @@ fn signed_area(uvs: &[DVec2], face: [u32; 3]) -> f64 {
 /// Resets to `old` every vertex of a face whose uv area would drop below its `floor`, repeating
 /// until no face does. Returns the reset vertices.
 fn refuse_flips(mesh: &Mesh, vertex_faces: &[Vec<u32>], floor: &[f64], old: &[DVec2], new: &mut [DVec2]) -> Vec<usize> {
+    let is_bad = |new: &[DVec2], f: u32| signed_area(new, mesh.faces[f as usize]) < floor[f as usize];
+    // every face once, in parallel; after that only the faces around reset vertices
+    let mut bad: Vec<u32> = {
+        let new = &*new;
+        (0..mesh.faces.len() as u32).into_par_iter().filter(|&f| is_bad(new, f)).collect()
+    };
     let mut refused = Vec::new();
-    let mut suspects: Vec<u32> = (0..mesh.faces.len() as u32).collect();
-    while !suspects.is_empty() {
-        let mut bad = Vec::new();
-        for &f in &suspects {
-            let face = mesh.faces[f as usize];
-            if signed_area(new, face) < floor[f as usize] {
-                bad.push(f);
-            }
-        }
-        let mut next = Vec::new();
+    while !bad.is_empty() {
+        let mut suspects = Vec::new();
         for f in bad {
             for v in mesh.faces[f as usize] {
                 let v = v as usize;
                 if new[v] != old[v] {
                     new[v] = old[v];
                     refused.push(v);
-                    next.extend_from_slice(&vertex_faces[v]);
+                    suspects.extend_from_slice(&vertex_faces[v]);
                 }
             }
         }
-        next.sort_unstable();
-        next.dedup();
-        suspects = next;
+        suspects.sort_unstable();
+        suspects.dedup();
+        bad = suspects.into_iter().filter(|&f| is_bad(new, f)).collect();
     }
     refused.sort_unstable();
     refused.dedup();

@@ -1,81 +1,136 @@
 //! Welding coincident vertices, shared by the mesh readers (a designer's OBJ or glTF usually
 //! repeats a vertex per face corner, or splits it along normal and texture seams).
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
-
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Cells are this many tolerances wide, so that a point usually needs only its own cell (its
 /// neighbours only when it lies within the tolerance of a cell face).
 const CELL_TOLERANCES: f64 = 16.0;
 
-/// A multiply–xorshift hasher for integer cell keys (the keys are not attacker-chosen hash-flood
-/// material: they come from coordinates, and the table is local to one call).
-#[derive(Default)]
-struct CellHasher(u64);
-
-impl Hasher for CellHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.write_u64(u64::from(*b));
-        }
-    }
-    fn write_i64(&mut self, v: i64) {
-        self.write_u64(v as u64);
-    }
-    fn write_u64(&mut self, v: u64) {
-        let h = (self.0 ^ v).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        self.0 = h ^ (h >> 29);
-    }
-}
+/// No point (an empty slot of the cell table, the end of a cell's list).
+const NONE: u32 = u32::MAX;
 
 /// Merges vertices closer than `tol` (the lowest-numbered kept vertex within the tolerance
-/// survives); returns the kept positions, the map old → new and the number merged. Hash grid of
-/// cells a few tolerances wide: O(n) expected.
+/// survives); returns the kept positions, the map old → new and the number merged.
+///
+/// The points are hashed into cells a few tolerances wide (an open-addressing table of each
+/// cell's points in increasing order); every point then looks, in parallel, for an earlier point
+/// within the tolerance. Only the points that have one need the ordered pass that decides which
+/// survive, and each of those looks only at its cell's earlier points. O(n) expected.
 pub(crate) fn weld(points: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<usize>, usize) {
-    let cell = (tol * CELL_TOLERANCES).max(1e-12);
-    let mut grid: HashMap<[i64; 3], Vec<usize>, BuildHasherDefault<CellHasher>> = HashMap::default();
-    let mut kept: Vec<DVec3> = Vec::with_capacity(points.len());
-    let mut remap = Vec::with_capacity(points.len());
-    for p in points {
-        let t = *p / cell;
-        let c = [t.x.floor(), t.y.floor(), t.z.floor()];
-        let key = c.map(|v| v as i64);
+    let n = points.len();
+    assert!(n < NONE as usize, "more than 2^32 - 1 vertices");
+    let cells = Cells::new(points, tol);
+    // which points have an earlier point within the tolerance (the others are kept for sure)
+    let close: Vec<bool> = (0..n).into_par_iter().map(|i| cells.earlier_within(i, |_| true).is_some()).collect();
+    let mut kept = Vec::with_capacity(n);
+    let mut kept_index = vec![NONE; n];
+    let mut remap = Vec::with_capacity(n);
+    for i in 0..n {
+        let into = if close[i] { cells.earlier_within(i, |j| kept_index[j] != NONE) } else { None };
+        match into {
+            Some(j) => remap.push(kept_index[j] as usize),
+            None => {
+                kept_index[i] = kept.len() as u32;
+                remap.push(kept.len());
+                kept.push(points[i]);
+            }
+        }
+    }
+    let merged = n - kept.len();
+    (kept, remap, merged)
+}
+
+/// The points by cell: an open-addressing table from a cell's hash to its first point, and each
+/// point's successor in its cell. A slot holds the hash's upper half as a tag and the head of the
+/// list (one cache line read per lookup); cells whose hashes collide share a list, which only
+/// adds candidates that the distance test then rejects.
+struct Cells<'a> {
+    points: &'a [DVec3],
+    tol: f64,
+    cell: f64,
+    /// (tag, head); an empty slot has head [`NONE`].
+    slots: Vec<(u32, u32)>,
+    next: Vec<u32>,
+}
+
+impl<'a> Cells<'a> {
+    fn new(points: &'a [DVec3], tol: f64) -> Self {
+        let cell = (tol * CELL_TOLERANCES).max(1e-12);
+        let hashes: Vec<u64> = points.par_iter().map(|p| cell_hash(cell_key(*p / cell))).collect();
+        let slots = (2 * points.len()).next_power_of_two().max(16);
+        let mut c = Self { points, tol, cell, slots: vec![(0, NONE); slots], next: vec![NONE; points.len()] };
+        // pushed from the last point so that every list runs in increasing order
+        for i in (0..points.len()).rev() {
+            let s = c.slot(hashes[i]);
+            c.slots[s].0 = (hashes[i] >> 32) as u32;
+            c.next[i] = c.slots[s].1;
+            c.slots[s].1 = i as u32;
+        }
+        c
+    }
+
+    /// The slot of `hash`: its own, or the empty one where it would go.
+    fn slot(&self, hash: u64) -> usize {
+        let mask = self.slots.len() - 1;
+        let tag = (hash >> 32) as u32;
+        let mut s = hash as usize & mask;
+        while self.slots[s].1 != NONE && self.slots[s].0 != tag {
+            s = (s + 1) & mask;
+        }
+        s
+    }
+
+    /// The lowest-numbered point j < i within the tolerance of point i for which `accept(j)`.
+    fn earlier_within(&self, i: usize, accept: impl Fn(usize) -> bool) -> Option<usize> {
+        let p = self.points[i];
+        let t = p / self.cell;
+        let c = t.floor();
+        let key = cell_key(t);
         // neighbour cells along an axis only when the point is within the tolerance of that face
-        let reach = |axis: usize| -> (i64, i64) {
-            let f = [t.x, t.y, t.z][axis] - c[axis];
-            let near = tol / cell;
-            (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 })
-        };
-        let (rx, ry, rz) = (reach(0), reach(1), reach(2));
+        let near = self.tol / self.cell;
+        let reach = |f: f64| -> (i64, i64) { (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 }) };
+        let f = t - c;
+        let (rx, ry, rz) = (reach(f.x), reach(f.y), reach(f.z));
         let mut found: Option<usize> = None;
         for dx in rx.0..=rx.1 {
             for dy in ry.0..=ry.1 {
                 for dz in rz.0..=rz.1 {
-                    let cell_key = [key[0] + dx, key[1] + dy, key[2] + dz];
-                    for &k in grid.get(&cell_key).map_or(&[][..], Vec::as_slice) {
-                        if kept[k].distance(*p) <= tol && found.is_none_or(|f| k < f) {
+                    let mut j = self.slots[self.slot(cell_hash([key[0] + dx, key[1] + dy, key[2] + dz]))].1;
+                    while j != NONE && (j as usize) < i && found.is_none_or(|f| (j as usize) < f) {
+                        let k = j as usize;
+                        if self.points[k].distance(p) <= self.tol && accept(k) {
                             found = Some(k);
+                            break;
                         }
+                        j = self.next[k];
                     }
                 }
             }
         }
-        match found {
-            Some(k) => remap.push(k),
-            None => {
-                grid.entry(key).or_default().push(kept.len());
-                remap.push(kept.len());
-                kept.push(*p);
-            }
-        }
+        found
     }
-    let merged = points.len() - kept.len();
-    (kept, remap, merged)
+}
+
+/// The integer cell of a point given in cell units.
+fn cell_key(t: DVec3) -> [i64; 3] {
+    let c = t.floor();
+    [c.x as i64, c.y as i64, c.z as i64]
+}
+
+/// A hash of a cell: the coordinates combined, then the splitmix64 finaliser, so that the low bits
+/// the table uses depend on every bit of every coordinate (the keys come from coordinates and
+/// the table is local to one call, so no protection against chosen collisions is needed).
+fn cell_hash(key: [i64; 3]) -> u64 {
+    let mut h = (key[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (key[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (key[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+    h ^= h >> 30;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h ^= h >> 27;
+    h = h.wrapping_mul(0x94D0_49BB_1331_11EB);
+    h ^ (h >> 31)
 }
 
 #[cfg(test)]
@@ -94,6 +149,11 @@ mod tests {
             let jitter = DVec3::splat(((k * 37) % 11) as f64 * 0.2e-3 - 1e-3);
             pts.push(base + jitter);
         }
+        // a chain 0.6 tolerances apart: the second merges into the first, the third is kept
+        // (the second, within its reach, was merged away), and so on
+        pts.extend((0..9).map(|k| DVec3::new(5.0 + k as f64 * 0.6 * tol, 7.0, 7.0)));
+        // exact repeats, as an unindexed mesh has
+        pts.extend_from_within(0..100);
         let (kept, remap, _) = weld(&pts, tol);
         // brute force: each point maps to the lowest-numbered earlier kept point within tol
         let mut bf_kept: Vec<DVec3> = Vec::new();
