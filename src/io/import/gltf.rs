@@ -16,6 +16,7 @@ use std::path::{Component, Path, PathBuf};
 use base64::Engine;
 use glam::{DMat4, DVec3};
 use gltf::mesh::Mode;
+use rayon::prelude::*;
 
 use super::weld::weld;
 use super::ImportError;
@@ -334,7 +335,9 @@ fn read_meshes(
     weld_mm: f64,
 ) -> Result<GltfMesh, ImportError> {
     let mut raw: Vec<DVec3> = Vec::new();
-    let mut triangles: Vec<([usize; 3], u32)> = Vec::new();
+    // corners as indices into `raw`, and the group of every triangle
+    let mut triangles: Vec<[u32; 3]> = Vec::new();
+    let mut triangle_group: Vec<u32> = Vec::new();
     let mut groups = Vec::new();
     let (mut primitives, mut skipped) = (0, 0);
     let mut skipped_modes: Vec<&'static str> = Vec::new();
@@ -391,17 +394,21 @@ fn read_meshes(
                     ));
                 };
                 let base = raw.len();
-                for p in positions {
+                raw.reserve(positions.len());
+                raw.extend(positions.map(|p| {
                     // glTF: metres, +Y up → tessera: mm, +Z up
                     let q = world.transform_point3(DVec3::new(p[0].into(), p[1].into(), p[2].into()));
-                    raw.push(DVec3::new(q.x, -q.z, q.y) * 1_000.0);
-                }
+                    DVec3::new(q.x, -q.z, q.y) * 1_000.0
+                }));
                 let count = raw.len() - base;
-                let indices: Vec<usize> = match reader.read_indices() {
-                    Some(i) => i.into_u32().map(|i| i as usize).collect(),
-                    None => (0..count).collect(),
+                if u32::try_from(raw.len()).is_err() {
+                    return Err(ImportError::unsupported(path, "more than 2^32 - 1 vertices"));
+                }
+                let indices: Vec<u32> = match reader.read_indices() {
+                    Some(i) => i.into_u32().collect(),
+                    None => (0..count as u32).collect(),
                 };
-                if let Some(&i) = indices.iter().find(|i| **i >= count) {
+                if let Some(&i) = indices.iter().find(|i| **i as usize >= count) {
                     return Err(ImportError::unsupported(
                         path,
                         format!(
@@ -411,10 +418,14 @@ fn read_meshes(
                         ),
                     ));
                 }
-                for t in unroll(mode, &indices) {
-                    let t = if flip { [t[0], t[2], t[1]] } else { t };
-                    triangles.push((t.map(|i| base + i), group));
+                let before = triangles.len();
+                unroll(mode, &indices, &mut triangles);
+                let base = base as u32;
+                for t in &mut triangles[before..] {
+                    let c = if flip { [t[0], t[2], t[1]] } else { *t };
+                    *t = c.map(|i| base + i);
                 }
+                triangle_group.resize(triangles.len(), group);
                 primitives += 1;
             }
         }
@@ -439,19 +450,17 @@ fn read_meshes(
         return Err(ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate")));
     }
     let (positions, remap, welded) = weld(&raw, weld_mm);
-    let mut faces = Vec::with_capacity(triangles.len());
-    let mut face_group = Vec::with_capacity(triangles.len());
-    let mut degenerate_dropped = 0;
-    for (t, g) in triangles {
-        let [a, b, c] = t.map(|i| remap[i]);
-        let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
-        if a == b || b == c || a == c || area == 0.0 {
-            degenerate_dropped += 1;
-            continue;
-        }
-        faces.push([a as u32, b as u32, c as u32]);
-        face_group.push(g);
-    }
+    // faces that welding or the file made degenerate are dropped (in order, in parallel)
+    let (faces, face_group): (Vec<[u32; 3]>, Vec<u32>) = triangles
+        .par_iter()
+        .zip(&triangle_group)
+        .filter_map(|(t, g)| {
+            let [a, b, c] = t.map(|i| remap[i as usize]);
+            let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
+            (a != b && b != c && a != c && area != 0.0).then_some(([a as u32, b as u32, c as u32], *g))
+        })
+        .unzip();
+    let degenerate_dropped = triangles.len() - faces.len();
     if faces.is_empty() {
         return Err(ImportError::unsupported(path, "every triangle of the glTF is degenerate (zero area)"));
     }
@@ -478,14 +487,16 @@ fn mode_name(mode: Mode) -> &'static str {
     }
 }
 
-/// Triangles of a triangle-list, strip or fan index sequence (counter-clockwise kept).
-fn unroll(mode: Mode, idx: &[usize]) -> Vec<[usize; 3]> {
+/// Appends to `out` the triangles of a triangle-list, strip or fan index sequence
+/// (counter-clockwise kept).
+fn unroll(mode: Mode, idx: &[u32], out: &mut Vec<[u32; 3]>) {
     match mode {
-        Mode::TriangleStrip => (2..idx.len())
-            .map(|k| if k % 2 == 0 { [idx[k - 2], idx[k - 1], idx[k]] } else { [idx[k - 1], idx[k - 2], idx[k]] })
-            .collect(),
-        Mode::TriangleFan => (2..idx.len()).map(|k| [idx[0], idx[k - 1], idx[k]]).collect(),
-        _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        Mode::TriangleStrip => out.extend(
+            (2..idx.len())
+                .map(|k| if k % 2 == 0 { [idx[k - 2], idx[k - 1], idx[k]] } else { [idx[k - 1], idx[k - 2], idx[k]] }),
+        ),
+        Mode::TriangleFan => out.extend((2..idx.len()).map(|k| [idx[0], idx[k - 1], idx[k]])),
+        _ => out.extend(idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
     }
 }
 
@@ -495,9 +506,14 @@ mod tests {
 
     #[test]
     fn strips_and_fans_unroll_counter_clockwise() {
-        assert_eq!(unroll(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
-        assert_eq!(unroll(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[0, 1, 2], [0, 2, 3]]);
-        assert_eq!(unroll(Mode::Triangles, &[0, 1, 2, 3]), vec![[0, 1, 2]]);
+        let run = |mode| {
+            let mut out = vec![[9, 9, 9]];
+            unroll(mode, &[0, 1, 2, 3], &mut out);
+            out
+        };
+        assert_eq!(run(Mode::TriangleStrip), vec![[9, 9, 9], [0, 1, 2], [2, 1, 3]]);
+        assert_eq!(run(Mode::TriangleFan), vec![[9, 9, 9], [0, 1, 2], [0, 2, 3]]);
+        assert_eq!(run(Mode::Triangles), vec![[9, 9, 9], [0, 1, 2]]);
     }
 
     #[test]
