@@ -185,11 +185,14 @@ impl UvRegion {
     fn anchor_of(&self, i: usize, j: usize) -> DVec2 {
         const FRACTIONS: [f64; 4] = [0.2, 0.4, 0.6, 0.8];
         let clearance = |p: DVec2| {
-            self.grid.items(i, j).iter().map(|&s| {
-                let Segment { a, b, .. } = self.segments[s as usize];
-                closest_on_segment(p, a, b).distance(p)
-            })
-            .fold(f64::INFINITY, f64::min)
+            self.grid
+                .items(i, j)
+                .iter()
+                .map(|&s| {
+                    let Segment { a, b, .. } = self.segments[s as usize];
+                    closest_on_segment(p, a, b).distance(p)
+                })
+                .fold(f64::INFINITY, f64::min)
         };
         let mut best = (f64::NEG_INFINITY, self.grid.centre(i, j));
         for fy in FRACTIONS {

@@ -491,10 +491,13 @@ fn mode_name(mode: Mode) -> &'static str {
 /// (counter-clockwise kept).
 fn unroll(mode: Mode, idx: &[u32], out: &mut Vec<[u32; 3]>) {
     match mode {
-        Mode::TriangleStrip => out.extend(
-            (2..idx.len())
-                .map(|k| if k % 2 == 0 { [idx[k - 2], idx[k - 1], idx[k]] } else { [idx[k - 1], idx[k - 2], idx[k]] }),
-        ),
+        Mode::TriangleStrip => out.extend((2..idx.len()).map(|k| {
+            if k % 2 == 0 {
+                [idx[k - 2], idx[k - 1], idx[k]]
+            } else {
+                [idx[k - 1], idx[k - 2], idx[k]]
+            }
+        })),
         Mode::TriangleFan => out.extend((2..idx.len()).map(|k| [idx[0], idx[k - 1], idx[k]])),
         _ => out.extend(idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
     }

@@ -11,6 +11,7 @@ use std::io::BufRead;
 use std::path::Path;
 
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 
 use super::weld::weld;
 use super::ImportError;
@@ -47,116 +48,10 @@ fn at(file: &Path, line: usize, message: impl Into<String>) -> ImportError {
 /// [`ImportError`] with the file and line: unreadable text, a malformed number or index, an index
 /// out of range, a non-finite coordinate, or a file without faces.
 pub fn read_obj(reader: impl BufRead, file: &Path, units: LengthUnit, weld_mm: f64) -> Result<ObjMesh, ImportError> {
-    let scale = units.to_mm();
-    let mut raw: Vec<DVec3> = Vec::new();
-    // polygons as runs of one flat index list: (start, length, group)
-    let mut corners: Vec<usize> = Vec::new();
-    let mut polygons: Vec<(usize, usize, u32)> = Vec::new();
-    let mut groups: Vec<String> = Vec::new();
-    let mut current: Option<u32> = None;
-    let mut lines_and_points = 0;
     let mut reader = reader;
-    let mut buf = String::new();
-    let mut n = 0;
-    loop {
-        buf.clear();
-        let read = reader.read_line(&mut buf).map_err(|source| ImportError::Io { file: file.to_path_buf(), source })?;
-        if read == 0 {
-            break;
-        }
-        n += 1;
-        let line = buf.split('#').next().unwrap_or("").trim();
-        let mut parts = line.split_whitespace();
-        match parts.next() {
-            Some("v") => {
-                let mut p = [0.0; 3];
-                for i in 0..3 {
-                    let Some(c) = parts.next() else {
-                        return Err(at(file, n, format!("a vertex needs 3 coordinates, found {i}")));
-                    };
-                    p[i] = c.parse::<f64>().map_err(|_| at(file, n, format!("'{c}' is not a number")))?;
-                    if !p[i].is_finite() {
-                        return Err(at(file, n, format!("vertex coordinate '{c}' is not finite")));
-                    }
-                }
-                raw.push(DVec3::from_array(p) * scale);
-            }
-            Some("f") => {
-                let start = corners.len();
-                for token in parts {
-                    let first = token.split('/').next().unwrap_or("");
-                    let i: i64 = first.parse().map_err(|_| at(file, n, format!("'{token}' is not a vertex index")))?;
-                    let resolved = match i {
-                        0 => return Err(at(file, n, "vertex index 0 is invalid (OBJ counts from 1)")),
-                        i if i > 0 => i - 1,
-                        i => raw.len() as i64 + i,
-                    };
-                    if resolved < 0 || resolved as usize >= raw.len() {
-                        return Err(at(file, n, format!("face refers to vertex {i} but only {} exist", raw.len())));
-                    }
-                    corners.push(resolved as usize);
-                }
-                let count = corners.len() - start;
-                if count < 3 {
-                    return Err(at(file, n, format!("a face needs 3 vertices, found {count}")));
-                }
-                let g = *current.get_or_insert_with(|| {
-                    groups.push("default".into());
-                    (groups.len() - 1) as u32
-                });
-                polygons.push((start, count, g));
-            }
-            Some("o") | Some("g") => {
-                let name = parts.collect::<Vec<_>>().join(" ");
-                let name = if name.is_empty() { "default".to_string() } else { name };
-                let g = match groups.iter().position(|x| *x == name) {
-                    Some(g) => g,
-                    None => {
-                        groups.push(name);
-                        groups.len() - 1
-                    }
-                };
-                current = Some(g as u32);
-            }
-            Some("l") | Some("p") => lines_and_points += 1,
-            _ => {}
-        }
-    }
-    if polygons.is_empty() {
-        let what = if lines_and_points > 0 { "only lines or points" } else { "no elements" };
-        return Err(ImportError::Unsupported {
-            file: file.to_path_buf(),
-            message: format!("the OBJ has no faces ({what}): tessera needs a surface mesh"),
-        });
-    }
-    let (positions, remap, welded) = weld(&raw, weld_mm);
-    let mut faces = Vec::new();
-    let mut face_group = Vec::new();
-    let mut degenerate_dropped = 0;
-    let mut ring: Vec<usize> = Vec::new();
-    for &(start, count, g) in &polygons {
-        ring.clear();
-        ring.extend(corners[start..start + count].iter().map(|i| remap[*i]));
-        for t in triangulate(&ring, &positions) {
-            let [a, b, c] = t;
-            let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
-            if a == b || b == c || a == c || area == 0.0 {
-                degenerate_dropped += 1;
-                continue;
-            }
-            faces.push([a as u32, b as u32, c as u32]);
-            face_group.push(g);
-        }
-    }
-    Ok(ObjMesh {
-        mesh: Mesh { positions, uvs: None, faces },
-        groups,
-        face_group,
-        polygons: polygons.len(),
-        degenerate_dropped,
-        welded,
-        lines_and_points,
-    })
+    let mut bytes = Vec::new();
+    reader.read_to_end(&mut bytes).map_err(|source| ImportError::Io { file: file.to_path_buf(), source })?;
+    read_obj_bytes(&bytes, file, units, weld_mm, CHUNK_BYTES)
 }
 
 /// Reads an OBJ file from disk.
@@ -164,15 +59,276 @@ pub fn read_obj(reader: impl BufRead, file: &Path, units: LengthUnit, weld_mm: f
 /// # Errors
 /// See [`read_obj`].
 pub fn read_obj_file(path: &Path, units: LengthUnit, weld_mm: f64) -> Result<ObjMesh, ImportError> {
-    let f = std::fs::File::open(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
-    read_obj(std::io::BufReader::new(f), path, units, weld_mm)
+    let bytes = std::fs::read(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
+    read_obj_bytes(&bytes, path, units, weld_mm, CHUNK_BYTES)
+}
+
+/// The text is parsed in chunks of about this many bytes (cut at line ends), in parallel.
+const CHUNK_BYTES: usize = 1 << 18;
+
+/// The elements of one chunk of lines, with indices and line numbers local to it.
+#[derive(Default)]
+struct Chunk {
+    lines: usize,
+    positions: Vec<DVec3>,
+    /// Vertex indices as written (1-based, or negative for relative).
+    corners: Vec<i64>,
+    polygons: Vec<Polygon>,
+    /// `o` / `g` names in order.
+    names: Vec<String>,
+    lines_and_points: usize,
+    /// The first malformed line (local number, message); parsing stops there.
+    error: Option<(usize, String)>,
+}
+
+struct Polygon {
+    /// First corner in the chunk's `corners`, and their count.
+    start: usize,
+    count: usize,
+    /// Local line number.
+    line: usize,
+    /// Vertices of the chunk read before the face.
+    vertices_before: usize,
+    /// The chunk's last name before the face (`None`: the group carried in from before).
+    name: Option<usize>,
+}
+
+fn read_obj_bytes(
+    bytes: &[u8],
+    file: &Path,
+    units: LengthUnit,
+    weld_mm: f64,
+    chunk_bytes: usize,
+) -> Result<ObjMesh, ImportError> {
+    let scale = units.to_mm();
+    let chunks: Vec<Chunk> = line_chunks(bytes, chunk_bytes).into_par_iter().map(|c| parse_chunk(c, scale)).collect();
+    // global vertex and line counts before each chunk
+    let (mut vertices_before, mut lines_before) = (Vec::with_capacity(chunks.len()), Vec::with_capacity(chunks.len()));
+    let (mut vertex_count, mut line_count) = (0, 0);
+    for c in &chunks {
+        vertices_before.push(vertex_count);
+        lines_before.push(line_count);
+        vertex_count += c.positions.len();
+        line_count += c.lines;
+    }
+    // corners resolved to vertex numbers, each chunk checked on its own; the first error in the
+    // file is the first chunk's that has one (a bad index before the line that stopped its parse)
+    let corners: Vec<Result<Vec<u32>, (usize, String)>> =
+        chunks.par_iter().zip(&vertices_before).map(|(c, &before)| resolve_corners(c, before)).collect();
+    let mut resolved = Vec::with_capacity(chunks.len());
+    for ((c, r), &lines) in chunks.iter().zip(corners).zip(&lines_before) {
+        match (r, &c.error) {
+            (Err((line, message)), _) => return Err(at(file, lines + line, message)),
+            (Ok(_), Some((line, message))) => return Err(at(file, lines + line, message.clone())),
+            (Ok(r), None) => resolved.push(r),
+        }
+    }
+    // groups in order of appearance (a face before any `o` / `g` opens "default"); per chunk, the
+    // group its first faces carry in and the group of each of its names
+    let mut groups: Vec<String> = Vec::new();
+    let mut current: Option<u32> = None;
+    let mut chunk_groups: Vec<(u32, Vec<u32>)> = Vec::with_capacity(chunks.len());
+    let group_of = |groups: &mut Vec<String>, name: &str| match groups.iter().position(|x| x == name) {
+        Some(g) => g as u32,
+        None => {
+            groups.push(name.to_string());
+            (groups.len() - 1) as u32
+        }
+    };
+    for c in &chunks {
+        if current.is_none() && c.polygons.first().is_some_and(|p| p.name.is_none()) {
+            current = Some(group_of(&mut groups, "default"));
+        }
+        let ids: Vec<u32> = c.names.iter().map(|n| group_of(&mut groups, n)).collect();
+        // only read for faces before the chunk's first name, which exist only if set above
+        chunk_groups.push((current.unwrap_or(u32::MAX), ids));
+        if let Some(&last) = chunk_groups.last().and_then(|(_, ids)| ids.last()) {
+            current = Some(last);
+        }
+    }
+    let polygons: usize = chunks.iter().map(|c| c.polygons.len()).sum();
+    let lines_and_points = chunks.iter().map(|c| c.lines_and_points).sum();
+    if polygons == 0 {
+        let what = if lines_and_points > 0 { "only lines or points" } else { "no elements" };
+        return Err(ImportError::Unsupported {
+            file: file.to_path_buf(),
+            message: format!("the OBJ has no faces ({what}): tessera needs a surface mesh"),
+        });
+    }
+    let mut raw: Vec<DVec3> = Vec::with_capacity(vertex_count);
+    for c in &chunks {
+        raw.extend_from_slice(&c.positions);
+    }
+    let (positions, remap, welded) = weld(&raw, weld_mm);
+    // triangles of every polygon, per chunk in parallel, faces made degenerate dropped
+    let per_chunk: Vec<(Vec<[u32; 3]>, Vec<u32>, usize)> = (&chunks, &resolved, &chunk_groups)
+        .into_par_iter()
+        .map(|(c, corners, (carried, ids))| {
+            let mut faces = Vec::with_capacity(c.polygons.len());
+            let mut groups = Vec::with_capacity(c.polygons.len());
+            let mut dropped = 0;
+            let mut ring = Vec::new();
+            let mut triangles = Vec::new();
+            for p in &c.polygons {
+                ring.clear();
+                ring.extend(corners[p.start..p.start + p.count].iter().map(|i| remap[*i as usize]));
+                triangles.clear();
+                triangulate(&ring, &positions, &mut triangles);
+                let g = p.name.map_or(*carried, |k| ids[k]);
+                for &[a, b, c] in &triangles {
+                    let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
+                    if a == b || b == c || a == c || area == 0.0 {
+                        dropped += 1;
+                    } else {
+                        faces.push([a as u32, b as u32, c as u32]);
+                        groups.push(g);
+                    }
+                }
+            }
+            (faces, groups, dropped)
+        })
+        .collect();
+    let total: usize = per_chunk.iter().map(|c| c.0.len()).sum();
+    let (mut faces, mut face_group) = (Vec::with_capacity(total), Vec::with_capacity(total));
+    let mut degenerate_dropped = 0;
+    for (f, g, d) in per_chunk {
+        faces.extend_from_slice(&f);
+        face_group.extend_from_slice(&g);
+        degenerate_dropped += d;
+    }
+    Ok(ObjMesh {
+        mesh: Mesh { positions, uvs: None, faces },
+        groups,
+        face_group,
+        polygons,
+        degenerate_dropped,
+        welded,
+        lines_and_points,
+    })
+}
+
+/// `bytes` cut into pieces of about `size` bytes, each ending after a line break (the last at
+/// the end of the text).
+fn line_chunks(bytes: &[u8], size: usize) -> Vec<&[u8]> {
+    let mut out = Vec::with_capacity(bytes.len() / size.max(1) + 1);
+    let mut rest = bytes;
+    while !rest.is_empty() {
+        let cut = match rest.get(size.max(1)..).and_then(|tail| tail.iter().position(|b| *b == b'\n')) {
+            Some(k) => size.max(1) + k + 1,
+            None => rest.len(),
+        };
+        let (head, tail) = rest.split_at(cut);
+        out.push(head);
+        rest = tail;
+    }
+    out
+}
+
+/// Parses one chunk of whole lines (`v`, `f`, `o`, `g`, `l`, `p`; the rest ignored).
+fn parse_chunk(text: &[u8], scale: f64) -> Chunk {
+    // every chunk but the last ends in a line break, so its line count is its break count
+    let mut c = Chunk { lines: text.iter().filter(|b| **b == b'\n').count(), ..Default::default() };
+    for (k, line) in text.split(|b| *b == b'\n').enumerate() {
+        if let Err(message) = parse_line(&mut c, line, k + 1, scale) {
+            c.error = Some((k + 1, message));
+            break;
+        }
+    }
+    c
+}
+
+fn parse_line(c: &mut Chunk, line: &[u8], number: usize, scale: f64) -> Result<(), String> {
+    let line = line.split(|b| *b == b'#').next().unwrap_or_default();
+    let mut parts = line.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty());
+    match parts.next() {
+        Some(b"v") => {
+            let mut p = [0.0; 3];
+            for (i, x) in p.iter_mut().enumerate() {
+                let Some(t) = parts.next() else {
+                    return Err(format!("a vertex needs 3 coordinates, found {i}"));
+                };
+                let text = || String::from_utf8_lossy(t);
+                *x = std::str::from_utf8(t)
+                    .ok()
+                    .and_then(|s| s.parse::<f64>().ok())
+                    .ok_or_else(|| format!("'{}' is not a number", text()))?;
+                if !x.is_finite() {
+                    return Err(format!("vertex coordinate '{}' is not finite", text()));
+                }
+            }
+            c.positions.push(DVec3::from_array(p) * scale);
+        }
+        Some(b"f") => {
+            let start = c.corners.len();
+            for t in parts {
+                let first = t.split(|b| *b == b'/').next().unwrap_or_default();
+                let i = parse_index(first)
+                    .ok_or_else(|| format!("'{}' is not a vertex index", String::from_utf8_lossy(t)))?;
+                if i == 0 {
+                    return Err("vertex index 0 is invalid (OBJ counts from 1)".into());
+                }
+                c.corners.push(i);
+            }
+            let count = c.corners.len() - start;
+            if count < 3 {
+                return Err(format!("a face needs 3 vertices, found {count}"));
+            }
+            let name = c.names.len().checked_sub(1);
+            c.polygons.push(Polygon { start, count, line: number, vertices_before: c.positions.len(), name });
+        }
+        Some(b"o") | Some(b"g") => {
+            let name = parts.map(String::from_utf8_lossy).collect::<Vec<_>>().join(" ");
+            c.names.push(if name.is_empty() { "default".to_string() } else { name });
+        }
+        Some(b"l") | Some(b"p") => c.lines_and_points += 1,
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A decimal integer with an optional sign (`None` when malformed or out of range).
+fn parse_index(t: &[u8]) -> Option<i64> {
+    let (negative, digits) = match t {
+        [b'-', rest @ ..] => (true, rest),
+        [b'+', rest @ ..] => (false, rest),
+        _ => (false, t),
+    };
+    if digits.is_empty() {
+        return None;
+    }
+    let mut v: i64 = 0;
+    for d in digits {
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        v = v.checked_mul(10)?.checked_add(i64::from(d - b'0'))?;
+    }
+    Some(if negative { -v } else { v })
+}
+
+/// The chunk's corners as vertex numbers of the whole file (`before`: vertices of the earlier
+/// chunks), or the first face (local line) that refers to a vertex not yet read.
+fn resolve_corners(c: &Chunk, before: usize) -> Result<Vec<u32>, (usize, String)> {
+    let mut out = Vec::with_capacity(c.corners.len());
+    for p in &c.polygons {
+        let known = (before + p.vertices_before) as i64;
+        for &i in &c.corners[p.start..p.start + p.count] {
+            let resolved = if i > 0 { i - 1 } else { known + i };
+            if resolved < 0 || resolved >= known {
+                return Err((p.line, format!("face refers to vertex {i} but only {known} exist")));
+            }
+            out.push(resolved as u32);
+        }
+    }
+    Ok(out)
 }
 
 /// Ear clipping of a polygon (vertex ids into `positions`) in its best-fit (Newell) plane, keeping
 /// the polygon's winding.
-fn triangulate(ring: &[usize], positions: &[DVec3]) -> Vec<[usize; 3]> {
+fn triangulate(ring: &[usize], positions: &[DVec3], out: &mut Vec<[usize; 3]>) {
     if ring.len() == 3 {
-        return vec![[ring[0], ring[1], ring[2]]];
+        out.push([ring[0], ring[1], ring[2]]);
+        return;
     }
     let mut normal = DVec3::ZERO;
     for i in 0..ring.len() {
@@ -184,7 +340,6 @@ fn triangulate(ring: &[usize], positions: &[DVec3]) -> Vec<[usize; 3]> {
     let v = n.cross(u);
     let flat: Vec<DVec2> = ring.iter().map(|i| DVec2::new(positions[*i].dot(u), positions[*i].dot(v))).collect();
     let mut left: Vec<usize> = (0..ring.len()).collect();
-    let mut out = Vec::with_capacity(ring.len() - 2);
     let cross = |a: DVec2, b: DVec2, c: DVec2| (b - a).perp_dot(c - a);
     while left.len() > 3 {
         let m = left.len();
@@ -213,11 +368,10 @@ fn triangulate(ring: &[usize], positions: &[DVec3]) -> Vec<[usize; 3]> {
             for k in 1..left.len() - 1 {
                 out.push([ring[left[0]], ring[left[k]], ring[left[k + 1]]]);
             }
-            return out;
+            return;
         }
     }
     out.push([ring[left[0]], ring[left[1]], ring[left[2]]]);
-    out
 }
 
 #[cfg(test)]
@@ -251,6 +405,41 @@ mod tests {
         assert_eq!(m.mesh.vertex_count(), 3);
         assert_eq!(m.degenerate_dropped, 1);
         assert_eq!(m.mesh.faces.len(), 2);
+    }
+
+    /// The file is parsed in chunks in parallel: cut after every line, or anywhere, the result
+    /// is the one-chunk result — vertices, faces, groups (also a face before any group and a
+    /// group reopened across chunks), relative indices and the first error's line.
+    #[test]
+    fn chunked_parsing_matches_one_chunk() {
+        let good = "# header\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\ng a\nv 2 0 0\nf -4 -1 -3\n\
+                    g b\nf 1 3 4\ng a\nv 2 1 0 # trailing comment\nf 2 5 6 3\nl 1 2\no\nf 1 2 4\n";
+        let bad = [
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\nv 1 1 0\nv 0 0 x\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nv 1 1 0\nv 0 0 x\nf 1 2 9\n",
+            "v 0 0 0\nv 1 0 0\nf 1 2 -3\nv 0 1 0\n",
+        ];
+        let run = |text: &str, size: usize| {
+            read_obj_bytes(text.as_bytes(), Path::new("t.obj"), LengthUnit::M, DEFAULT_WELD_MM, size)
+        };
+        let whole = run(good, usize::MAX).unwrap();
+        assert_eq!(whole.groups, vec!["default", "a", "b"]);
+        assert_eq!(whole.face_group, vec![0, 1, 2, 1, 1, 0]);
+        assert_eq!(whole.mesh.faces[1], [1, 4, 2]);
+        for size in [1, 2, 5, 13, 40] {
+            let m = run(good, size).unwrap();
+            assert_eq!(m.mesh.positions, whole.mesh.positions, "chunks of {size}");
+            assert_eq!(m.mesh.faces, whole.mesh.faces, "chunks of {size}");
+            assert_eq!((&m.groups, &m.face_group), (&whole.groups, &whole.face_group), "chunks of {size}");
+            assert_eq!((m.polygons, m.lines_and_points), (whole.polygons, whole.lines_and_points));
+            for text in bad {
+                assert_eq!(run(text, size).unwrap_err().to_string(), run(text, usize::MAX).unwrap_err().to_string());
+            }
+        }
+        let lines: Vec<String> = bad.iter().map(|t| run(t, 3).unwrap_err().to_string()).collect();
+        assert!(lines[0].contains("line 5") && lines[0].contains("vertex 4 but only 3"), "{}", lines[0]);
+        assert!(lines[1].contains("line 6") && lines[1].contains("not a number"), "{}", lines[1]);
+        assert!(lines[2].contains("line 3") && lines[2].contains("vertex -3 but only 2"), "{}", lines[2]);
     }
 
     #[test]
