@@ -11,6 +11,8 @@
 //! read. Draco and meshopt compression, other required extensions that change geometry, glTF 1.0
 //! and point or line primitives are refused with the reason.
 
+use std::borrow::Cow;
+use std::ops::Range;
 use std::path::{Component, Path, PathBuf};
 
 use base64::Engine;
@@ -51,7 +53,7 @@ const APPEARANCE_EXTENSIONS: &[&str] =
 pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
     let bytes = std::fs::read(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
     let unsupported = |m: String| ImportError::unsupported(path, m);
-    let (json_bytes, blob) = if bytes.starts_with(b"glTF") {
+    let (json_range, blob_range) = if bytes.starts_with(b"glTF") {
         if bytes.len() >= 8 {
             let version = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
             if version != 2 {
@@ -60,9 +62,11 @@ pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError
         }
         split_glb(&bytes).map_err(|e| unsupported(format!("not a valid GLB container: {e}")))?
     } else {
-        (bytes, None)
+        (0..bytes.len(), None)
     };
-    let mut value: serde_json::Value = serde_json::from_slice(&json_bytes).map_err(|e| ImportError::Json {
+    let json_bytes = &bytes[json_range];
+    let blob = blob_range.map(|r| &bytes[r]);
+    let mut value: serde_json::Value = serde_json::from_slice(json_bytes).map_err(|e| ImportError::Json {
         file: path.to_path_buf(),
         line: e.line(),
         column: e.column(),
@@ -90,9 +94,9 @@ pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError
     read_meshes(path, &document, &buffers, weld_mm)
 }
 
-/// The JSON and optional BIN chunks of a GLB container (header: magic, version, length; then
-/// chunks of length, type, data), with every length checked against the bytes present.
-fn split_glb(bytes: &[u8]) -> Result<(Vec<u8>, Option<Vec<u8>>), String> {
+/// Where the JSON and optional BIN chunks of a GLB container lie (header: magic, version, length;
+/// then chunks of length, type, data), with every length checked against the bytes present.
+fn split_glb(bytes: &[u8]) -> Result<(Range<usize>, Option<Range<usize>>), String> {
     let word =
         |at: usize| -> Option<u32> { bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])) };
     let declared = word(8).ok_or("shorter than its 12-byte header")? as usize;
@@ -110,7 +114,7 @@ fn split_glb(bytes: &[u8]) -> Result<(Vec<u8>, Option<Vec<u8>>), String> {
             .checked_add(length as usize)
             .filter(|e| *e <= declared)
             .ok_or_else(|| format!("the chunk at byte {at} declares {length} bytes, past the end of the container"))?;
-        let data = bytes[start..end].to_vec();
+        let data = start..end;
         match kind {
             0x4E4F534A if json.is_none() && at == 12 => json = Some(data),
             0x004E4942 if bin.is_none() && json.is_some() => bin = Some(data),
@@ -241,29 +245,32 @@ fn resolve_relative(file: &Path, folder: &Path, uri: &str, what: &str) -> Result
     Ok(joined)
 }
 
-fn load_buffers(
+/// The buffers' bytes: the GLB's binary chunk borrowed, external files and data URIs read.
+fn load_buffers<'a>(
     path: &Path,
     folder: &Path,
     document: &gltf::Document,
-    mut blob: Option<Vec<u8>>,
-) -> Result<Vec<Vec<u8>>, ImportError> {
+    mut blob: Option<&'a [u8]>,
+) -> Result<Vec<Cow<'a, [u8]>>, ImportError> {
     let mut out = Vec::new();
     for buffer in document.buffers() {
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+            gltf::buffer::Source::Bin => Cow::Borrowed(blob.take().ok_or_else(|| {
                 ImportError::unsupported(
                     path,
                     format!("buffer {} refers to a GLB binary chunk that is missing", buffer.index()),
                 )
-            })?,
-            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => decode_data_uri(uri).ok_or_else(|| {
-                ImportError::unsupported(path, format!("buffer {}: malformed data URI", buffer.index()))
-            })?,
+            })?),
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                Cow::Owned(decode_data_uri(uri).ok_or_else(|| {
+                    ImportError::unsupported(path, format!("buffer {}: malformed data URI", buffer.index()))
+                })?)
+            }
             gltf::buffer::Source::Uri(uri) => {
                 let file = resolve_relative(path, folder, uri, "buffer")?;
-                std::fs::read(&file).map_err(|e| {
+                Cow::Owned(std::fs::read(&file).map_err(|e| {
                     ImportError::unsupported(path, format!("buffer {} ('{uri}') cannot be read: {e}", buffer.index()))
-                })?
+                })?)
             }
         };
         if data.len() < buffer.length() {
@@ -288,7 +295,7 @@ fn decode_data_uri(uri: &str) -> Option<Vec<u8>> {
 
 /// Checks that every accessor the meshes use lies inside its buffer view and buffer, so the reader
 /// never indexes out of range.
-fn check_accessors(path: &Path, document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), ImportError> {
+fn check_accessors(path: &Path, document: &gltf::Document, buffers: &[Cow<[u8]>]) -> Result<(), ImportError> {
     let bad = |m: String| ImportError::unsupported(path, m);
     let view_ok = |view: &gltf::buffer::View| -> Result<(), ImportError> {
         let end = view.offset().checked_add(view.length());
@@ -331,7 +338,7 @@ fn check_accessors(path: &Path, document: &gltf::Document, buffers: &[Vec<u8>]) 
 fn read_meshes(
     path: &Path,
     document: &gltf::Document,
-    buffers: &[Vec<u8>],
+    buffers: &[Cow<[u8]>],
     weld_mm: f64,
 ) -> Result<GltfMesh, ImportError> {
     let mut raw: Vec<DVec3> = Vec::new();
@@ -386,7 +393,7 @@ fn read_meshes(
                     skipped_modes.push(mode_name(mode));
                     continue;
                 }
-                let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+                let reader = prim.reader(|b| buffers.get(b.index()).map(|b| &**b));
                 let Some(positions) = reader.read_positions() else {
                     return Err(ImportError::unsupported(
                         path,
@@ -450,17 +457,22 @@ fn read_meshes(
         return Err(ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate")));
     }
     let (positions, remap, welded) = weld(&raw, weld_mm);
-    // faces that welding or the file made degenerate are dropped (in order, in parallel)
-    let (faces, face_group): (Vec<[u32; 3]>, Vec<u32>) = triangles
-        .par_iter()
-        .zip(&triangle_group)
-        .filter_map(|(t, g)| {
-            let [a, b, c] = t.map(|i| remap[i as usize]);
-            let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
-            (a != b && b != c && a != c && area != 0.0).then_some(([a as u32, b as u32, c as u32], *g))
+    // corners renumbered in place; faces that welding or the file made degenerate are dropped
+    let read = triangles.len();
+    let keep: Vec<bool> = triangles
+        .par_iter_mut()
+        .map(|t| {
+            *t = t.map(|i| remap[i as usize] as u32);
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length() != 0.0
         })
-        .unzip();
-    let degenerate_dropped = triangles.len() - faces.len();
+        .collect();
+    let mut k = keep.iter();
+    triangles.retain(|_| *k.next().unwrap_or(&false));
+    let mut k = keep.iter();
+    triangle_group.retain(|_| *k.next().unwrap_or(&false));
+    let (faces, face_group) = (triangles, triangle_group);
+    let degenerate_dropped = read - faces.len();
     if faces.is_empty() {
         return Err(ImportError::unsupported(path, "every triangle of the glTF is degenerate (zero area)"));
     }

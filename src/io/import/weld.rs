@@ -22,8 +22,13 @@ pub(crate) fn weld(points: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<usize>, usize
     let n = points.len();
     assert!(n < NONE as usize, "more than 2^32 - 1 vertices");
     let cells = Cells::new(points, tol);
-    // which points have an earlier point within the tolerance (the others are kept for sure)
-    let close: Vec<bool> = (0..n).into_par_iter().map(|i| cells.earlier_within(i, |_| true).is_some()).collect();
+    // which points have an earlier point within the tolerance (the others are kept for sure);
+    // most points are alone in their cell and away from its faces, which the cell's first point
+    // tells without a search
+    let close: Vec<bool> = (0..n)
+        .into_par_iter()
+        .map(|i| (cells.first[i] as usize != i || cells.near_face(i)) && cells.earlier_within(i, |_| true).is_some())
+        .collect();
     let mut kept = Vec::with_capacity(n);
     let mut kept_index = vec![NONE; n];
     let mut remap = Vec::with_capacity(n);
@@ -53,6 +58,8 @@ struct Cells<'a> {
     /// (tag, head); an empty slot has head [`NONE`].
     slots: Vec<(u32, u32)>,
     next: Vec<u32>,
+    /// The first point of every point's cell.
+    first: Vec<u32>,
 }
 
 impl<'a> Cells<'a> {
@@ -60,7 +67,14 @@ impl<'a> Cells<'a> {
         let cell = (tol * CELL_TOLERANCES).max(1e-12);
         let hashes: Vec<u64> = points.par_iter().map(|p| cell_hash(cell_key(*p / cell))).collect();
         let slots = (2 * points.len()).next_power_of_two().max(16);
-        let mut c = Self { points, tol, cell, slots: vec![(0, NONE); slots], next: vec![NONE; points.len()] };
+        let mut c = Self {
+            points,
+            tol,
+            cell,
+            slots: vec![(0, NONE); slots],
+            next: vec![NONE; points.len()],
+            first: Vec::new(),
+        };
         // pushed from the last point so that every list runs in increasing order
         for i in (0..points.len()).rev() {
             let s = c.slot(hashes[i]);
@@ -68,7 +82,17 @@ impl<'a> Cells<'a> {
             c.next[i] = c.slots[s].1;
             c.slots[s].1 = i as u32;
         }
+        // a short loop of independent lookups, which the processor overlaps
+        c.first = hashes.par_iter().map(|h| c.slots[c.slot(*h)].1).collect();
         c
+    }
+
+    /// Whether point i lies within the tolerance of a face of its cell.
+    fn near_face(&self, i: usize) -> bool {
+        let t = self.points[i] / self.cell;
+        let f = t - t.floor();
+        let near = self.tol / self.cell;
+        f.min_element() < near || (DVec3::ONE - f).min_element() <= near
     }
 
     /// The slot of `hash`: its own, or the empty one where it would go.
