@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 /// Cells are this many tolerances wide, so that a point usually needs only its own cell (its
 /// neighbours only when it lies within the tolerance of a cell face).
-const CELL_TOLERANCES: f64 = 16.0;
+const CELL_TOLERANCES: f64 = 128.0;
 
 /// No point (an empty slot of the cell table, the end of a cell's list).
 const NONE: u32 = u32::MAX;
@@ -65,7 +65,7 @@ struct Cells<'a> {
 impl<'a> Cells<'a> {
     fn new(points: &'a [DVec3], tol: f64) -> Self {
         let cell = (tol * CELL_TOLERANCES).max(1e-12);
-        let hashes: Vec<u64> = points.par_iter().map(|p| cell_hash(cell_key(*p / cell))).collect();
+        let hashes: Vec<u64> = points.par_iter().map(|p| cell_hash(cell_key(*p * (1.0 / cell)))).collect();
         let slots = (2 * points.len()).next_power_of_two().max(16);
         let mut c = Self {
             points,
@@ -89,8 +89,8 @@ impl<'a> Cells<'a> {
 
     /// Whether point i lies within the tolerance of a face of its cell.
     fn near_face(&self, i: usize) -> bool {
-        let t = self.points[i] / self.cell;
-        let f = t - t.floor();
+        let t = self.points[i] * (1.0 / self.cell);
+        let f = t - floor(t);
         let near = self.tol / self.cell;
         f.min_element() < near || (DVec3::ONE - f).min_element() <= near
     }
@@ -109,8 +109,8 @@ impl<'a> Cells<'a> {
     /// The lowest-numbered point j < i within the tolerance of point i for which `accept(j)`.
     fn earlier_within(&self, i: usize, accept: impl Fn(usize) -> bool) -> Option<usize> {
         let p = self.points[i];
-        let t = p / self.cell;
-        let c = t.floor();
+        let t = p * (1.0 / self.cell);
+        let c = floor(t);
         let key = cell_key(t);
         // neighbour cells along an axis only when the point is within the tolerance of that face
         let near = self.tol / self.cell;
@@ -139,8 +139,23 @@ impl<'a> Cells<'a> {
 
 /// The integer cell of a point given in cell units.
 fn cell_key(t: DVec3) -> [i64; 3] {
-    let c = t.floor();
+    let c = floor(t);
     [c.x as i64, c.y as i64, c.z as i64]
+}
+
+/// `t.floor()` through an integer conversion, which compiles to a few instructions where the
+/// library call does not inline (coordinates in cell units are far inside the i64 range; a
+/// non-finite one was refused by the readers).
+fn floor(t: DVec3) -> DVec3 {
+    let f = |x: f64| {
+        let i = x as i64 as f64;
+        if i > x {
+            i - 1.0
+        } else {
+            i
+        }
+    };
+    DVec3::new(f(t.x), f(t.y), f(t.z))
 }
 
 /// A hash of a cell: the coordinates combined, then the splitmix64 finaliser, so that the low bits
