@@ -311,32 +311,41 @@ pub fn release(
             }
             let flat = |p: &[DVec3]| -> Vec<f64> { unknowns.iter().flat_map(|&v| p[v].to_array()).collect() };
             let accelerated = anderson.step(&flat(&x), &flat(&g));
-            let mut target = g.clone();
-            if let Some(acc) = &accelerated {
-                for (k, &v) in unknowns.iter().enumerate() {
-                    target[v] = DVec3::new(acc[3 * k], acc[3 * k + 1], acc[3 * k + 2]);
+            // the accelerated step if it folds nothing (then known to pass the guard), else the
+            // plain one
+            let (target, mut passes) = match accelerated {
+                Some(acc) => {
+                    let mut target = g.clone();
+                    for (k, &v) in unknowns.iter().enumerate() {
+                        target[v] = DVec3::new(acc[3 * k], acc[3 * k + 1], acc[3 * k + 2]);
+                    }
+                    if guard.folded(&target) > 0 {
+                        anderson.reset();
+                        (g, false)
+                    } else {
+                        fallback = Some((g, e_x));
+                        (target, true)
+                    }
                 }
-                if guard.folded(&target) > 0 {
-                    target = g.clone();
-                    anderson.reset();
-                } else {
-                    fallback = Some((g.clone(), e_x));
-                }
-            }
+                None => (g, false),
+            };
             // fold guard: backtrack toward the previous (valid) state
             let mut t = 1.0;
-            let mut candidate = target.clone();
+            let mut candidate: Option<Vec<DVec3>> = None;
             let mut ok = false;
             for _ in 0..=MAX_BACKTRACKS {
-                if guard.folded(&candidate) == 0 {
+                if passes || guard.folded(candidate.as_ref().unwrap_or(&target)) == 0 {
                     ok = true;
                     break;
                 }
                 t *= 0.5;
+                let c = candidate.get_or_insert_with(|| target.clone());
                 for &v in &unknowns {
-                    candidate[v] = x[v] + (target[v] - x[v]) * t;
+                    c[v] = x[v] + (target[v] - x[v]) * t;
                 }
+                passes = false;
             }
+            let candidate = candidate.unwrap_or(target);
             if t < 1.0 {
                 report.fold_guard_steps += 1;
                 fallback = None;
