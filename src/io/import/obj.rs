@@ -226,19 +226,23 @@ fn line_chunks(bytes: &[u8], size: usize) -> Vec<&[u8]> {
 
 /// Parses one chunk of whole lines (`v`, `f`, `o`, `g`, `l`, `p`; the rest ignored).
 fn parse_chunk(text: &[u8], scale: f64) -> Chunk {
+    let mut c = Chunk::default();
+    let mut start = 0;
     // every chunk but the last ends in a line break, so its line count is its break count
-    let mut c = Chunk { lines: text.iter().filter(|b| **b == b'\n').count(), ..Default::default() };
-    for (k, line) in text.split(|b| *b == b'\n').enumerate() {
-        if let Err(message) = parse_line(&mut c, line, k + 1, scale) {
-            c.error = Some((k + 1, message));
+    for end in memchr::memchr_iter(b'\n', text).chain([text.len()]) {
+        c.lines += usize::from(end < text.len());
+        let number = c.lines + usize::from(end == text.len());
+        if let Err(message) = parse_line(&mut c, &text[start..end], number, scale) {
+            c.error = Some((number, message));
             break;
         }
+        start = (end + 1).min(text.len());
     }
     c
 }
 
 fn parse_line(c: &mut Chunk, line: &[u8], number: usize, scale: f64) -> Result<(), String> {
-    let line = line.split(|b| *b == b'#').next().unwrap_or_default();
+    let line = memchr::memchr(b'#', line).map_or(line, |k| &line[..k]);
     let mut parts = line.split(|b| b.is_ascii_whitespace()).filter(|t| !t.is_empty());
     match parts.next() {
         Some(b"v") => {
