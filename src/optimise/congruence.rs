@@ -208,7 +208,8 @@ pub fn congruence_from(
     }
     let faces = &first.faces;
     let free: Vec<bool> = topo.is_boundary_vertex.iter().map(|b| !b).collect();
-    let mut system = EdgeSystem::new(topo, &free, o.surface_weight).map_err(CongruenceError::Factorisation)?;
+    let mut system =
+        EdgeSystem::new(topo, &free, o.surface_weight, &first.positions).map_err(CongruenceError::Factorisation)?;
     let cos_tilt = o.max_tilt_deg.to_radians().cos();
     let keys = |x: &[DVec3]| -> Vec<PanelKey> { faces.iter().map(|f| panel_key(f.map(|v| x[v as usize]))).collect() };
     let types_of = |x: &[DVec3]| -> Result<usize, BinError> { Ok(bin(&keys(x), o.tolerance_mm)?.type_count()) };

@@ -261,7 +261,8 @@ pub fn release(
     report.energy_before = energy(topo, &x, &ideal, w_s, &vec![0.0; n]);
     if !unknowns.is_empty() {
         let free: Vec<bool> = index.iter().map(|i| *i != usize::MAX).collect();
-        let mut system = EdgeSystem::new(topo, &free, w_s + PROXIMAL_WEIGHT).map_err(ReleaseError::Factorisation)?;
+        let mut system =
+            EdgeSystem::new(topo, &free, w_s + PROXIMAL_WEIGHT, &x).map_err(ReleaseError::Factorisation)?;
         // One local–global step from `x`: returns the global solution, the foot points of `x` and
         // the energy at `x` (which the step cannot increase).
         let mut pd_map = |x: &[DVec3], uvs: &[DVec2]| -> (Vec<DVec3>, Vec<(DVec3, DVec2)>, f64) {
