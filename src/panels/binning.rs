@@ -9,6 +9,7 @@
 //! can be flipped).
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use glam::DVec3;
 use serde::Serialize;
@@ -62,49 +63,90 @@ pub fn within(a: &PanelKey, b: &PanelKey, tol: f64) -> bool {
 /// [`BinError`] for a negative or non-finite tolerance or a non-finite key.
 ///
 /// # Complexity
-/// O(n) expected: each panel looks at the types referenced in the 27 hash cells around its key.
+/// O(n) expected: cells are two tolerances wide, so the types within the tolerance of a key lie
+/// in the 2 × 2 × 2 cells nearest to it (3 along an axis where the key sits within rounding of a
+/// cell's middle); each cell lists its types through a chain, without an allocation per cell.
 pub fn bin(keys: &[PanelKey], tolerance_mm: f64) -> Result<Binning, BinError> {
     if !(tolerance_mm.is_finite() && tolerance_mm >= 0.0) {
         return Err(BinError::BadTolerance(tolerance_mm));
     }
-    // cell width: the tolerance, or (tolerance 0) a width small enough that only equal keys meet
-    let cell = if tolerance_mm > 0.0 { tolerance_mm } else { 1e-9 };
-    let cell_of = |k: &PanelKey| k.map(|x| (x / cell).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    // cell width: twice the tolerance, or (tolerance 0) a width small enough that only equal keys
+    // meet
+    let cell = if tolerance_mm > 0.0 { 2.0 * tolerance_mm } else { 1e-9 };
+    // first type of every cell, and each type's successor in its cell
+    let mut first: HashMap<[i64; 3], u32, BuildHasherDefault<CellHasher>> = HashMap::default();
+    let mut next: Vec<u32> = Vec::new();
     let mut out = Binning { type_of: Vec::with_capacity(keys.len()), references: Vec::new(), counts: Vec::new() };
     for (panel, key) in keys.iter().enumerate() {
         if key.iter().any(|x| !x.is_finite()) {
             return Err(BinError::NonFinite { panel });
         }
-        let c = cell_of(key);
+        let t = key.map(|x| x / cell);
+        let c = t.map(|x| x.floor());
+        // the neighbour cells an axis needs: below when the key is in the lower half of its cell,
+        // above when in the upper half (both near the middle, for rounding)
+        let reach = |axis: usize| -> (i64, i64) {
+            let f = t[axis] - c[axis];
+            (if f < 0.5 + MIDDLE_SLACK { -1 } else { 0 }, if f > 0.5 - MIDDLE_SLACK { 1 } else { 0 })
+        };
+        let c = c.map(|x| x as i64);
+        let (rx, ry, rz) = (reach(0), reach(1), reach(2));
         let mut best: Option<u32> = None;
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(types) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for &t in types {
-                            if best.is_none_or(|b| t < b) && within(key, &out.references[t as usize], tolerance_mm) {
-                                best = Some(t);
-                            }
+        for dx in rx.0..=rx.1 {
+            for dy in ry.0..=ry.1 {
+                for dz in rz.0..=rz.1 {
+                    let mut ty = first.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).copied().unwrap_or(NONE);
+                    while ty != NONE {
+                        if best.is_none_or(|b| ty < b) && within(key, &out.references[ty as usize], tolerance_mm) {
+                            best = Some(ty);
                         }
+                        ty = next[ty as usize];
                     }
                 }
             }
         }
-        let t = match best {
-            Some(t) => t,
+        let ty = match best {
+            Some(ty) => ty,
             None => {
-                let t = out.references.len() as u32;
+                let ty = out.references.len() as u32;
                 out.references.push(*key);
                 out.counts.push(0);
-                grid.entry(c).or_default().push(t);
-                t
+                next.push(first.insert(c, ty).unwrap_or(NONE));
+                ty
             }
         };
-        out.counts[t as usize] += 1;
-        out.type_of.push(t);
+        out.counts[ty as usize] += 1;
+        out.type_of.push(ty);
     }
     Ok(out)
+}
+
+/// The end of a cell's chain of types.
+const NONE: u32 = u32::MAX;
+
+/// How close to a cell's middle (in cell widths) a key counts as in both halves.
+const MIDDLE_SLACK: f64 = 1e-9;
+
+/// A multiply–xorshift hasher for integer cell keys (the table is local to one call and its keys
+/// come from lengths, so no protection against chosen collisions is needed; SipHash cost more
+/// than the rest of the binning).
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        let h = self.0.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h ^ (h >> 31)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        bytes.iter().for_each(|b| self.write_u64(u64::from(*b)));
+    }
+    fn write_i64(&mut self, v: i64) {
+        self.write_u64(v as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(23) ^ v).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
 }
 
 #[cfg(test)]
