@@ -172,6 +172,16 @@ impl ReferenceSurface for MeshSurface {
         (self.lift(f, b), du, dv)
     }
 
+    fn clamp_to_domain_cached(&self, uv: DVec2, cache: u32) -> DVec2 {
+        // strictly inside a triangle of the flattened mesh is inside the region it bounds
+        if let Some(face) = self.mesh.faces.get(cache as usize) {
+            if barycentric(face.map(|v| self.uvs[v as usize]), uv).iter().all(|x| *x > 0.0) {
+                return uv;
+            }
+        }
+        self.clamp_to_domain(uv)
+    }
+
     fn closest_point(&self, target: DVec3, _hint: Option<DVec2>) -> ClosestPoint {
         let (proj, (f, _)) = self.bvh.project_local_point_and_get_location(target, false);
         let f = f as usize;
@@ -239,4 +249,34 @@ fn closest_in_triangle(t: [DVec2; 3], p: DVec2) -> DVec2 {
 
 fn clamped_distance(t: [DVec2; 3], p: DVec2) -> f64 {
     closest_in_triangle(t, p).distance(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes;
+    use crate::tessellation::{grid, Density, GridOptions};
+
+    /// The hints only save searches: with any hint, a point and its clamp into the domain are
+    /// those found without one.
+    #[test]
+    fn hinted_queries_agree_with_unhinted_ones() {
+        let opts = GridOptions { density: Density::Grid { u: 12, v: 9 }, ..Default::default() };
+        let surface = MeshSurface::new(grid(&shapes::saddle(), &opts).unwrap()).unwrap();
+        let d = surface.domain();
+        let faces = surface.source().faces.len() as u32;
+        for k in 0..4000u32 {
+            // points inside and up to a fifth of the domain outside it
+            let t = DVec2::new((k as f64 * 0.618_034).fract(), (k as f64 * 0.754_878).fract()) * 1.4 - 0.2;
+            let uv = d.min + d.size() * t;
+            // the triangle holding the point (the hint's fast path), others, none
+            for hint in [surface.locate(uv).0 as u32, k % faces, (k * 7 + 3) % faces, u32::MAX] {
+                assert_eq!(surface.clamp_to_domain_cached(uv, hint), surface.clamp_to_domain(uv), "{uv} hint {hint}");
+                if surface.region.contains(uv) {
+                    let mut h = hint;
+                    assert_eq!(surface.jacobian_cached(uv, &mut h), surface.jacobian(uv), "{uv} hint {hint}");
+                }
+            }
+        }
+    }
 }

@@ -72,6 +72,14 @@ pub trait ReferenceSurface: Sync {
         }
     }
 
+    /// As [`Self::clamp_to_domain`], with a location hint kept by [`Self::jacobian_cached`] (a
+    /// mesh answers a point its hinted triangle holds without a search). The result is the same
+    /// as without the hint.
+    fn clamp_to_domain_cached(&self, uv: DVec2, cache: u32) -> DVec2 {
+        let _ = cache;
+        self.clamp_to_domain(uv)
+    }
+
     /// The nearest point of the domain's boundary: of the region's loops when there is one, else
     /// of the rectangle's nearest side. Boundary nodes are kept on the boundary with it.
     fn snap_to_boundary(&self, uv: DVec2) -> DVec2 {

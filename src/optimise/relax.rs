@@ -170,13 +170,13 @@ pub fn relax(
     let mut hints = vec![u32::MAX; n];
     let mut points = vec![DVec3::ZERO; n];
     let mut tangents = vec![(DVec3::ZERO, DVec3::ZERO); n];
-    let mut evaluate = |uvs: &[DVec2], points: &mut [DVec3], tangents: &mut [(DVec3, DVec3)]| {
-        (uvs, &mut hints[..], points, tangents).into_par_iter().for_each(|(uv, h, p, t)| {
+    let evaluate = |uvs: &[DVec2], hints: &mut [u32], points: &mut [DVec3], tangents: &mut [(DVec3, DVec3)]| {
+        (uvs, hints, points, tangents).into_par_iter().for_each(|(uv, h, p, t)| {
             let (x, du, dv) = surface.jacobian_cached(*uv, h);
             (*p, *t) = (x, (du, dv));
         });
     };
-    evaluate(&uvs, &mut points, &mut tangents);
+    evaluate(&uvs, &mut hints, &mut points, &mut tangents);
     let mut steps = vec![(DVec2::ZERO, 0.0, 1.0); n];
     let mut energies = vec![0.0; n];
     let mut candidate = uvs.clone();
@@ -252,13 +252,15 @@ pub fn relax(
             previous_energy = energy;
         }
         // free nodes stay in the domain; sliding nodes stay on its boundary
-        (&mut candidate, &uvs, &velocity, &constraints).into_par_iter().for_each(|(c, uv, w, constraint)| {
-            *c = match constraint {
-                NodeConstraint::Fixed => *uv,
-                NodeConstraint::Slide(_) => surface.snap_to_boundary(*uv + *w),
-                NodeConstraint::Free => surface.clamp_to_domain(*uv + *w),
-            };
-        });
+        (&mut candidate, &uvs, &velocity, (&constraints, &hints)).into_par_iter().for_each(
+            |(c, uv, w, (constraint, hint))| {
+                *c = match constraint {
+                    NodeConstraint::Fixed => *uv,
+                    NodeConstraint::Slide(_) => surface.snap_to_boundary(*uv + *w),
+                    NodeConstraint::Free => surface.clamp_to_domain_cached(*uv + *w, *hint),
+                };
+            },
+        );
         // 3. refuse moves that flip a triangle in (u, v)
         let refused = refuse_flips(mesh, &vertex_faces, &area_floor, &uvs, &mut candidate);
         for &v in &refused {
@@ -266,7 +268,7 @@ pub fn relax(
         }
         report.refused_moves += refused.len();
         std::mem::swap(&mut uvs, &mut candidate);
-        evaluate(&uvs, &mut points, &mut tangents);
+        evaluate(&uvs, &mut hints, &mut points, &mut tangents);
         on_iteration(it + 1, options.max_iterations);
     }
     mesh.positions = points;
