@@ -87,12 +87,20 @@ impl<'a> Cells<'a> {
         c
     }
 
+    /// The cell of point i and, per axis, the neighbour cells (−1, +1 or 0) it needs: those
+    /// whose face it lies within the tolerance of.
+    fn reach(&self, i: usize) -> ([i64; 3], [(i64, i64); 3]) {
+        let t = self.points[i] * (1.0 / self.cell);
+        let c = floor(t);
+        let f = t - c;
+        let near = self.tol / self.cell;
+        let axis = |f: f64| -> (i64, i64) { (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 }) };
+        ([c.x as i64, c.y as i64, c.z as i64], [axis(f.x), axis(f.y), axis(f.z)])
+    }
+
     /// Whether point i lies within the tolerance of a face of its cell.
     fn near_face(&self, i: usize) -> bool {
-        let t = self.points[i] * (1.0 / self.cell);
-        let f = t - floor(t);
-        let near = self.tol / self.cell;
-        f.min_element() < near || (DVec3::ONE - f).min_element() <= near
+        self.reach(i).1 != [(0, 0); 3]
     }
 
     /// The slot of `hash`: its own, or the empty one where it would go.
@@ -109,14 +117,7 @@ impl<'a> Cells<'a> {
     /// The lowest-numbered point j < i within the tolerance of point i for which `accept(j)`.
     fn earlier_within(&self, i: usize, accept: impl Fn(usize) -> bool) -> Option<usize> {
         let p = self.points[i];
-        let t = p * (1.0 / self.cell);
-        let c = floor(t);
-        let key = cell_key(t);
-        // neighbour cells along an axis only when the point is within the tolerance of that face
-        let near = self.tol / self.cell;
-        let reach = |f: f64| -> (i64, i64) { (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 }) };
-        let f = t - c;
-        let (rx, ry, rz) = (reach(f.x), reach(f.y), reach(f.z));
+        let (key, [rx, ry, rz]) = self.reach(i);
         let mut found: Option<usize> = None;
         for dx in rx.0..=rx.1 {
             for dy in ry.0..=ry.1 {
