@@ -17,6 +17,7 @@ use std::path::{Component, Path, PathBuf};
 
 use base64::Engine;
 use glam::{DMat4, DVec3};
+use gltf::accessor::DataType;
 use gltf::mesh::Mode;
 use rayon::prelude::*;
 
@@ -394,28 +395,64 @@ fn read_meshes(
                     continue;
                 }
                 let reader = prim.reader(|b| buffers.get(b.index()).map(|b| &**b));
-                let Some(positions) = reader.read_positions() else {
+                let Some(accessor) = prim.get(&gltf::Semantic::Positions) else {
                     return Err(ImportError::unsupported(
                         path,
                         format!("meshes[{}].primitives[{}] has no POSITION attribute", mesh.index(), prim.index()),
                     ));
                 };
-                let base = raw.len();
-                raw.reserve(positions.len());
-                raw.extend(positions.map(|p| {
-                    // glTF: metres, +Y up → tessera: mm, +Z up
+                // glTF: metres, +Y up → tessera: mm, +Z up
+                let to_mm = |p: [f32; 3]| {
                     let q = world.transform_point3(DVec3::new(p[0].into(), p[1].into(), p[2].into()));
                     DVec3::new(q.x, -q.z, q.y) * 1_000.0
-                }));
+                };
+                let base = raw.len();
+                match plain(&accessor, buffers) {
+                    Some((bytes, stride)) if accessor.data_type() == DataType::F32 => {
+                        raw.par_extend((0..accessor.count()).into_par_iter().map(|i| {
+                            let b = &bytes[i * stride..i * stride + 12];
+                            to_mm([0, 4, 8].map(|k| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]])))
+                        }));
+                    }
+                    _ => {
+                        let positions = reader.read_positions().into_iter().flatten();
+                        raw.extend(positions.map(to_mm));
+                    }
+                }
                 let count = raw.len() - base;
                 if u32::try_from(raw.len()).is_err() {
                     return Err(ImportError::unsupported(path, "more than 2^32 - 1 vertices"));
                 }
-                let indices: Vec<u32> = match reader.read_indices() {
-                    Some(i) => i.into_u32().collect(),
-                    None => (0..count as u32).collect(),
+                let before = triangles.len();
+                let indices = prim.indices();
+                match indices.as_ref().and_then(|a| plain(a, buffers).map(|p| (a.data_type(), p))) {
+                    // a plain triangle list, decoded straight into triangles
+                    Some((kind, (bytes, stride))) if mode == Mode::Triangles && stride == kind.size() => {
+                        let out = &mut triangles;
+                        match kind {
+                            DataType::U8 => extend_triangles(out, bytes, |b: [u8; 1]| b[0].into()),
+                            DataType::U16 => extend_triangles(out, bytes, |b| u16::from_le_bytes(b).into()),
+                            _ => extend_triangles(out, bytes, u32::from_le_bytes),
+                        }
+                    }
+                    _ => {
+                        let list: Vec<u32> = match indices {
+                            Some(_) => reader.read_indices().map(|i| i.into_u32().collect()).unwrap_or_default(),
+                            None => (0..count as u32).collect(),
+                        };
+                        unroll(mode, &list, &mut triangles);
+                    }
+                }
+                let new = &mut triangles[before..];
+                let outside = |i: &u32| *i as usize >= count;
+                // the largest index by a plain reduction (`any` would poll a shared flag per item)
+                let largest = new.par_iter().map(|t| t[0].max(t[1]).max(t[2])).max();
+                let first_outside = if largest.is_some_and(|i| outside(&i)) {
+                    new.iter().flatten().copied().find(outside)
+                } else {
+                    None
                 };
-                if let Some(&i) = indices.iter().find(|i| **i as usize >= count) {
+                if let Some(i) = first_outside {
                     return Err(ImportError::unsupported(
                         path,
                         format!(
@@ -425,12 +462,12 @@ fn read_meshes(
                         ),
                     ));
                 }
-                let before = triangles.len();
-                unroll(mode, &indices, &mut triangles);
                 let base = base as u32;
-                for t in &mut triangles[before..] {
-                    let c = if flip { [t[0], t[2], t[1]] } else { *t };
-                    *t = c.map(|i| base + i);
+                if flip || base != 0 {
+                    new.par_iter_mut().for_each(|t| {
+                        let c = if flip { [t[0], t[2], t[1]] } else { *t };
+                        *t = c.map(|i| base + i);
+                    });
                 }
                 triangle_group.resize(triangles.len(), group);
                 primitives += 1;
@@ -453,38 +490,74 @@ fn read_meshes(
         };
         return Err(ImportError::unsupported(path, message));
     }
-    if let Some(i) = raw.iter().position(|p| !p.is_finite()) {
+    if !raw.par_iter().fold(|| true, |finite, p| finite & p.is_finite()).reduce(|| true, |a, b| a & b) {
+        let i = raw.iter().position(|p| !p.is_finite()).unwrap_or_default();
         return Err(ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate")));
     }
-    let (positions, remap, welded) = weld(&raw, weld_mm);
+    let welded = weld(raw, weld_mm);
+    let positions = &welded.positions;
     // corners renumbered in place; faces that welding or the file made degenerate are dropped
     let read = triangles.len();
     let keep: Vec<bool> = triangles
         .par_iter_mut()
         .map(|t| {
-            *t = t.map(|i| remap[i as usize] as u32);
+            if let Some(remap) = &welded.remap {
+                *t = t.map(|i| remap[i as usize]);
+            }
             let [a, b, c] = t.map(|i| positions[i as usize]);
             t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length() != 0.0
         })
         .collect();
-    let mut k = keep.iter();
-    triangles.retain(|_| *k.next().unwrap_or(&false));
-    let mut k = keep.iter();
-    triangle_group.retain(|_| *k.next().unwrap_or(&false));
+    if keep.contains(&false) {
+        let mut k = keep.iter();
+        triangles.retain(|_| *k.next().unwrap_or(&false));
+        let mut k = keep.iter();
+        triangle_group.retain(|_| *k.next().unwrap_or(&false));
+    }
     let (faces, face_group) = (triangles, triangle_group);
     let degenerate_dropped = read - faces.len();
     if faces.is_empty() {
         return Err(ImportError::unsupported(path, "every triangle of the glTF is degenerate (zero area)"));
     }
     Ok(GltfMesh {
-        mesh: Mesh { positions, uvs: None, faces },
+        welded: welded.merged,
+        mesh: Mesh { positions: welded.positions, uvs: None, faces },
         groups,
         face_group,
         primitives,
         skipped_primitives: skipped,
         degenerate_dropped,
-        welded,
     })
+}
+
+/// Appends the triangles of a plain list of `N`-byte indices.
+fn extend_triangles<const N: usize>(out: &mut Vec<[u32; 3]>, bytes: &[u8], index: impl Fn([u8; N]) -> u32 + Sync) {
+    out.par_extend(bytes.par_chunks_exact(3 * N).map(|t| {
+        let corner = |k: usize| {
+            let mut b = [0; N];
+            b.copy_from_slice(&t[k * N..(k + 1) * N]);
+            index(b)
+        };
+        [corner(0), corner(1), corner(2)]
+    }));
+}
+
+/// The bytes of an accessor whose elements lie plainly in a buffer view (not sparse), from its
+/// first element, and the stride between elements; `None` for anything else, which the gltf
+/// crate's reader decodes. [`check_accessors`] checked the extent.
+fn plain<'b>(accessor: &gltf::Accessor, buffers: &'b [Cow<[u8]>]) -> Option<(&'b [u8], usize)> {
+    if accessor.sparse().is_some() || accessor.normalized() {
+        return None;
+    }
+    let view = accessor.view()?;
+    let size = accessor.size();
+    let stride = view.stride().unwrap_or(size).max(size);
+    let start = view.offset().checked_add(accessor.offset())?;
+    let need = match accessor.count() {
+        0 => 0,
+        n => (n - 1).checked_mul(stride)?.checked_add(size)?,
+    };
+    buffers.get(view.buffer().index())?.get(start..)?.get(..need).map(|b| (b, stride))
 }
 
 fn mode_name(mode: Mode) -> &'static str {
@@ -511,7 +584,7 @@ fn unroll(mode: Mode, idx: &[u32], out: &mut Vec<[u32; 3]>) {
             }
         })),
         Mode::TriangleFan => out.extend((2..idx.len()).map(|k| [idx[0], idx[k - 1], idx[k]])),
-        _ => out.extend(idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
+        _ => out.par_extend(idx.par_chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
     }
 }
 

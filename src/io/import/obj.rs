@@ -159,7 +159,8 @@ fn read_obj_bytes(
     for c in &chunks {
         raw.extend_from_slice(&c.positions);
     }
-    let (positions, remap, welded) = weld(&raw, weld_mm);
+    let welded = weld(raw, weld_mm);
+    let positions = &welded.positions;
     // triangles of every polygon, per chunk in parallel, faces made degenerate dropped
     let per_chunk: Vec<(Vec<[u32; 3]>, Vec<u32>, usize)> = (&chunks, &resolved, &chunk_groups)
         .into_par_iter()
@@ -171,9 +172,9 @@ fn read_obj_bytes(
             let mut triangles = Vec::new();
             for p in &c.polygons {
                 ring.clear();
-                ring.extend(corners[p.start..p.start + p.count].iter().map(|i| remap[*i as usize]));
+                ring.extend(corners[p.start..p.start + p.count].iter().map(|i| welded.index(*i) as usize));
                 triangles.clear();
-                triangulate(&ring, &positions, &mut triangles);
+                triangulate(&ring, positions, &mut triangles);
                 let g = p.name.map_or(*carried, |k| ids[k]);
                 for &[a, b, c] in &triangles {
                     let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
@@ -197,12 +198,12 @@ fn read_obj_bytes(
         degenerate_dropped += d;
     }
     Ok(ObjMesh {
-        mesh: Mesh { positions, uvs: None, faces },
+        welded: welded.merged,
+        mesh: Mesh { positions: welded.positions, uvs: None, faces },
         groups,
         face_group,
         polygons,
         degenerate_dropped,
-        welded,
         lines_and_points,
     })
 }

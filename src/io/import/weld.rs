@@ -11,40 +11,68 @@ const CELL_TOLERANCES: f64 = 128.0;
 /// No point (an empty slot of the cell table, the end of a cell's list).
 const NONE: u32 = u32::MAX;
 
+/// Vertices after welding.
+pub(crate) struct Welded {
+    /// The kept positions, in their original order.
+    pub positions: Vec<DVec3>,
+    /// Old index → new index; `None` when nothing merged (the numbering is unchanged).
+    pub remap: Option<Vec<u32>>,
+    pub merged: usize,
+}
+
+impl Welded {
+    /// The new index of old vertex `i`.
+    pub fn index(&self, i: u32) -> u32 {
+        self.remap.as_ref().map_or(i, |r| r[i as usize])
+    }
+}
+
 /// Merges vertices closer than `tol` (the lowest-numbered kept vertex within the tolerance
-/// survives); returns the kept positions, the map old → new and the number merged.
+/// survives); the kept positions are `points` itself, compacted in place.
 ///
 /// The points are hashed into cells a few tolerances wide (an open-addressing table of each
-/// cell's points in increasing order); every point then looks, in parallel, for an earlier point
-/// within the tolerance. Only the points that have one need the ordered pass that decides which
-/// survive, and each of those looks only at its cell's earlier points. O(n) expected.
-pub(crate) fn weld(points: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<usize>, usize) {
+/// cell's points in increasing order). A point is a candidate for merging only when an earlier point
+/// shares its cell's list or it lies within the tolerance of a cell face; the candidates look, in
+/// parallel, for an earlier point within the tolerance, and only those that find one need the
+/// ordered pass that decides which survive. O(n) expected.
+pub(crate) fn weld(mut points: Vec<DVec3>, tol: f64) -> Welded {
     let n = points.len();
     assert!(n < NONE as usize, "more than 2^32 - 1 vertices");
-    let cells = Cells::new(points, tol);
-    // which points have an earlier point within the tolerance (the others are kept for sure);
-    // most points are alone in their cell and away from its faces, which the cell's first point
-    // tells without a search
-    let close: Vec<bool> = (0..n)
-        .into_par_iter()
-        .map(|i| (cells.first[i] as usize != i || cells.near_face(i)) && cells.earlier_within(i, |_| true).is_some())
+    let (cells, candidate) = Cells::new(&points, tol);
+    // candidates with an earlier point within the tolerance, whichever survives
+    let close: Vec<u32> = candidate
+        .par_iter()
+        .enumerate()
+        .filter(|(i, c)| **c && cells.earlier_within(*i, |_| true).is_some())
+        .map(|(i, _)| i as u32)
         .collect();
-    let mut kept = Vec::with_capacity(n);
-    let mut kept_index = vec![NONE; n];
-    let mut remap = Vec::with_capacity(n);
-    for i in 0..n {
-        let into = if close[i] { cells.earlier_within(i, |j| kept_index[j] != NONE) } else { None };
-        match into {
-            Some(j) => remap.push(kept_index[j] as usize),
-            None => {
-                kept_index[i] = kept.len() as u32;
-                remap.push(kept.len());
-                kept.push(points[i]);
-            }
+    if close.is_empty() {
+        return Welded { positions: points, remap: None, merged: 0 };
+    }
+    // in order, each close point joins the lowest-numbered kept point within the tolerance;
+    // `target[i]` is the old index it joins (NONE: kept)
+    let mut target = vec![NONE; n];
+    for &i in &close {
+        let i = i as usize;
+        if let Some(j) = cells.earlier_within(i, |j| target[j] == NONE) {
+            target[i] = j as u32;
         }
     }
-    let merged = n - kept.len();
-    (kept, remap, merged)
+    drop(cells);
+    let mut kept = 0;
+    let mut remap = Vec::with_capacity(n);
+    for (i, t) in target.iter().enumerate() {
+        if *t == NONE {
+            remap.push(kept as u32);
+            points[kept] = points[i];
+            kept += 1;
+        } else {
+            // an earlier, kept point: already renumbered
+            remap.push(remap[*t as usize]);
+        }
+    }
+    points.truncate(kept);
+    Welded { positions: points, remap: Some(remap), merged: n - kept }
 }
 
 /// The points by cell: an open-addressing table from a cell's hash to its first point, and each
@@ -54,60 +82,67 @@ pub(crate) fn weld(points: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<usize>, usize
 struct Cells<'a> {
     points: &'a [DVec3],
     tol: f64,
-    cell: f64,
+    /// 1 / the cell's width, and the tolerance in cell widths.
+    inv_cell: f64,
+    near: f64,
     /// (tag, head); an empty slot has head [`NONE`].
     slots: Vec<(u32, u32)>,
     next: Vec<u32>,
-    /// The first point of every point's cell.
-    first: Vec<u32>,
 }
 
 impl<'a> Cells<'a> {
-    fn new(points: &'a [DVec3], tol: f64) -> Self {
+    /// The table, and which points are candidates for merging: those with an earlier point in
+    /// their list or within the tolerance of a face of their cell.
+    fn new(points: &'a [DVec3], tol: f64) -> (Self, Vec<bool>) {
         let cell = (tol * CELL_TOLERANCES).max(1e-12);
-        let hashes: Vec<u64> = points.par_iter().map(|p| cell_hash(cell_key(*p * (1.0 / cell)))).collect();
-        let slots = (2 * points.len()).next_power_of_two().max(16);
         let mut c = Self {
             points,
             tol,
-            cell,
-            slots: vec![(0, NONE); slots],
+            inv_cell: 1.0 / cell,
+            near: tol / cell,
+            slots: vec![(0, NONE); (points.len() + points.len() / 2).next_power_of_two().max(16)],
             next: vec![NONE; points.len()],
-            first: Vec::new(),
         };
-        // pushed from the last point so that every list runs in increasing order
-        for i in (0..points.len()).rev() {
-            let s = c.slot(hashes[i]);
-            c.slots[s].0 = (hashes[i] >> 32) as u32;
-            c.next[i] = c.slots[s].1;
-            c.slots[s].1 = i as u32;
+        // the hash of every point's cell, its lowest bit replaced by whether the point lies within
+        // the tolerance of a face of its cell
+        let hashes: Vec<u64> = (0..points.len())
+            .into_par_iter()
+            .map(|i| {
+                let (key, reach) = c.reach(i);
+                cell_hash(key) & !1 | u64::from(reach != [(0, 0); 3])
+            })
+            .collect();
+        let mut candidate: Vec<bool> = hashes.iter().map(|h| h & 1 == 1).collect();
+        // pushed from the last point so that every list runs in increasing order; the head a
+        // point replaces is a later point of its list
+        for (i, h) in hashes.iter().enumerate().rev() {
+            let s = c.slot(*h);
+            let head = c.slots[s].1;
+            c.slots[s] = ((h >> 32) as u32, i as u32);
+            c.next[i] = head;
+            if head != NONE {
+                candidate[head as usize] = true;
+            }
         }
-        // a short loop of independent lookups, which the processor overlaps
-        c.first = hashes.par_iter().map(|h| c.slots[c.slot(*h)].1).collect();
-        c
+        (c, candidate)
     }
 
     /// The cell of point i and, per axis, the neighbour cells (−1, +1 or 0) it needs: those
     /// whose face it lies within the tolerance of.
     fn reach(&self, i: usize) -> ([i64; 3], [(i64, i64); 3]) {
-        let t = self.points[i] * (1.0 / self.cell);
+        let t = self.points[i] * self.inv_cell;
         let c = floor(t);
         let f = t - c;
-        let near = self.tol / self.cell;
+        let near = self.near;
         let axis = |f: f64| -> (i64, i64) { (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 }) };
         ([c.x as i64, c.y as i64, c.z as i64], [axis(f.x), axis(f.y), axis(f.z)])
     }
 
-    /// Whether point i lies within the tolerance of a face of its cell.
-    fn near_face(&self, i: usize) -> bool {
-        self.reach(i).1 != [(0, 0); 3]
-    }
-
-    /// The slot of `hash`: its own, or the empty one where it would go.
+    /// The slot of `hash` (its lowest bit ignored): its own, or the empty one where it would go.
     fn slot(&self, hash: u64) -> usize {
         let mask = self.slots.len() - 1;
         let tag = (hash >> 32) as u32;
-        let mut s = hash as usize & mask;
+        let mut s = (hash >> 1) as usize & mask;
         while self.slots[s].1 != NONE && self.slots[s].0 != tag {
             s = (s + 1) & mask;
         }
@@ -136,12 +171,6 @@ impl<'a> Cells<'a> {
         }
         found
     }
-}
-
-/// The integer cell of a point given in cell units.
-fn cell_key(t: DVec3) -> [i64; 3] {
-    let c = floor(t);
-    [c.x as i64, c.y as i64, c.z as i64]
 }
 
 /// `t.floor()` through an integer conversion, which compiles to a few instructions where the
@@ -194,7 +223,9 @@ mod tests {
         pts.extend((0..9).map(|k| DVec3::new(5.0 + k as f64 * 0.6 * tol, 7.0, 7.0)));
         // exact repeats, as an unindexed mesh has
         pts.extend_from_within(0..100);
-        let (kept, remap, _) = weld(&pts, tol);
+        let w = weld(pts.clone(), tol);
+        let remap: Vec<u32> = (0..pts.len() as u32).map(|i| w.index(i)).collect();
+        let kept = w.positions;
         // brute force: each point maps to the lowest-numbered earlier kept point within tol
         let mut bf_kept: Vec<DVec3> = Vec::new();
         let mut bf_remap = Vec::new();
@@ -208,6 +239,10 @@ mod tests {
             }
         }
         assert_eq!(kept, bf_kept);
-        assert_eq!(remap, bf_remap);
+        assert_eq!(remap.iter().map(|r| *r as usize).collect::<Vec<_>>(), bf_remap);
+        // nothing to merge: the points come back as they were, numbered as they were
+        let apart: Vec<DVec3> = (0..500).map(|k| DVec3::new(k as f64 * 0.5 * cell, (k % 3) as f64, 0.0)).collect();
+        let w = weld(apart.clone(), tol);
+        assert_eq!((w.positions, w.remap, w.merged), (apart, None, 0));
     }
 }
