@@ -627,6 +627,59 @@ mod tests {
         );
     }
 
+    /// Interleaved positions (with normals between them) and u8, u16 and u32 triangle lists,
+    /// decoded without the gltf crate's reader, give the closed-form vertices and faces; a
+    /// strip takes the reader's path and gives the same faces.
+    #[test]
+    fn plain_accessors_decode_like_the_specification_says() {
+        let corners = [[0.0f32, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, -1.0], [0.0, 1.0, -1.0]];
+        let dir = tempfile::tempdir().unwrap();
+        for (kind, size, mode, list) in [
+            (5121, 1, 4, vec![0u32, 1, 2, 0, 2, 3]),
+            (5123, 2, 4, vec![0, 1, 2, 0, 2, 3]),
+            (5125, 4, 4, vec![0, 1, 2, 0, 2, 3]),
+            (5123, 2, 5, vec![1, 2, 0, 3]),
+        ] {
+            let mut bin = Vec::new();
+            for c in corners {
+                for x in c.iter().chain(&[0.0f32, 1.0, 0.0]) {
+                    bin.extend_from_slice(&x.to_le_bytes());
+                }
+            }
+            for i in &list {
+                bin.extend_from_slice(&i.to_le_bytes()[..size]);
+            }
+            let uri = format!(
+                "data:application/octet-stream;base64,{}",
+                base64::engine::general_purpose::STANDARD.encode(&bin)
+            );
+            let doc = serde_json::json!({
+                "asset": {"version": "2.0"},
+                "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "mode": mode}]}],
+                "buffers": [{"byteLength": bin.len(), "uri": uri}],
+                "bufferViews": [
+                    {"buffer": 0, "byteOffset": 0, "byteLength": 96, "byteStride": 24},
+                    {"buffer": 0, "byteOffset": 96, "byteLength": list.len() * size}
+                ],
+                "accessors": [
+                    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                     "min": [0.0, 0.0, -1.0], "max": [2.0, 1.0, 0.0]},
+                    {"bufferView": 1, "componentType": kind, "count": list.len(), "type": "SCALAR"}
+                ]
+            });
+            let file = dir.path().join(format!("quad-{kind}-{mode}.gltf"));
+            std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+            let m = read_gltf_file(&file, 1e-3).unwrap();
+            // metres, +Y up → mm, +Z up: (x, y, z) → 1000 (x, −z, y)
+            let expected: Vec<DVec3> =
+                corners.iter().map(|c| DVec3::new(c[0].into(), (-c[2]).into(), c[1].into()) * 1000.0).collect();
+            assert_eq!(m.mesh.positions, expected, "{kind} {mode}");
+            let faces = if mode == 4 { vec![[0, 1, 2], [0, 2, 3]] } else { vec![[1, 2, 0], [0, 2, 3]] };
+            assert_eq!(m.mesh.faces, faces, "{kind} {mode}");
+        }
+    }
+
     #[test]
     fn data_uris_decode() {
         assert_eq!(decode_data_uri("data:application/octet-stream;base64,AAEC").unwrap(), vec![0, 1, 2]);
