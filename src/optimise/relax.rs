@@ -177,8 +177,8 @@ pub fn relax(
         });
     };
     evaluate(&uvs, &mut hints, &mut points, &mut tangents);
-    let mut steps = vec![(DVec2::ZERO, 0.0, 1.0); n];
-    let mut energies = vec![0.0; n];
+    // per node: the tangential length of its move and its kinetic energy
+    let mut terms = vec![(0.0, 0.0); n];
     let mut candidate = uvs.clone();
     let mut previous_energy = 0.0;
     let mut report = RelaxReport {
@@ -191,37 +191,46 @@ pub fn relax(
         sliding_nodes: constraints.iter().filter(|c| matches!(c, NodeConstraint::Slide(_))).count(),
     };
     for it in 0..options.max_iterations {
-        // 1. forces, mapped into (u, v)
+        // 1. forces, mapped into (u, v), and 2. the velocities they give
         // fictitious mass (dt = 1): the incident stiffness, axial (1 per spring) plus geometric
         // (|l − rest| / l), recomputed every step so that short, stiff edges stay stable
-        steps.par_iter_mut().enumerate().for_each(|(v, step)| {
-            if constraints[v] == NodeConstraint::Fixed {
-                *step = (DVec2::ZERO, 0.0, 1.0);
-                return;
-            }
-            let x = points[v];
+        (&mut velocity, &mut terms).into_par_iter().enumerate().for_each(|(v, (w, term))| {
             let (du, dv) = tangents[v];
-            let mut f = DVec3::ZERO;
-            let mut mass = 0.0;
-            for &o in neighbours.of_vertex(v) {
-                let d = points[o as usize] - x;
-                let l = d.length();
-                if l > 0.0 {
-                    f += d * ((l - rest) / l);
-                    mass += 1.0 + ((l - rest) / l).abs();
+            let (step, tangential, mass) = if constraints[v] == NodeConstraint::Fixed {
+                (DVec2::ZERO, 0.0, 1.0)
+            } else {
+                let x = points[v];
+                let mut f = DVec3::ZERO;
+                let mut mass = 0.0;
+                for &o in neighbours.of_vertex(v) {
+                    let d = points[o as usize] - x;
+                    let l = d.length();
+                    if l > 0.0 {
+                        f += d * ((l - rest) / l);
+                        mass += 1.0 + ((l - rest) / l).abs();
+                    }
                 }
-            }
-            let g = [du.dot(du), du.dot(dv), dv.dot(dv)];
-            let rhs = DVec2::new(du.dot(f), dv.dot(f));
-            let mut duv = solve_sym2(g, rhs);
-            if let NodeConstraint::Slide(t) = constraints[v] {
-                duv = t * duv.dot(t);
-            }
-            let tangential = (du * duv.x + dv * duv.y).length();
-            let mass = mass.max(1.0);
-            *step = (duv / mass, tangential, mass);
+                let g = [du.dot(du), du.dot(dv), dv.dot(dv)];
+                let rhs = DVec2::new(du.dot(f), dv.dot(f));
+                let mut duv = solve_sym2(g, rhs);
+                if let NodeConstraint::Slide(t) = constraints[v] {
+                    duv = t * duv.dot(t);
+                }
+                let tangential = (du * duv.x + dv * duv.y).length();
+                let mass = mass.max(1.0);
+                (duv / mass, tangential, mass)
+            };
+            *w = match options.damping {
+                Damping::Kinetic => *w + step,
+                Damping::Viscous { factor } => *w * factor + step,
+            };
+            let energy = match options.damping {
+                Damping::Kinetic => mass * (du * w.x + dv * w.y).length_squared(),
+                Damping::Viscous { .. } => 0.0,
+            };
+            *term = (tangential, energy);
         });
-        let residual = steps.iter().map(|s| s.1).fold(0.0, f64::max) / mean_length;
+        let residual = terms.iter().map(|t| t.0).fold(0.0, f64::max) / mean_length;
         report.residual = residual;
         report.iterations = it + 1;
         if residual < options.residual_tolerance {
@@ -229,19 +238,9 @@ pub fn relax(
             on_iteration(it + 1, options.max_iterations);
             break;
         }
-        // 2. integrate
-        velocity.par_iter_mut().zip(&steps).for_each(|(w, step)| {
-            *w = match options.damping {
-                Damping::Kinetic => *w + step.0,
-                Damping::Viscous { factor } => *w * factor + step.0,
-            };
-        });
         if let Damping::Kinetic = options.damping {
-            (&mut energies, &tangents, &velocity, &steps).into_par_iter().for_each(|(e, (du, dv), w, step)| {
-                *e = step.2 * (*du * w.x + *dv * w.y).length_squared();
-            });
             // summed in node order whatever the thread count
-            let energy: f64 = energies.iter().sum();
+            let energy: f64 = terms.iter().map(|t| t.1).sum();
             if energy < previous_energy {
                 // past the energy peak: restart from rest
                 velocity.iter_mut().for_each(|w| *w = DVec2::ZERO);
@@ -251,7 +250,7 @@ pub fn relax(
             }
             previous_energy = energy;
         }
-        // free nodes stay in the domain; sliding nodes stay on its boundary
+        // 3. the moves: free nodes stay in the domain, sliding nodes on its boundary
         (&mut candidate, &uvs, &velocity, (&constraints, &hints)).into_par_iter().for_each(
             |(c, uv, w, (constraint, hint))| {
                 *c = match constraint {
@@ -261,7 +260,7 @@ pub fn relax(
                 };
             },
         );
-        // 3. refuse moves that flip a triangle in (u, v)
+        // 4. refuse moves that flip a triangle in (u, v)
         let refused = refuse_flips(mesh, &vertex_faces, &area_floor, &uvs, &mut candidate);
         for &v in &refused {
             velocity[v] = DVec2::ZERO;
