@@ -3,6 +3,8 @@
 use std::io::Write;
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use super::atomic::{write_atomic, WriteError};
 use super::palette::{hex, type_colour};
 use crate::panels::panel_key;
@@ -86,24 +88,75 @@ pub fn write_sweep_file(rows: &[SweepRow], path: &Path) -> Result<(), WriteError
 pub fn write_panels_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Result<()> {
     let layout = &result.layout;
     writeln!(w, "panel,type,v0,v1,v2,edge_short_mm,edge_medium_mm,edge_long_mm,area_mm2,offset_mm,max_deviation_mm")?;
-    for (p, face) in layout.mesh.faces.iter().enumerate() {
+    write_rows(w, layout.mesh.faces.len(), |p, w| {
+        let face = layout.mesh.faces[p];
         let t = layout.mesh.triangle(p);
         let k = panel_key(t);
         let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
         writeln!(
             w,
-            "{p},{},{},{},{},{:.4},{:.4},{:.4},{:.2},{:.4},{:.4}",
+            "{p},{},{},{},{},{},{},{},{},{},{}",
             layout.types[layout.panel_type[p] as usize].label,
             face[0],
             face[1],
             face[2],
-            k[0],
-            k[1],
-            k[2],
-            area,
-            layout.placements[p].max_gap_mm,
-            result.panel_deviation_mm[p]
-        )?;
+            Fixed(k[0], 4),
+            Fixed(k[1], 4),
+            Fixed(k[2], 4),
+            Fixed(area, 2),
+            Fixed(layout.placements[p].max_gap_mm, 4),
+            Fixed(result.panel_deviation_mm[p], 4)
+        )
+    })?;
+    Ok(())
+}
+
+/// `x` with `decimals` decimals, the text of `{:.N}`: a value that rounds to zero is written
+/// directly, as the standard formatter takes its slow exact path for it (the offsets and
+/// deviations of most panels are such values).
+struct Fixed(f64, usize);
+
+impl std::fmt::Display for Fixed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Fixed(x, decimals) = *self;
+        // well below half a unit of the last decimal: rounds to zero whatever the binary value
+        if x.abs() < 0.4 * 10f64.powi(-(decimals as i32)) {
+            let sign = if x.is_sign_negative() { "-" } else { "" };
+            if decimals == 0 {
+                return write!(f, "{sign}0");
+            }
+            return write!(f, "{sign}0.{:0<decimals$}", "");
+        }
+        write!(f, "{x:.decimals$}")
+    }
+}
+
+/// Rows formatted per batch on every thread (fixed-precision float formatting is slow), written
+/// in order: the same text as formatting them one by one, with a batch in memory at a time.
+fn write_rows(
+    w: &mut dyn Write,
+    rows: usize,
+    row: impl Fn(usize, &mut Vec<u8>) -> std::io::Result<()> + Sync,
+) -> std::io::Result<()> {
+    const PIECE: usize = 4096;
+    const BATCH: usize = 16 * PIECE;
+    for start in (0..rows).step_by(BATCH) {
+        let end = (start + BATCH).min(rows);
+        let pieces: Vec<std::io::Result<Vec<u8>>> = (start..end)
+            .step_by(PIECE)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|from| {
+                let mut text = Vec::with_capacity(PIECE * 96);
+                for r in from..(from + PIECE).min(end) {
+                    row(r, &mut text)?;
+                }
+                Ok(text)
+            })
+            .collect();
+        for piece in pieces {
+            w.write_all(&piece?)?;
+        }
     }
     Ok(())
 }
@@ -129,4 +182,46 @@ pub fn write_types_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Result
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_writes_what_the_standard_formatter_writes() {
+        let values = [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            3.9e-5,
+            -3.9e-5,
+            4.0e-5,
+            4.9999e-5,
+            5e-5,
+            5.0001e-5,
+            -5e-5,
+            0.039,
+            0.04,
+            0.4,
+            1.23456789,
+            -1.23456789,
+            999.99995,
+            1234.56785,
+            0.125,
+            0.0049,
+            0.004,
+            -0.005,
+            1e20,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for x in values {
+            for d in [0, 1, 2, 4, 6] {
+                assert_eq!(Fixed(x, d).to_string(), format!("{x:.d$}"), "{x:e} with {d} decimals");
+            }
+        }
+    }
 }

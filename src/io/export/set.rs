@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
 use serde_json::json;
 
 use super::atomic::{write_atomic, WriteError};
@@ -89,12 +90,15 @@ pub fn heat_groups(values: &[f64], scale: &HeatScale, quantity: &str, unit: &str
         .collect()
 }
 
-/// Writes the selected files into `dir` and returns their paths.
+/// One output file (or a few that belong together): writes them and returns their paths.
+type Job<'a> = Box<dyn Fn() -> Result<Vec<PathBuf>, WriteError> + Sync + 'a>;
+
+/// Writes the selected files into `dir`, several at once, and returns their paths (in a fixed
+/// order).
 ///
 /// # Errors
-/// [`WriteError`] naming the first file that failed.
+/// [`WriteError`] naming the first file, in that order, that failed.
 pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec<PathBuf>, WriteError> {
-    let mut written = Vec::new();
     let mesh = &result.layout.mesh;
     let extras = json!({
         "generator": "tessera",
@@ -104,61 +108,80 @@ pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec
         "units_in_file": "m",
         "up_axis": "+Y (tessera's +Z)",
     });
+    let mut jobs: Vec<Job> = Vec::new();
     if outputs.glb {
-        let p = dir.join("panels.glb");
-        write_glb(&p, mesh, &type_groups(result), &extras)?;
-        written.push(p);
+        jobs.push(Box::new(|| {
+            let p = dir.join("panels.glb");
+            write_glb(&p, mesh, &type_groups(result), &extras)?;
+            Ok(vec![p])
+        }));
     }
     if outputs.gltf {
-        let p = dir.join("panels.gltf");
-        write_gltf(&p, mesh, &type_groups(result), &extras)?;
-        written.push(p.with_extension("bin"));
-        written.push(p);
+        jobs.push(Box::new(|| {
+            let p = dir.join("panels.gltf");
+            write_gltf(&p, mesh, &type_groups(result), &extras)?;
+            Ok(vec![p.with_extension("bin"), p])
+        }));
     }
     if outputs.heat_maps {
         let h = &result.report.heat_maps;
-        let p = dir.join("kink.glb");
-        let scale = json!({ "quantity": "kink angle (largest on the panel's edges)", "unit": "deg", "limits": h.kink_deg.limits });
-        write_glb(&p, mesh, &heat_groups(&result.panel_kink_deg, &h.kink_deg, "kink", "deg"), &scale)?;
-        written.push(p);
-        let p = dir.join("deviation.glb");
-        let scale = json!({ "quantity": "deviation from the design surface (largest of the panel's nodes)", "unit": "mm", "limits": h.deviation_mm.limits });
-        write_glb(&p, mesh, &heat_groups(&result.panel_deviation_mm, &h.deviation_mm, "deviation", "mm"), &scale)?;
-        written.push(p);
+        jobs.push(Box::new(|| {
+            let p = dir.join("kink.glb");
+            let scale = json!({ "quantity": "kink angle (largest on the panel's edges)", "unit": "deg", "limits": h.kink_deg.limits });
+            write_glb(&p, mesh, &heat_groups(&result.panel_kink_deg, &h.kink_deg, "kink", "deg"), &scale)?;
+            Ok(vec![p])
+        }));
+        jobs.push(Box::new(|| {
+            let p = dir.join("deviation.glb");
+            let scale = json!({ "quantity": "deviation from the design surface (largest of the panel's nodes)", "unit": "mm", "limits": h.deviation_mm.limits });
+            write_glb(&p, mesh, &heat_groups(&result.panel_deviation_mm, &h.deviation_mm, "deviation", "mm"), &scale)?;
+            Ok(vec![p])
+        }));
     }
     if let (true, Some(stress), Some(scale)) =
         (outputs.heat_maps, &result.panel_stress_mpa, &result.report.heat_maps.stress_mpa)
     {
-        let p = dir.join("stress.glb");
-        let extras = json!({ "quantity": "largest absolute member stress on the panel's edges", "unit": "MPa", "limits": scale.limits });
-        write_glb(&p, mesh, &heat_groups(stress, scale, "stress", "MPa"), &extras)?;
-        written.push(p);
+        jobs.push(Box::new(move || {
+            let p = dir.join("stress.glb");
+            let extras = json!({ "quantity": "largest absolute member stress on the panel's edges", "unit": "MPa", "limits": scale.limits });
+            write_glb(&p, mesh, &heat_groups(stress, scale, "stress", "MPa"), &extras)?;
+            Ok(vec![p])
+        }));
     }
     if outputs.obj {
-        let p = dir.join("panels.obj");
-        write_obj_files(&result.layout, LengthUnit::Mm, &p)?;
-        written.push(p.with_extension("mtl"));
-        written.push(p);
+        jobs.push(Box::new(|| {
+            let p = dir.join("panels.obj");
+            write_obj_files(&result.layout, LengthUnit::Mm, &p)?;
+            Ok(vec![p.with_extension("mtl"), p])
+        }));
     }
     if outputs.csv {
-        let p = dir.join("panels.csv");
-        write_atomic(&p, |w| write_panels_csv(result, w))?;
-        written.push(p);
-        let p = dir.join("types.csv");
-        write_atomic(&p, |w| write_types_csv(result, w))?;
-        written.push(p);
+        jobs.push(Box::new(|| {
+            let p = dir.join("panels.csv");
+            write_atomic(&p, |w| write_panels_csv(result, w))?;
+            let q = dir.join("types.csv");
+            write_atomic(&q, |w| write_types_csv(result, w))?;
+            Ok(vec![p, q])
+        }));
     }
     if outputs.schedule {
-        written.extend(write_schedule(&result.layout, dir)?);
+        jobs.push(Box::new(|| write_schedule(&result.layout, dir)));
     }
     if outputs.charts {
-        written.extend(write_run_charts(result, dir)?);
+        jobs.push(Box::new(|| write_run_charts(result, dir)));
     }
     if outputs.ply {
-        let p = dir.join("panels.ply");
-        let types = &result.layout.panel_type;
-        write_atomic(&p, |w| write_ply(mesh, &|f| type_colour(types[f] as usize), w))?;
-        written.push(p);
+        jobs.push(Box::new(|| {
+            let p = dir.join("panels.ply");
+            let types = &result.layout.panel_type;
+            write_atomic(&p, |w| write_ply(mesh, &|f| type_colour(types[f] as usize), w))?;
+            Ok(vec![p])
+        }));
+    }
+    let done: Vec<Result<Vec<PathBuf>, WriteError>> = jobs.par_iter().map(|job| job()).collect();
+    let mut written = Vec::new();
+    for files in done {
+        written.extend(files?);
     }
     Ok(written)
 }
