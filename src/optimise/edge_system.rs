@@ -67,14 +67,27 @@ impl<'a> EdgeSystem<'a> {
             (natural, vec![usize::MAX; free.len()], None)
         } else {
             // nested dissection or minimum degree, whichever factor is smaller (dissection on
-            // irregular meshes, minimum degree on small regular grids)
-            let mut dissected = natural.clone();
-            dissection_order(topo, positions, &mut dissected);
-            let (index_nd, index_md) = (numbering(&dissected), numbering(&natural));
-            let nd = analyse(&index_nd, SymmetricOrdering::Identity)?;
-            let md = analyse(&index_md, SymmetricOrdering::Amd)?;
-            let (unknowns, index, (a, symbolic)) =
-                if nd.1.len_val() <= md.1.len_val() { (dissected, index_nd, nd) } else { (natural, index_md, md) };
+            // irregular meshes, minimum degree on small regular grids), the two analysed at once
+            // (each runs on one thread)
+            let (nd, md) = rayon::join(
+                || {
+                    let mut dissected = natural.clone();
+                    dissection_order(topo, positions, &mut dissected);
+                    let index = numbering(&dissected);
+                    analyse(&index, SymmetricOrdering::Identity).map(|a| (dissected, index, a))
+                },
+                || {
+                    let index = numbering(&natural);
+                    analyse(&index, SymmetricOrdering::Amd).map(|a| (natural.clone(), index, a))
+                },
+            );
+            let ((nd_order, nd_index, (nd_matrix, nd_symbolic)), (md_order, md_index, (md_matrix, md_symbolic))) =
+                (nd?, md?);
+            let (unknowns, index, a, symbolic) = if nd_symbolic.len_val() <= md_symbolic.len_val() {
+                (nd_order, nd_index, nd_matrix, nd_symbolic)
+            } else {
+                (md_order, md_index, md_matrix, md_symbolic)
+            };
             let mut values = vec![0.0; symbolic.len_val()];
             let scratch = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
             let mut buffer = MemBuffer::try_new(scratch).map_err(|e| message(&e))?;
