@@ -310,7 +310,11 @@ pub fn release(
                     (g, feet, e_x) = pd_map(&x, &uvs);
                 }
             }
-            let flat = |p: &[DVec3]| -> Vec<f64> { unknowns.iter().flat_map(|&v| p[v].to_array()).collect() };
+            let flat = |p: &[DVec3]| -> Vec<f64> {
+                let mut out = Vec::with_capacity(3 * unknowns.len());
+                out.extend(unknowns.iter().flat_map(|&v| p[v].to_array()));
+                out
+            };
             let accelerated = anderson.step(&flat(&x), &flat(&g));
             // the accelerated step if it folds nothing (then known to pass the guard), else the
             // plain one
