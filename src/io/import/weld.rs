@@ -130,12 +130,14 @@ impl<'a> Cells<'a> {
     /// The cell of point i and, per axis, the neighbour cells (−1, +1 or 0) it needs: those
     /// whose face it lies within the tolerance of.
     fn reach(&self, i: usize) -> ([i64; 3], [(i64, i64); 3]) {
-        let t = self.points[i] * self.inv_cell;
-        let c = floor(t);
-        let f = t - c;
+        let t = (self.points[i] * self.inv_cell).to_array();
         let near = self.near;
-        let axis = |f: f64| -> (i64, i64) { (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 }) };
-        ([c.x as i64, c.y as i64, c.z as i64], [axis(f.x), axis(f.y), axis(f.z)])
+        let axis = |x: f64| -> (i64, (i64, i64)) {
+            let (c, f) = floor(x);
+            (c, (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 }))
+        };
+        let [(x, rx), (y, ry), (z, rz)] = t.map(axis);
+        ([x, y, z], [rx, ry, rz])
     }
 
     /// The slot of `hash` (its lowest bit ignored): its own, or the empty one where it would go.
@@ -173,19 +175,17 @@ impl<'a> Cells<'a> {
     }
 }
 
-/// `t.floor()` through an integer conversion, which compiles to a few instructions where the
-/// library call does not inline (coordinates in cell units are far inside the i64 range; a
-/// non-finite one was refused by the readers).
-fn floor(t: DVec3) -> DVec3 {
-    let f = |x: f64| {
-        let i = x as i64 as f64;
-        if i > x {
-            i - 1.0
-        } else {
-            i
-        }
-    };
-    DVec3::new(f(t.x), f(t.y), f(t.z))
+/// `x.floor()` as an integer, and `x` less it, through an integer conversion, which compiles to
+/// a few instructions where the library call does not inline (coordinates in cell units are far
+/// inside the i64 range; a non-finite one was refused by the readers).
+fn floor(x: f64) -> (i64, f64) {
+    let i = x as i64;
+    let f = i as f64;
+    if f > x {
+        (i - 1, x - (f - 1.0))
+    } else {
+        (i, x - f)
+    }
 }
 
 /// A hash of a cell: the coordinates combined, then the splitmix64 finaliser, so that the low bits
