@@ -17,7 +17,7 @@ use std::path::{Component, Path, PathBuf};
 
 use base64::Engine;
 use glam::{DMat4, DVec3};
-use gltf::accessor::DataType;
+use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use rayon::prelude::*;
 
@@ -317,6 +317,31 @@ fn check_accessors(path: &Path, document: &gltf::Document, buffers: &[Cow<[u8]>]
     };
     for mesh in document.meshes() {
         for prim in mesh.primitives() {
+            let at = || format!("meshes[{}].primitives[{}]", mesh.index(), prim.index());
+            // the kinds the specification allows (the gltf crate's reader would panic on others)
+            if let Some(a) = prim.get(&gltf::Semantic::Positions) {
+                if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Vec3 || a.normalized() {
+                    return Err(bad(format!(
+                        "{}: POSITION accessor {} is {:?} {:?}, not VEC3 of floats",
+                        at(),
+                        a.index(),
+                        a.dimensions(),
+                        a.data_type()
+                    )));
+                }
+            }
+            if let Some(a) = prim.indices() {
+                let integer = matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32);
+                if !integer || a.dimensions() != Dimensions::Scalar {
+                    return Err(bad(format!(
+                        "{}: indices accessor {} is {:?} {:?}, not SCALAR of unsigned integers",
+                        at(),
+                        a.index(),
+                        a.dimensions(),
+                        a.data_type()
+                    )));
+                }
+            }
             let accessors = prim.get(&gltf::Semantic::Positions).into_iter().chain(prim.indices());
             for a in accessors {
                 let what = format!("accessors[{}]", a.index());
@@ -408,7 +433,9 @@ fn read_meshes(
                 };
                 let base = raw.len();
                 match plain(&accessor, buffers) {
-                    Some((bytes, stride)) if accessor.data_type() == DataType::F32 => {
+                    Some((bytes, stride))
+                        if accessor.data_type() == DataType::F32 && accessor.dimensions() == Dimensions::Vec3 =>
+                    {
                         raw.par_extend((0..accessor.count()).into_par_iter().map(|i| {
                             let b = &bytes[i * stride..i * stride + 12];
                             to_mm([0, 4, 8].map(|k| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]])))
@@ -427,7 +454,9 @@ fn read_meshes(
                 let indices = prim.indices();
                 match indices.as_ref().and_then(|a| plain(a, buffers).map(|p| (a.data_type(), p))) {
                     // a plain triangle list, decoded straight into triangles
-                    Some((kind, (bytes, stride))) if mode == Mode::Triangles && stride == kind.size() => {
+                    Some((kind @ (DataType::U8 | DataType::U16 | DataType::U32), (bytes, stride)))
+                        if mode == Mode::Triangles && stride == kind.size() =>
+                    {
                         let out = &mut triangles;
                         match kind {
                             DataType::U8 => extend_triangles(out, bytes, |b: [u8; 1]| b[0].into()),
@@ -677,6 +706,48 @@ mod tests {
             assert_eq!(m.mesh.positions, expected, "{kind} {mode}");
             let faces = if mode == 4 { vec![[0, 1, 2], [0, 2, 3]] } else { vec![[1, 2, 0], [0, 2, 3]] };
             assert_eq!(m.mesh.faces, faces, "{kind} {mode}");
+        }
+    }
+
+    /// Accessors of the wrong kind (2D positions, float indices) never reach the direct decode:
+    /// the file is refused with a message, never a panic.
+    #[test]
+    fn accessors_of_the_wrong_kind_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut bin = Vec::new();
+        for x in [0.0f32, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, -1.0] {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+        for i in [0.0f32, 1.0, 2.0] {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        let uri =
+            format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
+        for (position_type, index_type, min, max) in
+            [("VEC2", 5125, vec![0.0, 0.0], vec![2.0, 1.0]), ("VEC3", 5126, vec![0.0, 0.0, -1.0], vec![2.0, 1.0, 0.0])]
+        {
+            let doc = serde_json::json!({
+                "asset": {"version": "2.0"},
+                "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+                "buffers": [{"byteLength": bin.len(), "uri": uri}],
+                "bufferViews": [
+                    {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                    {"buffer": 0, "byteOffset": 36, "byteLength": 12}
+                ],
+                "accessors": [
+                    {"bufferView": 0, "componentType": 5126, "count": 3, "type": position_type, "min": min, "max": max},
+                    {"bufferView": 1, "componentType": index_type, "count": 3, "type": "SCALAR"}
+                ]
+            });
+            let file = dir.path().join(format!("bad-{position_type}-{index_type}.gltf"));
+            std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+            let e = read_gltf_file(&file, 1e-3).map(|m| m.mesh.faces.len());
+            let e = e.unwrap_err().to_string();
+            // 2D positions fail the gltf crate's validation of their bounds; float indices ours
+            let expected = if index_type == 5126 { "not SCALAR of unsigned integers" } else { "POSITION" };
+            assert!(e.contains(expected), "{e}");
+            assert!(e.contains(&format!("bad-{position_type}-{index_type}.gltf")), "{e}");
         }
     }
 
