@@ -432,10 +432,9 @@ fn read_meshes(
                     DVec3::new(q.x, -q.z, q.y) * 1_000.0
                 };
                 let base = raw.len();
+                // (check_accessors made POSITION a VEC3 of floats, the indices unsigned integers)
                 match plain(&accessor, buffers) {
-                    Some((bytes, stride))
-                        if accessor.data_type() == DataType::F32 && accessor.dimensions() == Dimensions::Vec3 =>
-                    {
+                    Some((bytes, stride)) => {
                         raw.par_extend((0..accessor.count()).into_par_iter().map(|i| {
                             let b = &bytes[i * stride..i * stride + 12];
                             to_mm([0, 4, 8].map(|k| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]])))
@@ -454,9 +453,7 @@ fn read_meshes(
                 let indices = prim.indices();
                 match indices.as_ref().and_then(|a| plain(a, buffers).map(|p| (a.data_type(), p))) {
                     // a plain triangle list, decoded straight into triangles
-                    Some((kind @ (DataType::U8 | DataType::U16 | DataType::U32), (bytes, stride)))
-                        if mode == Mode::Triangles && stride == kind.size() =>
-                    {
+                    Some((kind, (bytes, stride))) if mode == Mode::Triangles && stride == kind.size() => {
                         let out = &mut triangles;
                         match kind {
                             DataType::U8 => extend_triangles(out, bytes, |b: [u8; 1]| b[0].into()),
