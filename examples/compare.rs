@@ -26,6 +26,10 @@ use tessera::panels::{bin, panel_key};
 use tessera::pipeline::{load_design, tessellate, PanelizeOptions};
 use tessera::tessellation::{Density, GridOptions};
 
+/// The allocator the tessera binary uses, so that the timings are the binary's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn best<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
     let mut out = None;
     let mut best = f64::INFINITY;

@@ -16,12 +16,12 @@ use std::ops::Range;
 use std::path::{Component, Path, PathBuf};
 
 use base64::Engine;
-use glam::{DMat4, DVec3};
+use glam::{DMat3, DMat4, DVec3, DVec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use rayon::prelude::*;
 
-use super::weld::weld;
+use super::weld::{weld, NonFinite};
 use super::ImportError;
 use crate::geometry::Mesh;
 
@@ -41,6 +41,15 @@ pub struct GltfMesh {
     pub welded: usize,
 }
 
+/// glTF's metres with +Y up to tessera's millimetres with +Z up: x stays, glTF's +Y becomes +Z,
+/// and glTF's +Z (towards the viewer) becomes −Y.
+const GLTF_TO_TESSERA: DMat4 = DMat4::from_cols(
+    DVec4::new(1_000.0, 0.0, 0.0, 0.0),
+    DVec4::new(0.0, 0.0, 1_000.0, 0.0),
+    DVec4::new(0.0, -1_000.0, 0.0, 0.0),
+    DVec4::W,
+);
+
 /// Required extensions that only change appearance, so reading geometry may ignore them.
 const APPEARANCE_EXTENSIONS: &[&str] =
     &["KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_lights_punctual", "KHR_materials_variants", "EXT_lights_"];
@@ -52,6 +61,12 @@ const APPEARANCE_EXTENSIONS: &[&str] =
 /// required extension, a buffer that is missing, too short or outside the file's folder, or no
 /// triangles.
 pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
+    // on a worker of the thread pool, so that each of the reader's parallel steps starts there
+    // rather than handing its work over from the calling thread and waiting for it
+    rayon::scope(|_| read_gltf_in_pool(path, weld_mm))
+}
+
+fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
     let bytes = std::fs::read(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
     let unsupported = |m: String| ImportError::unsupported(path, m);
     let (json_range, blob_range) = if bytes.starts_with(b"glTF") {
@@ -426,18 +441,18 @@ fn read_meshes(
                         format!("meshes[{}].primitives[{}] has no POSITION attribute", mesh.index(), prim.index()),
                     ));
                 };
-                // glTF: metres, +Y up → tessera: mm, +Z up
-                let to_mm = |p: [f32; 3]| {
-                    let q = world.transform_point3(DVec3::new(p[0].into(), p[1].into(), p[2].into()));
-                    DVec3::new(q.x, -q.z, q.y) * 1_000.0
-                };
+                // the node's transform, then glTF's metres with +Y up to tessera's mm with +Z up
+                let m = GLTF_TO_TESSERA * world;
+                let (linear, shift) = (DMat3::from_mat4(m), m.w_axis.truncate());
+                let to_mm = |p: [f32; 3]| linear * DVec3::new(p[0].into(), p[1].into(), p[2].into()) + shift;
                 let base = raw.len();
                 // (check_accessors made POSITION a VEC3 of floats, the indices unsigned integers)
                 match plain(&accessor, buffers) {
                     Some((bytes, stride)) => {
-                        raw.par_extend((0..accessor.count()).into_par_iter().map(|i| {
-                            let b = &bytes[i * stride..i * stride + 12];
-                            to_mm([0, 4, 8].map(|k| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]])))
+                        // (every element has its 12 bytes; the last may lack the stride's padding)
+                        raw.par_extend(bytes.par_chunks(stride).map(|b| {
+                            let f = |k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+                            to_mm([f(0), f(4), f(8)])
                         }));
                     }
                     _ => {
@@ -516,25 +531,29 @@ fn read_meshes(
         };
         return Err(ImportError::unsupported(path, message));
     }
-    if !raw.par_iter().fold(|| true, |finite, p| finite & p.is_finite()).reduce(|| true, |a, b| a & b) {
-        let i = raw.iter().position(|p| !p.is_finite()).unwrap_or_default();
-        return Err(ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate")));
-    }
-    let welded = weld(raw, weld_mm);
+    let welded = weld(raw, weld_mm).map_err(|NonFinite(i)| {
+        ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate"))
+    })?;
     let positions = &welded.positions;
     // corners renumbered in place; faces that welding or the file made degenerate are dropped
     let read = triangles.len();
-    let keep: Vec<bool> = triangles
+    // (a repeated corner makes the cross product zero too)
+    let degenerate: Vec<usize> = triangles
         .par_iter_mut()
-        .map(|t| {
+        .enumerate()
+        .filter_map(|(f, t)| {
             if let Some(remap) = &welded.remap {
                 *t = t.map(|i| remap[i as usize]);
             }
             let [a, b, c] = t.map(|i| positions[i as usize]);
-            t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length() != 0.0
+            ((b - a).cross(c - a).length_squared() == 0.0).then_some(f)
         })
         .collect();
-    if keep.contains(&false) {
+    if !degenerate.is_empty() {
+        let mut keep = vec![true; read];
+        for f in degenerate {
+            keep[f] = false;
+        }
         let mut k = keep.iter();
         triangles.retain(|_| *k.next().unwrap_or(&false));
         let mut k = keep.iter();

@@ -13,7 +13,7 @@ use std::path::Path;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
-use super::weld::weld;
+use super::weld::{weld, NonFinite};
 use super::ImportError;
 use crate::geometry::{LengthUnit, Mesh};
 
@@ -159,7 +159,11 @@ fn read_obj_bytes(
     for c in &chunks {
         raw.extend_from_slice(&c.positions);
     }
-    let welded = weld(raw, weld_mm);
+    // (the parser refused non-finite coordinates, naming the line)
+    let welded = weld(raw, weld_mm).map_err(|NonFinite(i)| ImportError::Unsupported {
+        file: file.to_path_buf(),
+        message: format!("vertex {} has a non-finite coordinate", i + 1),
+    })?;
     let positions = &welded.positions;
     // triangles of every polygon, per chunk in parallel, faces made degenerate dropped
     let per_chunk: Vec<(Vec<[u32; 3]>, Vec<u32>, usize)> = (&chunks, &resolved, &chunk_groups)

@@ -5,8 +5,21 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 /// Cells are this many tolerances wide, so that a point usually needs only its own cell (its
-/// neighbours only when it lies within the tolerance of a cell face).
-const CELL_TOLERANCES: f64 = 128.0;
+/// neighbours only when it lies within the tolerance of a cell face: about 1% of points).
+const CELL_TOLERANCES: f64 = 512.0;
+
+/// Adding this (1.5 × 2^52) to a number of magnitude below 2^51 rounds it to an integer (to
+/// nearest), which then fills the low bits of the sum's mantissa: a cell key without an integer
+/// conversion, and its neighbours one unit either side, exactly.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+
+/// No coordinate is more than this many cells (2^40) from the origin: the cells widen for a
+/// larger model, so that the rounding above is exact and a coordinate's error in cell units
+/// (below 2^-13) stays within [`MARGIN`].
+const MAX_CELLS: f64 = 1_099_511_627_776.0;
+
+/// Added to the tolerance in cell widths when deciding which neighbours a point needs.
+const MARGIN: f64 = 1.0 / 4096.0;
 
 /// No point (an empty slot of the cell table, the end of a cell's list).
 const NONE: u32 = u32::MAX;
@@ -27,33 +40,41 @@ impl Welded {
     }
 }
 
+/// A point with a non-finite coordinate (its index), which welding refuses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct NonFinite(pub usize);
+
 /// Merges vertices closer than `tol` (the lowest-numbered kept vertex within the tolerance
 /// survives); the kept positions are `points` itself, compacted in place.
 ///
-/// The points are hashed into cells a few tolerances wide (an open-addressing table of each
-/// cell's points in increasing order). A point is a candidate for merging only when an earlier point
-/// shares its cell's list or it lies within the tolerance of a cell face; the candidates look, in
-/// parallel, for an earlier point within the tolerance, and only those that find one need the
-/// ordered pass that decides which survive. O(n) expected.
-pub(crate) fn weld(mut points: Vec<DVec3>, tol: f64) -> Welded {
+/// The points are hashed into cells a few tolerances wide, and each cell's points listed in
+/// increasing order (a hash table split into parts that fill in parallel). A point is a
+/// candidate for merging only when an earlier point shares its cell's list or it lies within the
+/// tolerance of a cell face; the candidates look, in parallel, for an earlier point within the
+/// tolerance, and only those that find one need the ordered pass that decides which survive.
+/// O(n) expected.
+///
+/// # Errors
+/// [`NonFinite`] naming the first point with a non-finite coordinate.
+pub(crate) fn weld(mut points: Vec<DVec3>, tol: f64) -> Result<Welded, NonFinite> {
     let n = points.len();
     assert!(n < NONE as usize, "more than 2^32 - 1 vertices");
-    let (cells, candidate) = Cells::new(&points, tol);
+    let cells = Cells::new(&points, tol)?;
     // candidates with an earlier point within the tolerance, whichever survives
-    let close: Vec<u32> = candidate
-        .par_iter()
-        .enumerate()
-        .filter(|(i, c)| **c && cells.earlier_within(*i, |_| true).is_some())
-        .map(|(i, _)| i as u32)
-        .collect();
+    let candidates: Vec<u32> = cells.parts.iter().flat_map(|p| &p.candidates).copied().collect();
+    let close: Vec<u32> =
+        candidates.into_par_iter().filter(|i| cells.earlier_within(*i as usize, |_| true).is_some()).collect();
     if close.is_empty() {
-        return Welded { positions: points, remap: None, merged: 0 };
+        return Ok(Welded { positions: points, remap: None, merged: 0 });
+    }
+    let mut is_close = vec![false; n];
+    for i in close {
+        is_close[i as usize] = true;
     }
     // in order, each close point joins the lowest-numbered kept point within the tolerance;
     // `target[i]` is the old index it joins (NONE: kept)
     let mut target = vec![NONE; n];
-    for &i in &close {
-        let i = i as usize;
+    for i in (0..n).filter(|i| is_close[*i]) {
         if let Some(j) = cells.earlier_within(i, |j| target[j] == NONE) {
             target[i] = j as u32;
         }
@@ -72,101 +93,177 @@ pub(crate) fn weld(mut points: Vec<DVec3>, tol: f64) -> Welded {
         }
     }
     points.truncate(kept);
-    Welded { positions: points, remap: Some(remap), merged: n - kept }
+    Ok(Welded { positions: points, remap: Some(remap), merged: n - kept })
 }
 
-/// The points by cell: an open-addressing table from a cell's hash to its first point, and each
-/// point's successor in its cell. A slot holds the hash's upper half as a tag and the head of the
-/// list (one cache line read per lookup); cells whose hashes collide share a list, which only
-/// adds candidates that the distance test then rejects.
+/// The points by cell. The hashes of the cells split them into parts by their top bits, one
+/// part per thread or so; each part has an open-addressing table from a cell's hash to the first
+/// point of its list, and each point's successor in its list. A slot holds the hash's upper half
+/// as a tag and the head of the list (one cache line read per lookup); cells whose hashes
+/// collide share a list, which only adds candidates that the distance test then rejects.
 struct Cells<'a> {
     points: &'a [DVec3],
     tol: f64,
-    /// 1 / the cell's width, and the tolerance in cell widths.
+    /// 1 / the cell's width; and the offset from a cell's centre, in cell widths, beyond which
+    /// a point lies within the tolerance of the cell's face.
     inv_cell: f64,
     near: f64,
-    /// (tag, head); an empty slot has head [`NONE`].
-    slots: Vec<(u32, u32)>,
-    next: Vec<u32>,
+    /// The shift that takes a hash to its part.
+    part_shift: u32,
+    parts: Vec<Part>,
 }
 
-impl<'a> Cells<'a> {
-    /// The table, and which points are candidates for merging: those with an earlier point in
+/// The cells whose hashes share their top bits.
+struct Part {
+    /// (tag, head); the head is a position in `points`, [`NONE`] in an empty slot.
+    slots: Vec<(u32, u32)>,
+    /// The part's points, in increasing order.
+    points: Vec<u32>,
+    /// Per position in `points`: the next position of the same list ([`NONE`] at its end).
+    next: Vec<u32>,
+    /// The part's candidates for merging, in increasing order: points with an earlier point in
     /// their list or within the tolerance of a face of their cell.
-    fn new(points: &'a [DVec3], tol: f64) -> (Self, Vec<bool>) {
-        let cell = (tol * CELL_TOLERANCES).max(1e-12);
-        let mut c = Self {
+    candidates: Vec<u32>,
+}
+
+/// Points per chunk of the hashing pass.
+const CHUNK: usize = 1 << 13;
+
+impl<'a> Cells<'a> {
+    fn new(points: &'a [DVec3], tol: f64) -> Result<Self, NonFinite> {
+        let cell = tol * CELL_TOLERANCES;
+        let (mut c, hashed) = match Self::hashed(points, tol, cell) {
+            Some(done) => done,
+            None => {
+                // a coordinate too far from the origin for cells this small, or not finite
+                if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+                    return Err(NonFinite(i));
+                }
+                let extent = points.par_iter().map(|p| p.abs().max_element()).reduce(|| 0.0, f64::max);
+                // (every coordinate is then within MAX_CELLS / 2 cells, so this cannot fail)
+                Self::hashed(points, tol, cell.max(extent / MAX_CELLS * 2.0)).ok_or(NonFinite(0))?
+            }
+        };
+        let part_count = 1 << (64 - c.part_shift);
+        c.parts = (0..part_count).into_par_iter().map(|p| c.part_of(p, &hashed)).collect();
+        Ok(c)
+    }
+
+    /// The cells `cell` wide, without their parts yet, and the hashes of the points' cells
+    /// chunk by chunk, with the number in each part; `None` when a coordinate is not finite or
+    /// more than [`MAX_CELLS`] from the origin.
+    #[allow(clippy::type_complexity)]
+    fn hashed(points: &'a [DVec3], tol: f64, cell: f64) -> Option<(Self, Vec<(Vec<u64>, Vec<u32>)>)> {
+        let cell = cell.max(f64::MIN_POSITIVE);
+        // parts: a power of two, about one per thread
+        let part_count = rayon::current_num_threads().next_power_of_two().min(64);
+        let c = Self {
             points,
             tol,
             inv_cell: 1.0 / cell,
-            near: tol / cell,
-            slots: vec![(0, NONE); (points.len() + points.len() / 2).next_power_of_two().max(16)],
-            next: vec![NONE; points.len()],
+            near: 0.5 - (tol / cell + MARGIN),
+            part_shift: 64 - part_count.trailing_zeros(),
+            parts: Vec::new(),
         };
-        // the hash of every point's cell, its lowest bit replaced by whether the point lies within
-        // the tolerance of a face of its cell
-        let hashes: Vec<u64> = (0..points.len())
+        // the hash of every point's cell, its lowest bit replaced by whether the point lies
+        // within the tolerance of a face of its cell
+        let hashed: Vec<Option<(Vec<u64>, Vec<u32>)>> = (0..points.len().div_ceil(CHUNK))
             .into_par_iter()
-            .map(|i| {
-                let (key, reach) = c.reach(i);
-                cell_hash(key) & !1 | u64::from(reach != [(0, 0); 3])
+            .map(|k| {
+                let range = k * CHUNK..((k + 1) * CHUNK).min(points.len());
+                let mut counts = vec![0; part_count];
+                let mut inside = true;
+                let hashes = range
+                    .map(|i| {
+                        let (key, offset, t) = c.cell(i);
+                        // (false for a NaN)
+                        inside &= t.abs().cmplt(DVec3::splat(MAX_CELLS)).all();
+                        let h = cell_hash(key) & !1 | u64::from(offset.abs().cmpgt(DVec3::splat(c.near)).any());
+                        counts[c.part(h)] += 1;
+                        h
+                    })
+                    .collect();
+                inside.then_some((hashes, counts))
             })
             .collect();
-        let mut candidate: Vec<bool> = hashes.iter().map(|h| h & 1 == 1).collect();
+        let hashed = hashed.into_iter().collect::<Option<Vec<_>>>()?;
+        Some((c, hashed))
+    }
+
+    /// Part `p`, from the hashes of the points' cells and the number in each part, by chunk.
+    fn part_of(&self, p: usize, hashed: &[(Vec<u64>, Vec<u32>)]) -> Part {
+        let count = hashed.iter().map(|(_, k)| k[p] as usize).sum();
+        // its points in increasing order and their hashes, picked without a branch (into one
+        // spare place at the end)
+        let (mut mine, mut hashes) = (vec![0; count + 1], vec![0; count + 1]);
+        let mut k = 0;
+        for (chunk, (chunk_hashes, _)) in hashed.iter().enumerate() {
+            for (i, h) in (chunk * CHUNK..).zip(chunk_hashes) {
+                mine[k] = i as u32;
+                hashes[k] = *h;
+                k += usize::from(self.part(*h) == p);
+            }
+        }
+        mine.truncate(count);
+        // at most half full, so that probing usually stops at the first or second slot
+        let mut slots = vec![(0, NONE); (2 * count).next_power_of_two().max(16)];
+        let mask = slots.len() - 1;
+        let mut next = vec![NONE; count];
+        let mut candidate = vec![false; count];
         // pushed from the last point so that every list runs in increasing order; the head a
         // point replaces is a later point of its list
-        for (i, h) in hashes.iter().enumerate().rev() {
-            let s = c.slot(*h);
-            let head = c.slots[s].1;
-            c.slots[s] = ((h >> 32) as u32, i as u32);
-            c.next[i] = head;
+        for (k, h) in hashes[..count].iter().enumerate().rev() {
+            let s = probe(&slots, *h, mask);
+            let head = slots[s].1;
+            slots[s] = ((h >> 32) as u32, k as u32);
+            next[k] = head;
+            candidate[k] |= h & 1 == 1;
             if head != NONE {
                 candidate[head as usize] = true;
             }
         }
-        (c, candidate)
+        let candidates = mine.iter().zip(&candidate).filter(|(_, c)| **c).map(|(i, _)| *i).collect();
+        Part { slots, points: mine, next, candidates }
     }
 
-    /// The cell of point i and, per axis, the neighbour cells (−1, +1 or 0) it needs: those
-    /// whose face it lies within the tolerance of.
-    fn reach(&self, i: usize) -> ([i64; 3], [(i64, i64); 3]) {
-        let t = (self.points[i] * self.inv_cell).to_array();
-        let near = self.near;
-        let axis = |x: f64| -> (i64, (i64, i64)) {
-            let (c, f) = floor(x);
-            (c, (if f < near { -1 } else { 0 }, if 1.0 - f <= near { 1 } else { 0 }))
-        };
-        let [(x, rx), (y, ry), (z, rz)] = t.map(axis);
-        ([x, y, z], [rx, ry, rz])
+    /// The part of `hash`: its top bits.
+    fn part(&self, hash: u64) -> usize {
+        hash.checked_shr(self.part_shift).unwrap_or(0) as usize
     }
 
-    /// The slot of `hash` (its lowest bit ignored): its own, or the empty one where it would go.
-    fn slot(&self, hash: u64) -> usize {
-        let mask = self.slots.len() - 1;
-        let tag = (hash >> 32) as u32;
-        let mut s = (hash >> 1) as usize & mask;
-        while self.slots[s].1 != NONE && self.slots[s].0 != tag {
-            s = (s + 1) & mask;
-        }
-        s
+    /// The cell of point i (per axis, the coordinate in cell units rounded, plus [`ROUND`]),
+    /// the point's offset from the cell's centre (from −0.5 to 0.5), and the point, in cell
+    /// units.
+    fn cell(&self, i: usize) -> (DVec3, DVec3, DVec3) {
+        let t = self.points[i] * self.inv_cell;
+        let key = t + DVec3::splat(ROUND);
+        (key, t - (key - DVec3::splat(ROUND)), t)
     }
 
     /// The lowest-numbered point j < i within the tolerance of point i for which `accept(j)`.
     fn earlier_within(&self, i: usize, accept: impl Fn(usize) -> bool) -> Option<usize> {
         let p = self.points[i];
-        let (key, [rx, ry, rz]) = self.reach(i);
+        let (key, offset, _) = self.cell(i);
+        // per axis, the neighbour cells the point needs: those whose face it lies within the
+        // tolerance of
+        let steps = |f: f64| [0.0, -1.0, 1.0].into_iter().filter(move |d| d * f > self.near || *d == 0.0);
         let mut found: Option<usize> = None;
-        for dx in rx.0..=rx.1 {
-            for dy in ry.0..=ry.1 {
-                for dz in rz.0..=rz.1 {
-                    let mut j = self.slots[self.slot(cell_hash([key[0] + dx, key[1] + dy, key[2] + dz]))].1;
-                    while j != NONE && (j as usize) < i && found.is_none_or(|f| (j as usize) < f) {
-                        let k = j as usize;
+        for dx in steps(offset.x) {
+            for dy in steps(offset.y) {
+                for dz in steps(offset.z) {
+                    let hash = cell_hash(key + DVec3::new(dx, dy, dz));
+                    let part = &self.parts[self.part(hash)];
+                    let mut at = part.slots[probe(&part.slots, hash, part.slots.len() - 1)].1;
+                    while at != NONE {
+                        let k = part.points[at as usize] as usize;
+                        if k >= i || found.is_some_and(|f| k >= f) {
+                            break;
+                        }
                         if self.points[k].distance(p) <= self.tol && accept(k) {
                             found = Some(k);
                             break;
                         }
-                        j = self.next[k];
+                        at = part.next[at as usize];
                     }
                 }
             }
@@ -175,26 +272,24 @@ impl<'a> Cells<'a> {
     }
 }
 
-/// `x.floor()` as an integer, and `x` less it, through an integer conversion, which compiles to
-/// a few instructions where the library call does not inline (coordinates in cell units are far
-/// inside the i64 range; a non-finite one was refused by the readers).
-fn floor(x: f64) -> (i64, f64) {
-    let i = x as i64;
-    let f = i as f64;
-    if f > x {
-        (i - 1, x - (f - 1.0))
-    } else {
-        (i, x - f)
+/// The slot of `hash` (its lowest bit ignored) in a table of `mask + 1` slots: its own, or the
+/// empty one where it would go.
+fn probe(slots: &[(u32, u32)], hash: u64, mask: usize) -> usize {
+    let tag = (hash >> 32) as u32;
+    let mut s = (hash >> 1) as usize & mask;
+    while slots[s].1 != NONE && slots[s].0 != tag {
+        s = (s + 1) & mask;
     }
+    s
 }
 
 /// A hash of a cell: the coordinates combined, then the splitmix64 finaliser, so that the low bits
 /// the table uses depend on every bit of every coordinate (the keys come from coordinates and
 /// the table is local to one call, so no protection against chosen collisions is needed).
-fn cell_hash(key: [i64; 3]) -> u64 {
-    let mut h = (key[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (key[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-        ^ (key[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+fn cell_hash(key: DVec3) -> u64 {
+    let mut h = key.x.to_bits().wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ key.y.to_bits().wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ key.z.to_bits().wrapping_mul(0x1656_67B1_9E37_79F9);
     h ^= h >> 30;
     h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
     h ^= h >> 27;
@@ -206,43 +301,100 @@ fn cell_hash(key: [i64; 3]) -> u64 {
 mod tests {
     use super::*;
 
-    /// The grid finds exactly the pairs a scan finds, also across cell faces.
-    #[test]
-    fn welding_agrees_with_a_scan() {
-        let tol = 1e-3;
-        let cell = tol * CELL_TOLERANCES;
-        let mut pts = Vec::new();
-        for k in 0..400 {
-            let base = DVec3::new((k % 7) as f64 * cell, (k / 7 % 5) as f64 * cell, (k / 35) as f64 * 0.37);
-            // points straddling cell faces, some within the tolerance of each other
-            let jitter = DVec3::splat(((k * 37) % 11) as f64 * 0.2e-3 - 1e-3);
-            pts.push(base + jitter);
-        }
-        // a chain 0.6 tolerances apart: the second merges into the first, the third is kept
-        // (the second, within its reach, was merged away), and so on
-        pts.extend((0..9).map(|k| DVec3::new(5.0 + k as f64 * 0.6 * tol, 7.0, 7.0)));
-        // exact repeats, as an unindexed mesh has
-        pts.extend_from_within(0..100);
-        let w = weld(pts.clone(), tol);
-        let remap: Vec<u32> = (0..pts.len() as u32).map(|i| w.index(i)).collect();
-        let kept = w.positions;
-        // brute force: each point maps to the lowest-numbered earlier kept point within tol
-        let mut bf_kept: Vec<DVec3> = Vec::new();
-        let mut bf_remap = Vec::new();
-        for p in &pts {
-            match bf_kept.iter().position(|q| q.distance(*p) <= tol) {
-                Some(k) => bf_remap.push(k),
+    /// Each point maps to the lowest-numbered earlier kept point within `tol`, by a scan.
+    fn scan(points: &[DVec3], tol: f64) -> (Vec<DVec3>, Vec<usize>) {
+        let mut kept: Vec<DVec3> = Vec::new();
+        let mut remap = Vec::new();
+        for p in points {
+            match kept.iter().position(|q| q.distance(*p) <= tol) {
+                Some(k) => remap.push(k),
                 None => {
-                    bf_remap.push(bf_kept.len());
-                    bf_kept.push(*p);
+                    remap.push(kept.len());
+                    kept.push(*p);
                 }
             }
         }
-        assert_eq!(kept, bf_kept);
-        assert_eq!(remap.iter().map(|r| *r as usize).collect::<Vec<_>>(), bf_remap);
+        (kept, remap)
+    }
+
+    /// Welds on a pool of `threads` threads, as (kept points, old index → new index).
+    fn welded(points: &[DVec3], tol: f64, threads: usize) -> (Vec<DVec3>, Vec<usize>) {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let w = pool.install(|| weld(points.to_vec(), tol)).unwrap();
+        let remap = (0..points.len() as u32).map(|i| w.index(i) as usize).collect();
+        (w.positions, remap)
+    }
+
+    /// Points around corners of cells, jittered across their faces (some within the tolerance of each
+    /// other), a chain, and exact repeats as an unindexed mesh has; `origin` moves them all.
+    fn awkward_points(tol: f64, origin: DVec3) -> Vec<DVec3> {
+        let cell = tol * CELL_TOLERANCES;
+        let mut pts = Vec::new();
+        for k in 0..3000 {
+            // cells are centred on whole multiples of the cell width: faces lie halfway
+            let face = |j: usize| (j as f64 + 0.5) * cell;
+            // 105 corners of cells, about 28 points around each
+            let base = DVec3::new(face(k % 7), face(k / 7 % 5), face(k / 35 % 3));
+            let jitter = DVec3::new(
+                ((k * 37) % 11) as f64 * 0.2 * tol - tol,
+                ((k * 53) % 7) as f64 * 0.3 * tol - tol,
+                ((k * 19) % 5) as f64 * 0.5 * tol - tol,
+            );
+            pts.push(origin + base + jitter);
+        }
+        // a chain 0.6 tolerances apart: the second merges into the first, the third is kept
+        // (the second, within its reach, was merged away), and so on
+        pts.extend((0..9).map(|k| origin + DVec3::new(5.0 + k as f64 * 0.6 * tol, 7.0, 7.0)));
+        pts.extend_from_within(0..500);
+        pts
+    }
+
+    /// The cells find exactly the pairs a scan finds, across cell faces, whatever the number of
+    /// threads (and so of the table's parts).
+    #[test]
+    fn welding_agrees_with_a_scan() {
+        let tol = 1e-3;
+        let pts = awkward_points(tol, DVec3::ZERO);
+        let expected = scan(&pts, tol);
+        assert!(expected.0.len() < pts.len() - 500, "the test points must merge across faces too");
+        for threads in [1, 2, 3, 8] {
+            assert_eq!(welded(&pts, tol, threads), expected, "{threads} threads");
+        }
         // nothing to merge: the points come back as they were, numbered as they were
+        let cell = tol * CELL_TOLERANCES;
         let apart: Vec<DVec3> = (0..500).map(|k| DVec3::new(k as f64 * 0.5 * cell, (k % 3) as f64, 0.0)).collect();
-        let w = weld(apart.clone(), tol);
+        let w = weld(apart.clone(), tol).unwrap();
         assert_eq!((w.positions, w.remap, w.merged), (apart, None, 0));
+    }
+
+    /// Far from the origin the cells widen (their keys must stay exact), and welding still finds
+    /// what a scan finds.
+    #[test]
+    fn welding_far_from_the_origin_agrees_with_a_scan() {
+        let tol = 1e-3;
+        // 10^12 mm: 2 · 10^12 cells of 0.5 mm, beyond MAX_CELLS
+        let origin = DVec3::new(1e12, -1e12, 3e11);
+        assert!(origin.x / (tol * CELL_TOLERANCES) > MAX_CELLS);
+        // (the tolerance is far above the coordinates' rounding, 10^12 · 2^-52 ≈ 2 · 10^-4);
+        // a diagonal line 0.8 tolerances a step through the widened cells' faces, jittered
+        let step = DVec3::splat(0.8 * tol / 3f64.sqrt());
+        let mut pts: Vec<DVec3> = (0..8000)
+            .map(|k| origin + step * k as f64 + DVec3::new(0.0, ((k * 7) % 5) as f64 * 0.05 * tol, 0.0))
+            .collect();
+        pts.extend_from_within(0..300);
+        let expected = scan(&pts, tol);
+        assert!(expected.0.len() < pts.len() - 300);
+        assert_eq!(welded(&pts, tol, 2), expected);
+    }
+
+    #[test]
+    fn non_finite_points_are_named() {
+        let mut pts: Vec<DVec3> = (0..100).map(|k| DVec3::splat(k as f64)).collect();
+        pts[41].y = f64::NAN;
+        assert_eq!(weld(pts.clone(), 1e-3).err(), Some(NonFinite(41)));
+        pts[70].z = f64::NEG_INFINITY;
+        assert_eq!(weld(pts.clone(), 1e-3).err(), Some(NonFinite(41)));
+        pts[41].y = 0.0;
+        assert_eq!(weld(pts, 1e-3).err(), Some(NonFinite(70)));
     }
 }
