@@ -1,5 +1,5 @@
 //! Times the work that `scripts/compare_python.py` times in Python, on the same inputs, and prints
-//! the timings as JSON (seconds, best of `--repeat` runs):
+//! the timings as JSON (seconds, the best of 5 runs; the Python side runs as many):
 //!
 //! ```text
 //! cargo run --release --example compare -- OUT_DIR
@@ -83,7 +83,8 @@ fn main() -> anyhow::Result<()> {
     }
     drop(w);
 
-    let repeat = 3;
+    // the reads take milliseconds, so a few runs more steady the best against the machine's noise
+    let repeat = 5;
     let (t_obj, m) = best(repeat, || read_obj_file(&obj, LengthUnit::Mm, 1e-3).map(|m| m.mesh.faces.len()));
     let (t_glb, g) = best(repeat, || read_gltf_file(&glb, 1e-3).map(|m| m.mesh.faces.len()));
     let (t_delaunay, tri) = best(repeat, || {
@@ -99,6 +100,7 @@ fn main() -> anyhow::Result<()> {
     });
     let (t_bin, types) = best(repeat, || bin(&keys, 1.0).map(|b| b.type_count()));
     let report = json!({
+        "repeat": repeat,
         "triangles": mesh.faces.len(),
         "vertices": mesh.vertex_count(),
         "read_obj_s": t_obj, "obj_triangles": m?,

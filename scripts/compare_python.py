@@ -62,7 +62,8 @@ def first_fit(keys, tol):
 def main():
     out = Path(sys.argv[1] if len(sys.argv) > 1 else "target/compare")
     rust = json.loads((out / "rust.json").read_text())
-    repeat = 3
+    # the same number of runs as tessera's side (the best counts)
+    repeat = rust["repeat"]
     t_obj, m = best(repeat, lambda: trimesh.load(out / "mesh.obj", force="mesh"))
     t_glb, g = best(repeat, lambda: trimesh.load(out / "mesh.glb", force="mesh"))
     points = np.loadtxt(out / "points.csv", delimiter=",")

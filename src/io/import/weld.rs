@@ -98,9 +98,9 @@ pub(crate) fn weld(mut points: Vec<DVec3>, tol: f64) -> Result<Welded, NonFinite
 
 /// The points by cell. The hashes of the cells split them into parts by their top bits, one
 /// part per thread or so; each part has an open-addressing table from a cell's hash to the first
-/// point of its list, and each point's successor in its list. A slot holds the hash's upper half
-/// as a tag and the head of the list (one cache line read per lookup); cells whose hashes
-/// collide share a list, which only adds candidates that the distance test then rejects.
+/// point of its list, and each point's successor in its list. A slot holds only the head of the
+/// list, whose hash tells whether the slot is the cell's; cells whose hashes collide share a
+/// list, which only adds candidates that the distance test then rejects.
 struct Cells<'a> {
     points: &'a [DVec3],
     tol: f64,
@@ -115,10 +115,11 @@ struct Cells<'a> {
 
 /// The cells whose hashes share their top bits.
 struct Part {
-    /// (tag, head); the head is a position in `points`, [`NONE`] in an empty slot.
-    slots: Vec<(u32, u32)>,
-    /// The part's points, in increasing order.
+    /// The head of a list: a position in `points`; [`NONE`] in an empty slot.
+    slots: Vec<u32>,
+    /// The part's points, in increasing order, and the hashes of their cells.
     points: Vec<u32>,
+    hashes: Vec<u64>,
     /// Per position in `points`: the next position of the same list ([`NONE`] at its end).
     next: Vec<u32>,
     /// The part's candidates for merging, in increasing order: points with an earlier point in
@@ -206,16 +207,17 @@ impl<'a> Cells<'a> {
         }
         mine.truncate(count);
         // at most half full, so that probing usually stops at the first or second slot
-        let mut slots = vec![(0, NONE); (2 * count).next_power_of_two().max(16)];
+        hashes.truncate(count);
+        let mut slots = vec![NONE; (2 * count).next_power_of_two().max(16)];
         let mask = slots.len() - 1;
         let mut next = vec![NONE; count];
         let mut candidate = vec![false; count];
         // pushed from the last point so that every list runs in increasing order; the head a
         // point replaces is a later point of its list
-        for (k, h) in hashes[..count].iter().enumerate().rev() {
-            let s = probe(&slots, *h, mask);
-            let head = slots[s].1;
-            slots[s] = ((h >> 32) as u32, k as u32);
+        for (k, h) in hashes.iter().enumerate().rev() {
+            let s = probe(&slots, &hashes, *h, mask);
+            let head = slots[s];
+            slots[s] = k as u32;
             next[k] = head;
             candidate[k] |= h & 1 == 1;
             if head != NONE {
@@ -223,7 +225,7 @@ impl<'a> Cells<'a> {
             }
         }
         let candidates = mine.iter().zip(&candidate).filter(|(_, c)| **c).map(|(i, _)| *i).collect();
-        Part { slots, points: mine, next, candidates }
+        Part { slots, points: mine, hashes, next, candidates }
     }
 
     /// The part of `hash`: its top bits.
@@ -253,7 +255,7 @@ impl<'a> Cells<'a> {
                 for dz in steps(offset.z) {
                     let hash = cell_hash(key + DVec3::new(dx, dy, dz));
                     let part = &self.parts[self.part(hash)];
-                    let mut at = part.slots[probe(&part.slots, hash, part.slots.len() - 1)].1;
+                    let mut at = part.slots[probe(&part.slots, &part.hashes, hash, part.slots.len() - 1)];
                     while at != NONE {
                         let k = part.points[at as usize] as usize;
                         if k >= i || found.is_some_and(|f| k >= f) {
@@ -272,12 +274,11 @@ impl<'a> Cells<'a> {
     }
 }
 
-/// The slot of `hash` (its lowest bit ignored) in a table of `mask + 1` slots: its own, or the
-/// empty one where it would go.
-fn probe(slots: &[(u32, u32)], hash: u64, mask: usize) -> usize {
-    let tag = (hash >> 32) as u32;
+/// The slot of `hash` (its lowest bit ignored) in a table of `mask + 1` slots whose heads have
+/// `hashes`: its own, or the empty one where it would go.
+fn probe(slots: &[u32], hashes: &[u64], hash: u64, mask: usize) -> usize {
     let mut s = (hash >> 1) as usize & mask;
-    while slots[s].1 != NONE && slots[s].0 != tag {
+    while slots[s] != NONE && (hashes[slots[s] as usize] ^ hash) >> 1 != 0 {
         s = (s + 1) & mask;
     }
     s
