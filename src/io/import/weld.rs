@@ -130,6 +130,9 @@ struct Part {
 /// Points per chunk of the hashing pass.
 const CHUNK: usize = 1 << 13;
 
+/// Points of one part (from one chunk, or all), and the hashes of their cells.
+type Picked = (Vec<u32>, Vec<u64>);
+
 impl<'a> Cells<'a> {
     fn new(points: &'a [DVec3], tol: f64) -> Result<Self, NonFinite> {
         let cell = tol * CELL_TOLERANCES;
@@ -150,11 +153,10 @@ impl<'a> Cells<'a> {
         Ok(c)
     }
 
-    /// The cells `cell` wide, without their parts yet, and the hashes of the points' cells
-    /// chunk by chunk, with the number in each part; `None` when a coordinate is not finite or
-    /// more than [`MAX_CELLS`] from the origin.
-    #[allow(clippy::type_complexity)]
-    fn hashed(points: &'a [DVec3], tol: f64, cell: f64) -> Option<(Self, Vec<(Vec<u64>, Vec<u32>)>)> {
+    /// The cells `cell` wide, without their parts yet, and chunk by chunk, per part, the points
+    /// and the hashes of their cells; `None` when a coordinate is not finite or more than
+    /// [`MAX_CELLS`] from the origin.
+    fn hashed(points: &'a [DVec3], tol: f64, cell: f64) -> Option<(Self, Vec<Vec<Picked>>)> {
         let cell = cell.max(f64::MIN_POSITIVE);
         // parts: a power of two, about one per thread
         let part_count = rayon::current_num_threads().next_power_of_two().min(64);
@@ -168,46 +170,44 @@ impl<'a> Cells<'a> {
         };
         // the hash of every point's cell, its lowest bit replaced by whether the point lies
         // within the tolerance of a face of its cell
-        let hashed: Vec<Option<(Vec<u64>, Vec<u32>)>> = (0..points.len().div_ceil(CHUNK))
+        let hashed: Vec<Option<Vec<Picked>>> = (0..points.len().div_ceil(CHUNK))
             .into_par_iter()
             .map(|k| {
                 let range = k * CHUNK..((k + 1) * CHUNK).min(points.len());
-                let mut counts = vec![0; part_count];
-                let mut inside = true;
-                let hashes = range
-                    .map(|i| {
-                        let (key, offset, t) = c.cell(i);
-                        // (false for a NaN)
-                        inside &= t.abs().cmplt(DVec3::splat(MAX_CELLS)).all();
-                        let h = cell_hash(key) & !1 | u64::from(offset.abs().cmpgt(DVec3::splat(c.near)).any());
-                        counts[c.part(h)] += 1;
-                        h
+                let mut picked: Vec<Picked> = (0..part_count)
+                    .map(|_| {
+                        let room = 2 * range.len() / part_count + 16;
+                        (Vec::with_capacity(room), Vec::with_capacity(room))
                     })
                     .collect();
-                inside.then_some((hashes, counts))
+                let mut inside = true;
+                for i in range {
+                    let (key, offset, t) = c.cell(i);
+                    // (false for a NaN)
+                    inside &= t.abs().cmplt(DVec3::splat(MAX_CELLS)).all();
+                    let h = cell_hash(key) & !1 | u64::from(offset.abs().cmpgt(DVec3::splat(c.near)).any());
+                    // (the part indexes, without a branch on it)
+                    let (mine, hashes) = &mut picked[c.part(h)];
+                    mine.push(i as u32);
+                    hashes.push(h);
+                }
+                inside.then_some(picked)
             })
             .collect();
         let hashed = hashed.into_iter().collect::<Option<Vec<_>>>()?;
         Some((c, hashed))
     }
 
-    /// Part `p`, from the hashes of the points' cells and the number in each part, by chunk.
-    fn part_of(&self, p: usize, hashed: &[(Vec<u64>, Vec<u32>)]) -> Part {
-        let count = hashed.iter().map(|(_, k)| k[p] as usize).sum();
-        // its points in increasing order and their hashes, picked without a branch (into one
-        // spare place at the end)
-        let (mut mine, mut hashes) = (vec![0; count + 1], vec![0; count + 1]);
-        let mut k = 0;
-        for (chunk, (chunk_hashes, _)) in hashed.iter().enumerate() {
-            for (i, h) in (chunk * CHUNK..).zip(chunk_hashes) {
-                mine[k] = i as u32;
-                hashes[k] = *h;
-                k += usize::from(self.part(*h) == p);
-            }
+    /// Part `p`, from the points and hashes of each part, chunk by chunk.
+    fn part_of(&self, p: usize, hashed: &[Vec<Picked>]) -> Part {
+        let count = hashed.iter().map(|chunk| chunk[p].0.len()).sum();
+        // its points in increasing order and their hashes
+        let (mut mine, mut hashes) = (Vec::with_capacity(count), Vec::with_capacity(count));
+        for chunk in hashed {
+            mine.extend_from_slice(&chunk[p].0);
+            hashes.extend_from_slice(&chunk[p].1);
         }
-        mine.truncate(count);
         // at most half full, so that probing usually stops at the first or second slot
-        hashes.truncate(count);
         let mut slots = vec![NONE; (2 * count).next_power_of_two().max(16)];
         let mask = slots.len() - 1;
         let mut next = vec![NONE; count];
