@@ -383,6 +383,8 @@ fn read_meshes(
     weld_mm: f64,
 ) -> Result<GltfMesh, ImportError> {
     let mut raw: Vec<DVec3> = Vec::new();
+    // the first primitive, whose indices are checked later
+    let mut unchecked: Option<Unchecked> = None;
     // corners as indices into `raw`, and the group of every triangle
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut triangle_group: Vec<u32> = Vec::new();
@@ -485,30 +487,19 @@ fn read_meshes(
                     }
                 }
                 let new = &mut triangles[before..];
-                let outside = |i: &u32| *i as usize >= count;
-                // the largest index by a plain reduction (`any` would poll a shared flag per item)
-                let largest = new.par_iter().map(|t| t[0].max(t[1]).max(t[2])).max();
-                let first_outside = if largest.is_some_and(|i| outside(&i)) {
-                    new.iter().flatten().copied().find(outside)
+                if primitives == 0 && base == 0 && !flip {
+                    // the first primitive's indices need no offset: they are checked in the pass
+                    // over all triangles after welding, which reads them anyway
+                    unchecked = Some(Unchecked { end: new.len(), count, mesh: mesh.index(), primitive: prim.index() });
                 } else {
-                    None
-                };
-                if let Some(i) = first_outside {
-                    return Err(ImportError::unsupported(
-                        path,
-                        format!(
-                            "meshes[{}].primitives[{}]: index {i} but only {count} vertices",
-                            mesh.index(),
-                            prim.index()
-                        ),
-                    ));
-                }
-                let base = base as u32;
-                if flip || base != 0 {
-                    new.par_iter_mut().for_each(|t| {
-                        let c = if flip { [t[0], t[2], t[1]] } else { *t };
-                        *t = c.map(|i| base + i);
-                    });
+                    check_indices(path, new, count, mesh.index(), prim.index())?;
+                    let base = base as u32;
+                    if flip || base != 0 {
+                        new.par_iter_mut().for_each(|t| {
+                            let c = if flip { [t[0], t[2], t[1]] } else { *t };
+                            *t = c.map(|i| base + i);
+                        });
+                    }
                 }
                 triangle_group.resize(triangles.len(), group);
                 primitives += 1;
@@ -531,17 +522,21 @@ fn read_meshes(
         };
         return Err(ImportError::unsupported(path, message));
     }
-    let welded = weld(raw, weld_mm).map_err(|NonFinite(i)| {
-        ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate"))
-    })?;
+    let welded = weld(raw, weld_mm)
+        .map_err(|NonFinite(i)| ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate")))?;
     let positions = &welded.positions;
     // corners renumbered in place; faces that welding or the file made degenerate are dropped
     let read = triangles.len();
-    // (a repeated corner makes the cross product zero too)
+    // (a repeated corner makes the cross product zero too); the first primitive's triangles
+    // with an index outside it are listed too, and refused below
+    let (end, count) = unchecked.as_ref().map_or((0, 0), |u| (u.end, u.count));
     let degenerate: Vec<usize> = triangles
         .par_iter_mut()
         .enumerate()
         .filter_map(|(f, t)| {
+            if f < end && t.iter().any(|i| *i as usize >= count) {
+                return Some(f);
+            }
             if let Some(remap) = &welded.remap {
                 *t = t.map(|i| remap[i as usize]);
             }
@@ -549,6 +544,9 @@ fn read_meshes(
             ((b - a).cross(c - a).length_squared() == 0.0).then_some(f)
         })
         .collect();
+    if let Some(u) = unchecked.filter(|_| degenerate.first().is_some_and(|f| *f < end)) {
+        check_indices(path, &triangles[..u.end], u.count, u.mesh, u.primitive)?;
+    }
     if !degenerate.is_empty() {
         let mut keep = vec![true; read];
         for f in degenerate {
@@ -573,6 +571,36 @@ fn read_meshes(
         skipped_primitives: skipped,
         degenerate_dropped,
     })
+}
+
+/// A primitive whose indices were not checked yet: its triangles (from the first) end at `end`,
+/// and it has `count` vertices.
+struct Unchecked {
+    end: usize,
+    count: usize,
+    mesh: usize,
+    primitive: usize,
+}
+
+/// Refuses a primitive's triangles with an index of `count` or more, naming the first.
+fn check_indices(
+    path: &Path,
+    triangles: &[[u32; 3]],
+    count: usize,
+    mesh: usize,
+    primitive: usize,
+) -> Result<(), ImportError> {
+    let outside = |i: &u32| *i as usize >= count;
+    // the largest index by a plain reduction (`any` would poll a shared flag per item)
+    let largest = triangles.par_iter().map(|t| t[0].max(t[1]).max(t[2])).max();
+    if largest.is_some_and(|i| outside(&i)) {
+        let i = triangles.iter().flatten().copied().find(outside).unwrap_or_default();
+        return Err(ImportError::unsupported(
+            path,
+            format!("meshes[{mesh}].primitives[{primitive}]: index {i} but only {count} vertices"),
+        ));
+    }
+    Ok(())
 }
 
 /// Appends the triangles of a plain list of `N`-byte indices.
@@ -722,6 +750,63 @@ mod tests {
             assert_eq!(m.mesh.positions, expected, "{kind} {mode}");
             let faces = if mode == 4 { vec![[0, 1, 2], [0, 2, 3]] } else { vec![[1, 2, 0], [0, 2, 3]] };
             assert_eq!(m.mesh.faces, faces, "{kind} {mode}");
+        }
+    }
+
+    /// Indices beyond a primitive's own vertices are refused, naming the primitive and the index,
+    /// whether the primitive is the first (checked after welding) or a later one (checked as it
+    /// is read), and even where another primitive's vertices would make the index exist.
+    #[test]
+    fn indices_outside_their_primitive_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, first: &[u32], second: &[u32]| {
+            let mut bin = Vec::new();
+            for x in [0.0f32, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, -1.0, 0.0, 1.0, -1.0] {
+                bin.extend_from_slice(&x.to_le_bytes());
+            }
+            for i in first.iter().chain(second) {
+                bin.extend_from_slice(&i.to_le_bytes());
+            }
+            let uri = format!(
+                "data:application/octet-stream;base64,{}",
+                base64::engine::general_purpose::STANDARD.encode(&bin)
+            );
+            let doc = serde_json::json!({
+                "asset": {"version": "2.0"},
+                "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [
+                    {"attributes": {"POSITION": 0}, "indices": 1},
+                    {"attributes": {"POSITION": 0}, "indices": 2}
+                ]}],
+                "buffers": [{"byteLength": bin.len(), "uri": uri}],
+                "bufferViews": [
+                    {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                    {"buffer": 0, "byteOffset": 48, "byteLength": first.len() * 4},
+                    {"buffer": 0, "byteOffset": 48 + first.len() * 4, "byteLength": second.len() * 4}
+                ],
+                "accessors": [
+                    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                     "min": [0.0, 0.0, -1.0], "max": [2.0, 1.0, 0.0]},
+                    {"bufferView": 1, "componentType": 5125, "count": first.len(), "type": "SCALAR"},
+                    {"bufferView": 2, "componentType": 5125, "count": second.len(), "type": "SCALAR"}
+                ]
+            });
+            let file = dir.path().join(name);
+            std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+            read_gltf_file(&file, 1e-3)
+        };
+        let quad = [0, 1, 2, 0, 2, 3];
+        // two copies of the quad, welded into one: the second's faces become repeats
+        let m = write("ok.gltf", &quad, &quad).unwrap();
+        assert_eq!((m.mesh.positions.len(), m.mesh.faces.len(), m.welded), (4, 4, 4));
+        for (name, first, second, message) in [
+            ("first.gltf", &[0, 1, 2, 0, 2, 4][..], &quad[..], "meshes[0].primitives[0]: index 4 but only 4 vertices"),
+            // index 5 exists among all eight vertices, but not among the first primitive's four
+            ("first-beyond.gltf", &[0, 1, 2, 5, 2, 3][..], &quad[..], "meshes[0].primitives[0]: index 5 but only 4"),
+            ("second.gltf", &quad[..], &[0, 1, 2, 0, 2, 9][..], "meshes[0].primitives[1]: index 9 but only 4"),
+        ] {
+            let e = write(name, first, second).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(e.contains(message) && e.contains(name), "{name}: {e}");
         }
     }
 
