@@ -700,6 +700,11 @@ mod tests {
         );
     }
 
+    /// `bytes` as a base64 data URI, as a buffer's `uri`.
+    fn data_uri(bytes: &[u8]) -> String {
+        format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes))
+    }
+
     /// Interleaved positions (with normals between them) and u8, u16 and u32 triangle lists,
     /// decoded without the gltf crate's reader, give the closed-form vertices and faces; a
     /// strip takes the reader's path and gives the same faces.
@@ -722,10 +727,7 @@ mod tests {
             for i in &list {
                 bin.extend_from_slice(&i.to_le_bytes()[..size]);
             }
-            let uri = format!(
-                "data:application/octet-stream;base64,{}",
-                base64::engine::general_purpose::STANDARD.encode(&bin)
-            );
+            let uri = data_uri(&bin);
             let doc = serde_json::json!({
                 "asset": {"version": "2.0"},
                 "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
@@ -767,10 +769,7 @@ mod tests {
             for i in first.iter().chain(second) {
                 bin.extend_from_slice(&i.to_le_bytes());
             }
-            let uri = format!(
-                "data:application/octet-stream;base64,{}",
-                base64::engine::general_purpose::STANDARD.encode(&bin)
-            );
+            let uri = data_uri(&bin);
             let doc = serde_json::json!({
                 "asset": {"version": "2.0"},
                 "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
@@ -822,8 +821,7 @@ mod tests {
         for i in [0.0f32, 1.0, 2.0] {
             bin.extend_from_slice(&i.to_le_bytes());
         }
-        let uri =
-            format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
+        let uri = data_uri(&bin);
         for (position_type, index_type, min, max) in
             [("VEC2", 5125, vec![0.0, 0.0], vec![2.0, 1.0]), ("VEC3", 5126, vec![0.0, 0.0, -1.0], vec![2.0, 1.0, 0.0])]
         {
