@@ -382,6 +382,7 @@ fn read_meshes(
     buffers: &[Cow<[u8]>],
     weld_mm: f64,
 ) -> Result<GltfMesh, ImportError> {
+    let read_buffer = |b: gltf::Buffer| buffers.get(b.index()).map(|b| &**b);
     let mut raw: Vec<DVec3> = Vec::new();
     // the first primitive, whose indices are checked later
     let mut unchecked: Option<Unchecked> = None;
@@ -436,7 +437,6 @@ fn read_meshes(
                     skipped_modes.push(mode_name(mode));
                     continue;
                 }
-                let reader = prim.reader(|b| buffers.get(b.index()).map(|b| &**b));
                 let Some(accessor) = prim.get(&gltf::Semantic::Positions) else {
                     return Err(ImportError::unsupported(
                         path,
@@ -448,43 +448,55 @@ fn read_meshes(
                 let (linear, shift) = (DMat3::from_mat4(m), m.w_axis.truncate());
                 let to_mm = |p: [f32; 3]| linear * DVec3::new(p[0].into(), p[1].into(), p[2].into()) + shift;
                 let base = raw.len();
-                // (check_accessors made POSITION a VEC3 of floats, the indices unsigned integers)
-                match plain(&accessor, buffers) {
-                    Some((bytes, stride)) => {
-                        // (every element has its 12 bytes; the last may lack the stride's padding)
-                        raw.par_extend(bytes.par_chunks(stride).map(|b| {
-                            let f = |k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
-                            to_mm([f(0), f(4), f(8)])
-                        }));
-                    }
-                    _ => {
-                        let positions = reader.read_positions().into_iter().flatten();
-                        raw.extend(positions.map(to_mm));
-                    }
-                }
-                let count = raw.len() - base;
-                if u32::try_from(raw.len()).is_err() {
-                    return Err(ImportError::unsupported(path, "more than 2^32 - 1 vertices"));
-                }
                 let before = triangles.len();
                 let indices = prim.indices();
-                match indices.as_ref().and_then(|a| plain(a, buffers).map(|p| (a.data_type(), p))) {
-                    // a plain triangle list, decoded straight into triangles
-                    Some((kind, (bytes, stride))) if mode == Mode::Triangles && stride == kind.size() => {
-                        let out = &mut triangles;
-                        match kind {
+                // the positions and the triangles side by side (each pass is bound by memory
+                // more than by arithmetic, so two passes at once gain more than one split)
+                let positions = |raw: &mut Vec<DVec3>| match plain(&accessor, buffers) {
+                    // (check_accessors made POSITION a VEC3 of floats, the indices unsigned
+                    // integers; every element has its 12 bytes, the last may lack the stride's
+                    // padding)
+                    Some((bytes, stride)) => {
+                        let f = |b: &[u8], k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+                        if stride == 12 {
+                            // (packed: the length of every chunk known, and so its bounds checks gone)
+                            raw.extend(bytes.chunks_exact(12).map(|b| {
+                                let b: [u8; 12] = b.try_into().unwrap_or_default();
+                                to_mm([f(&b, 0), f(&b, 4), f(&b, 8)])
+                            }));
+                        } else {
+                            raw.extend(bytes.chunks(stride).map(|b| to_mm([f(b, 0), f(b, 4), f(b, 8)])));
+                        }
+                    }
+                    _ => raw.extend(prim.reader(read_buffer).read_positions().into_iter().flatten().map(to_mm)),
+                };
+                let corners = |out: &mut Vec<[u32; 3]>, out_group: &mut Vec<u32>| {
+                    match indices.as_ref().and_then(|a| plain(a, buffers).map(|p| (a.data_type(), p))) {
+                        // a plain triangle list, decoded straight into triangles
+                        Some((kind, (bytes, stride))) if mode == Mode::Triangles && stride == kind.size() => match kind
+                        {
                             DataType::U8 => extend_triangles(out, bytes, |b: [u8; 1]| b[0].into()),
                             DataType::U16 => extend_triangles(out, bytes, |b| u16::from_le_bytes(b).into()),
                             _ => extend_triangles(out, bytes, u32::from_le_bytes),
+                        },
+                        _ => {
+                            let list: Vec<u32> = match &indices {
+                                Some(_) => prim
+                                    .reader(read_buffer)
+                                    .read_indices()
+                                    .map(|i| i.into_u32().collect())
+                                    .unwrap_or_default(),
+                                None => (0..accessor.count() as u32).collect(),
+                            };
+                            unroll(mode, &list, out);
                         }
                     }
-                    _ => {
-                        let list: Vec<u32> = match indices {
-                            Some(_) => reader.read_indices().map(|i| i.into_u32().collect()).unwrap_or_default(),
-                            None => (0..count as u32).collect(),
-                        };
-                        unroll(mode, &list, &mut triangles);
-                    }
+                    out_group.resize(out.len(), group);
+                };
+                rayon::join(|| positions(&mut raw), || corners(&mut triangles, &mut triangle_group));
+                let count = raw.len() - base;
+                if u32::try_from(raw.len()).is_err() {
+                    return Err(ImportError::unsupported(path, "more than 2^32 - 1 vertices"));
                 }
                 let new = &mut triangles[before..];
                 if primitives == 0 && base == 0 && !flip {
@@ -501,7 +513,6 @@ fn read_meshes(
                         });
                     }
                 }
-                triangle_group.resize(triangles.len(), group);
                 primitives += 1;
             }
         }
@@ -541,7 +552,7 @@ fn read_meshes(
                 *t = t.map(|i| remap[i as usize]);
             }
             let [a, b, c] = t.map(|i| positions[i as usize]);
-            ((b - a).cross(c - a).length_squared() == 0.0).then_some(f)
+            ((b - a).cross(c - a) == DVec3::ZERO).then_some(f)
         })
         .collect();
     if let Some(u) = unchecked.filter(|_| degenerate.first().is_some_and(|f| *f < end)) {
