@@ -1,5 +1,6 @@
 //! Times the work that `scripts/compare_python.py` times in Python, on the same inputs, and prints
-//! the timings as JSON (seconds, the best of 5 runs; the Python side runs as many):
+//! the timings as JSON (seconds, the best of 5 runs after one untimed run; the Python side does
+//! the same):
 //!
 //! ```text
 //! cargo run --release --example compare -- OUT_DIR
@@ -30,7 +31,10 @@ use tessera::tessellation::{Density, GridOptions};
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// The shortest of `repeat` runs of `f`, after one untimed run (the first in a process pays for
+/// its memory's first touch), and the last run's result.
 fn best<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    std::hint::black_box(f());
     let mut out = None;
     let mut best = f64::INFINITY;
     for _ in 0..repeat {

@@ -21,6 +21,9 @@ import trimesh
 
 
 def best(repeat, f):
+    """The shortest of `repeat` runs of f, after one untimed run (the first pays for lazy imports
+    and first-touched memory), and the last run's result."""
+    f()
     out, t_best = None, float("inf")
     for _ in range(repeat):
         t = time.perf_counter()
@@ -62,7 +65,7 @@ def first_fit(keys, tol):
 def main():
     out = Path(sys.argv[1] if len(sys.argv) > 1 else "target/compare")
     rust = json.loads((out / "rust.json").read_text())
-    # the same number of runs as tessera's side (the best counts)
+    # the same number of runs as tessera's side, each stage after one untimed run (the best counts)
     repeat = rust["repeat"]
     t_obj, m = best(repeat, lambda: trimesh.load(out / "mesh.obj", force="mesh"))
     t_glb, g = best(repeat, lambda: trimesh.load(out / "mesh.glb", force="mesh"))
@@ -74,9 +77,9 @@ def main():
     counts = np.bincount(m.edges_unique_inverse, minlength=len(edges))
     boundary[edges[counts == 1].ravel()] = True
     iterations = rust["relax_iterations"]
-    t_relax, _ = best(1, lambda: relax(np.asarray(m.vertices, dtype=float), edges, boundary, iterations))
+    t_relax, _ = best(repeat, lambda: relax(np.asarray(m.vertices, dtype=float), edges, boundary, iterations))
     keys = np.loadtxt(out / "keys.csv", delimiter=",")
-    t_bin, types = best(1, lambda: first_fit(keys, 1.0))
+    t_bin, types = best(repeat, lambda: first_fit(keys, 1.0))
     python = {
         "triangles": int(len(m.faces)),
         "read_obj_s": t_obj,
