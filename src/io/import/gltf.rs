@@ -12,6 +12,7 @@
 //! and point or line primitives are refused with the reason.
 
 use std::borrow::Cow;
+use std::collections::HashMap;
 use std::ops::Range;
 use std::path::{Component, Path, PathBuf};
 
@@ -53,6 +54,11 @@ const GLTF_TO_TESSERA: DMat4 = DMat4::from_cols(
 /// Required extensions that only change appearance, so reading geometry may ignore them.
 const APPEARANCE_EXTENSIONS: &[&str] =
     &["KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_lights_punctual", "KHR_materials_variants", "EXT_lights_"];
+
+/// Triangles per piece of a parallel pass at least: a file of many small primitives (one per
+/// panel type, say) reads each on the calling thread instead of handing pieces of a few
+/// triangles to the pool.
+const SPLIT: usize = 1 << 12;
 
 /// Reads a `.gltf` or `.glb` file, welding within `weld_mm`.
 ///
@@ -384,6 +390,8 @@ fn read_meshes(
 ) -> Result<GltfMesh, ImportError> {
     let read_buffer = |b: gltf::Buffer| buffers.get(b.index()).map(|b| &**b);
     let mut raw: Vec<DVec3> = Vec::new();
+    // where in `raw` the points of a POSITION accessor under a transform (its matrix's bits) are
+    let mut decoded: HashMap<(usize, [u64; 16]), (usize, usize)> = HashMap::new();
     // the first primitive, whose indices are checked later
     let mut unchecked: Option<Unchecked> = None;
     // corners as indices into `raw`, and the group of every triangle
@@ -447,7 +455,6 @@ fn read_meshes(
                 let m = GLTF_TO_TESSERA * world;
                 let (linear, shift) = (DMat3::from_mat4(m), m.w_axis.truncate());
                 let to_mm = |p: [f32; 3]| linear * DVec3::new(p[0].into(), p[1].into(), p[2].into()) + shift;
-                let base = raw.len();
                 let before = triangles.len();
                 let indices = prim.indices();
                 // the positions and the triangles side by side (each pass is bound by memory
@@ -493,11 +500,24 @@ fn read_meshes(
                     }
                     out_group.resize(out.len(), group);
                 };
-                rayon::join(|| positions(&mut raw), || corners(&mut triangles, &mut triangle_group));
-                let count = raw.len() - base;
-                if u32::try_from(raw.len()).is_err() {
-                    return Err(ImportError::unsupported(path, "more than 2^32 - 1 vertices"));
-                }
+                // primitives often share one vertex buffer (one accessor of all the positions,
+                // each primitive with its own indices): its points are read once per transform
+                let key = (accessor.index(), m.to_cols_array().map(f64::to_bits));
+                let (base, count) = match decoded.get(&key) {
+                    Some(&known) => {
+                        corners(&mut triangles, &mut triangle_group);
+                        known
+                    }
+                    None => {
+                        let base = raw.len();
+                        rayon::join(|| positions(&mut raw), || corners(&mut triangles, &mut triangle_group));
+                        if u32::try_from(raw.len()).is_err() {
+                            return Err(ImportError::unsupported(path, "more than 2^32 - 1 vertices"));
+                        }
+                        decoded.insert(key, (base, raw.len() - base));
+                        (base, raw.len() - base)
+                    }
+                };
                 let new = &mut triangles[before..];
                 if primitives == 0 && base == 0 && !flip {
                     // the first primitive's indices need no offset: they are checked in the pass
@@ -507,7 +527,7 @@ fn read_meshes(
                     check_indices(path, new, count, mesh.index(), prim.index())?;
                     let base = base as u32;
                     if flip || base != 0 {
-                        new.par_iter_mut().for_each(|t| {
+                        new.par_iter_mut().with_min_len(SPLIT).for_each(|t| {
                             let c = if flip { [t[0], t[2], t[1]] } else { *t };
                             *t = c.map(|i| base + i);
                         });
@@ -603,7 +623,7 @@ fn check_indices(
 ) -> Result<(), ImportError> {
     let outside = |i: &u32| *i as usize >= count;
     // the largest index by a plain reduction (`any` would poll a shared flag per item)
-    let largest = triangles.par_iter().map(|t| t[0].max(t[1]).max(t[2])).max();
+    let largest = triangles.par_iter().with_min_len(SPLIT).map(|t| t[0].max(t[1]).max(t[2])).max();
     if largest.is_some_and(|i| outside(&i)) {
         let i = triangles.iter().flatten().copied().find(outside).unwrap_or_default();
         return Err(ImportError::unsupported(
@@ -616,7 +636,7 @@ fn check_indices(
 
 /// Appends the triangles of a plain list of `N`-byte indices.
 fn extend_triangles<const N: usize>(out: &mut Vec<[u32; 3]>, bytes: &[u8], index: impl Fn([u8; N]) -> u32 + Sync) {
-    out.par_extend(bytes.par_chunks_exact(3 * N).map(|t| {
+    out.par_extend(bytes.par_chunks_exact(3 * N).with_min_len(SPLIT).map(|t| {
         let corner = |k: usize| {
             let mut b = [0; N];
             b.copy_from_slice(&t[k * N..(k + 1) * N]);
@@ -668,7 +688,7 @@ fn unroll(mode: Mode, idx: &[u32], out: &mut Vec<[u32; 3]>) {
             }
         })),
         Mode::TriangleFan => out.extend((2..idx.len()).map(|k| [idx[0], idx[k - 1], idx[k]])),
-        _ => out.par_extend(idx.par_chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
+        _ => out.par_extend(idx.par_chunks_exact(3).with_min_len(SPLIT).map(|c| [c[0], c[1], c[2]])),
     }
 }
 
@@ -806,9 +826,9 @@ mod tests {
             read_gltf_file(&file, 1e-3)
         };
         let quad = [0, 1, 2, 0, 2, 3];
-        // two copies of the quad, welded into one: the second's faces become repeats
+        // the shared positions read once (nothing to weld); the second's faces repeat the first's
         let m = write("ok.gltf", &quad, &quad).unwrap();
-        assert_eq!((m.mesh.positions.len(), m.mesh.faces.len(), m.welded), (4, 4, 4));
+        assert_eq!((m.mesh.positions.len(), m.mesh.faces.len(), m.welded), (4, 4, 0));
         for (name, first, second, message) in [
             ("first.gltf", &[0, 1, 2, 0, 2, 4][..], &quad[..], "meshes[0].primitives[0]: index 4 but only 4 vertices"),
             // index 5 exists among all eight vertices, but not among the first primitive's four
@@ -817,6 +837,104 @@ mod tests {
         ] {
             let e = write(name, first, second).err().map(|e| e.to_string()).unwrap_or_default();
             assert!(e.contains(message) && e.contains(name), "{name}: {e}");
+        }
+    }
+
+    /// Primitives that share one POSITION accessor (as tessera's own panels.glb does, one
+    /// primitive per panel type) have its points read once per node transform: once for two
+    /// primitives, or two nodes with the same matrix; twice, apart, for a moved instance.
+    #[test]
+    fn shared_positions_are_read_once_per_transform() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut bin = Vec::new();
+        for x in [0.0f32, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, -1.0, 0.0, 1.0, -1.0] {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+        for i in [0u32, 1, 2, 0, 2, 3] {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        let uri = data_uri(&bin);
+        let write = |name: &str, nodes: serde_json::Value| {
+            let count = nodes.as_array().map_or(0, Vec::len);
+            let doc = serde_json::json!({
+                "asset": {"version": "2.0"},
+                "scenes": [{"nodes": (0..count).collect::<Vec<_>>()}], "nodes": nodes,
+                "meshes": [{"primitives": [
+                    {"attributes": {"POSITION": 0}, "indices": 1},
+                    {"attributes": {"POSITION": 0}, "indices": 2}
+                ]}],
+                "buffers": [{"byteLength": bin.len(), "uri": uri}],
+                "bufferViews": [
+                    {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                    {"buffer": 0, "byteOffset": 48, "byteLength": 12},
+                    {"buffer": 0, "byteOffset": 60, "byteLength": 12}
+                ],
+                "accessors": [
+                    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                     "min": [0.0, 0.0, -1.0], "max": [2.0, 1.0, 0.0]},
+                    {"bufferView": 1, "componentType": 5125, "count": 3, "type": "SCALAR"},
+                    {"bufferView": 2, "componentType": 5125, "count": 3, "type": "SCALAR"}
+                ]
+            });
+            let file = dir.path().join(name);
+            std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+            read_gltf_file(&file, 1e-3).unwrap()
+        };
+        // one node: the two triangles of the quad over its four points, nothing welded
+        let m = write("one.gltf", serde_json::json!([{"mesh": 0}]));
+        assert_eq!((m.mesh.positions.len(), m.mesh.faces.clone(), m.welded), (4, vec![[0, 1, 2], [0, 2, 3]], 0));
+        // two nodes with the same matrix: still four points; the faces twice
+        let same = serde_json::json!([{"mesh": 0, "translation": [5.0, 0.0, 0.0]}, {"mesh": 0, "translation": [5.0, 0.0, 0.0]}]);
+        let m = write("same.gltf", same);
+        assert_eq!((m.mesh.positions.len(), m.mesh.faces.len(), m.welded), (4, 4, 0));
+        assert_eq!(m.mesh.positions[0], DVec3::new(5000.0, 0.0, 0.0));
+        // an instance moved 10 m along glTF's x: its own four points, 10,000 mm along x
+        let moved = serde_json::json!([{"mesh": 0}, {"mesh": 0, "translation": [10.0, 0.0, 0.0]}]);
+        let m = write("moved.gltf", moved);
+        assert_eq!((m.mesh.positions.len(), m.mesh.faces.len(), m.welded), (8, 4, 0));
+        let mut xs: Vec<f64> = m.mesh.positions.iter().map(|p| p.x).collect();
+        xs.sort_by(f64::total_cmp);
+        assert_eq!(xs, [0.0, 0.0, 2000.0, 2000.0, 10_000.0, 10_000.0, 12_000.0, 12_000.0]);
+    }
+
+    /// tessera's own panels.glb (one primitive per panel type over one shared vertex buffer)
+    /// reads back with the mesh's own vertices, none welded, and every face in its group.
+    #[test]
+    fn tesseras_own_glb_reads_back_its_vertices_once() {
+        use crate::io::export::gltf::{write_glb, Group};
+        let positions: Vec<DVec3> =
+            (0..12).map(|k| DVec3::new((k % 4) as f64 * 500.0, (k / 4) as f64 * 500.0, 0.0)).collect();
+        let faces: Vec<[u32; 3]> = (0..6)
+            .flat_map(|q| {
+                let (i, j) = (q % 3, q / 3);
+                let a = (4 * j + i) as u32;
+                [[a, a + 1, a + 5], [a, a + 5, a + 4]]
+            })
+            .collect();
+        let mesh = Mesh { positions: positions.clone(), uvs: None, faces: faces.clone() };
+        // three types, four faces each
+        let groups: Vec<Group> = (0..3)
+            .map(|g| Group {
+                name: format!("type {g}"),
+                colour: [0.5, 0.5, 0.5],
+                faces: (0..12).filter(|f| f % 3 == g).collect(),
+                extras: serde_json::json!({}),
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("panels.glb");
+        write_glb(&file, &mesh, &groups, &serde_json::json!({})).unwrap();
+        let m = read_gltf_file(&file, 1e-3).unwrap();
+        assert_eq!((m.mesh.positions.len(), m.welded, m.mesh.faces.len()), (12, 0, 12));
+        // every face read is one of the mesh's, in the group it was written in
+        for (f, face) in m.mesh.faces.iter().enumerate() {
+            let corners = face.map(|i| m.mesh.positions[i as usize]);
+            let written = faces.iter().position(|w| {
+                let c = w.map(|i| positions[i as usize]);
+                (0..3).any(|r| (0..3).all(|k| c[(k + r) % 3].distance(corners[k]) < 1e-3))
+            });
+            let group = &m.groups[m.face_group[f] as usize];
+            assert_eq!(written.map(|w| format!("type {}", w % 3)).as_ref(), Some(group), "face {f}");
         }
     }
 
