@@ -404,13 +404,14 @@ fn read_meshes(
         Some(s) => vec![s],
         None => document.scenes().collect(),
     };
-    // nodes to visit with their parent transforms; a node reached twice (not allowed by the
-    // spec, but possible in a malformed file) is read once per path, bounded by the depth guard
+    // nodes to visit with their parent transforms, pushed in reverse so that they are read
+    // depth first in the file's order (groups and faces come out in that order); a node reached
+    // twice (not allowed by the spec, but possible in a malformed file) is read once per path,
+    // bounded by the depth guard
     let mut stack: Vec<(gltf::Node, DMat4, usize)> = Vec::new();
-    for scene in &scenes {
-        for node in scene.nodes() {
-            stack.push((node, DMat4::IDENTITY, 0));
-        }
+    for scene in scenes.iter().rev() {
+        let roots: Vec<gltf::Node> = scene.nodes().collect();
+        stack.extend(roots.into_iter().rev().map(|node| (node, DMat4::IDENTITY, 0)));
     }
     // without scenes, every root node (a node nobody lists as a child)
     if scenes.is_empty() {
@@ -420,11 +421,8 @@ fn read_meshes(
                 is_child[c.index()] = true;
             }
         }
-        for n in document.nodes() {
-            if !is_child[n.index()] {
-                stack.push((n, DMat4::IDENTITY, 0));
-            }
-        }
+        let roots: Vec<gltf::Node> = document.nodes().filter(|n| !is_child[n.index()]).collect();
+        stack.extend(roots.into_iter().rev().map(|node| (node, DMat4::IDENTITY, 0)));
     }
     while let Some((node, parent, depth)) = stack.pop() {
         if depth > 256 {
@@ -536,9 +534,8 @@ fn read_meshes(
                 primitives += 1;
             }
         }
-        for child in node.children() {
-            stack.push((child, world, depth + 1));
-        }
+        let children: Vec<gltf::Node> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|child| (child, world, depth + 1)));
     }
     if primitives == 0 {
         let message = if skipped > 0 {
@@ -926,6 +923,8 @@ mod tests {
         write_glb(&file, &mesh, &groups, &serde_json::json!({})).unwrap();
         let m = read_gltf_file(&file, 1e-3).unwrap();
         assert_eq!((m.mesh.positions.len(), m.welded, m.mesh.faces.len()), (12, 0, 12));
+        // the groups in the file's order
+        assert_eq!(m.groups, ["type 0", "type 1", "type 2"]);
         // every face read is one of the mesh's, in the group it was written in
         for (f, face) in m.mesh.faces.iter().enumerate() {
             let corners = face.map(|i| m.mesh.positions[i as usize]);
