@@ -783,6 +783,47 @@ mod tests {
         }
     }
 
+    /// Writes and reads a glTF of one mesh whose two primitives share the POSITION accessor of
+    /// a quad's four points, with the `first` and `second` triangle lists, under `nodes` (every
+    /// one a root of the scene).
+    fn two_primitive_quad(
+        file: &Path,
+        first: &[u32],
+        second: &[u32],
+        nodes: serde_json::Value,
+    ) -> Result<GltfMesh, ImportError> {
+        let mut bin = Vec::new();
+        for x in [0.0f32, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, -1.0, 0.0, 1.0, -1.0] {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+        for i in first.iter().chain(second) {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        let roots: Vec<usize> = (0..nodes.as_array().map_or(0, Vec::len)).collect();
+        let doc = serde_json::json!({
+            "asset": {"version": "2.0"},
+            "scenes": [{"nodes": roots}], "nodes": nodes,
+            "meshes": [{"primitives": [
+                {"attributes": {"POSITION": 0}, "indices": 1},
+                {"attributes": {"POSITION": 0}, "indices": 2}
+            ]}],
+            "buffers": [{"byteLength": bin.len(), "uri": data_uri(&bin)}],
+            "bufferViews": [
+                {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                {"buffer": 0, "byteOffset": 48, "byteLength": first.len() * 4},
+                {"buffer": 0, "byteOffset": 48 + first.len() * 4, "byteLength": second.len() * 4}
+            ],
+            "accessors": [
+                {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                 "min": [0.0, 0.0, -1.0], "max": [2.0, 1.0, 0.0]},
+                {"bufferView": 1, "componentType": 5125, "count": first.len(), "type": "SCALAR"},
+                {"bufferView": 2, "componentType": 5125, "count": second.len(), "type": "SCALAR"}
+            ]
+        });
+        std::fs::write(file, serde_json::to_vec(&doc).unwrap()).unwrap();
+        read_gltf_file(file, 1e-3)
+    }
+
     /// Indices beyond a primitive's own vertices are refused, naming the primitive and the index,
     /// whether the primitive is the first (checked after welding) or a later one (checked as it
     /// is read), and even where another primitive's vertices would make the index exist.
@@ -790,37 +831,7 @@ mod tests {
     fn indices_outside_their_primitive_are_refused() {
         let dir = tempfile::tempdir().unwrap();
         let write = |name: &str, first: &[u32], second: &[u32]| {
-            let mut bin = Vec::new();
-            for x in [0.0f32, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, -1.0, 0.0, 1.0, -1.0] {
-                bin.extend_from_slice(&x.to_le_bytes());
-            }
-            for i in first.iter().chain(second) {
-                bin.extend_from_slice(&i.to_le_bytes());
-            }
-            let uri = data_uri(&bin);
-            let doc = serde_json::json!({
-                "asset": {"version": "2.0"},
-                "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
-                "meshes": [{"primitives": [
-                    {"attributes": {"POSITION": 0}, "indices": 1},
-                    {"attributes": {"POSITION": 0}, "indices": 2}
-                ]}],
-                "buffers": [{"byteLength": bin.len(), "uri": uri}],
-                "bufferViews": [
-                    {"buffer": 0, "byteOffset": 0, "byteLength": 48},
-                    {"buffer": 0, "byteOffset": 48, "byteLength": first.len() * 4},
-                    {"buffer": 0, "byteOffset": 48 + first.len() * 4, "byteLength": second.len() * 4}
-                ],
-                "accessors": [
-                    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
-                     "min": [0.0, 0.0, -1.0], "max": [2.0, 1.0, 0.0]},
-                    {"bufferView": 1, "componentType": 5125, "count": first.len(), "type": "SCALAR"},
-                    {"bufferView": 2, "componentType": 5125, "count": second.len(), "type": "SCALAR"}
-                ]
-            });
-            let file = dir.path().join(name);
-            std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
-            read_gltf_file(&file, 1e-3)
+            two_primitive_quad(&dir.path().join(name), first, second, serde_json::json!([{"mesh": 0}]))
         };
         let quad = [0, 1, 2, 0, 2, 3];
         // the shared positions read once (nothing to weld); the second's faces repeat the first's
@@ -843,39 +854,8 @@ mod tests {
     #[test]
     fn shared_positions_are_read_once_per_transform() {
         let dir = tempfile::tempdir().unwrap();
-        let mut bin = Vec::new();
-        for x in [0.0f32, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, -1.0, 0.0, 1.0, -1.0] {
-            bin.extend_from_slice(&x.to_le_bytes());
-        }
-        for i in [0u32, 1, 2, 0, 2, 3] {
-            bin.extend_from_slice(&i.to_le_bytes());
-        }
-        let uri = data_uri(&bin);
         let write = |name: &str, nodes: serde_json::Value| {
-            let count = nodes.as_array().map_or(0, Vec::len);
-            let doc = serde_json::json!({
-                "asset": {"version": "2.0"},
-                "scenes": [{"nodes": (0..count).collect::<Vec<_>>()}], "nodes": nodes,
-                "meshes": [{"primitives": [
-                    {"attributes": {"POSITION": 0}, "indices": 1},
-                    {"attributes": {"POSITION": 0}, "indices": 2}
-                ]}],
-                "buffers": [{"byteLength": bin.len(), "uri": uri}],
-                "bufferViews": [
-                    {"buffer": 0, "byteOffset": 0, "byteLength": 48},
-                    {"buffer": 0, "byteOffset": 48, "byteLength": 12},
-                    {"buffer": 0, "byteOffset": 60, "byteLength": 12}
-                ],
-                "accessors": [
-                    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
-                     "min": [0.0, 0.0, -1.0], "max": [2.0, 1.0, 0.0]},
-                    {"bufferView": 1, "componentType": 5125, "count": 3, "type": "SCALAR"},
-                    {"bufferView": 2, "componentType": 5125, "count": 3, "type": "SCALAR"}
-                ]
-            });
-            let file = dir.path().join(name);
-            std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
-            read_gltf_file(&file, 1e-3).unwrap()
+            two_primitive_quad(&dir.path().join(name), &[0, 1, 2], &[0, 2, 3], nodes).unwrap()
         };
         // one node: the two triangles of the quad over its four points, nothing welded
         let m = write("one.gltf", serde_json::json!([{"mesh": 0}]));
