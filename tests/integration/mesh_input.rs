@@ -93,6 +93,9 @@ fn valid_gltf_samples_read_and_invalid_ones_say_why() {
         ("gltf-transform/packages/extensions/test/in/BoxMeshopt.glb", "compressed"),
         ("gltf-pipeline/specs/data/1.0/box/box.gltf", "glTF 2.0"),
         ("gltf-pipeline/specs/data/1.0/box-textured-binary/box-textured-binary.glb", "GLB version 1"),
+        // a typed-document error says where it is
+        ("gltf-validator/test/base/data/json/integer_written_as_float.gltf", "expected u64 at line 22 column 29"),
+        ("gltf-validator/test/base/data/mesh/empty_object.gltf", "missing field `primitives` at line 8"),
     ] {
         let e = read_gltf_file(&corpus::file(file), 1e-3).unwrap_err().to_string();
         assert!(e.contains(needle), "{file}: {e}");

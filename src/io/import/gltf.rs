@@ -88,20 +88,31 @@ fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError>
     };
     let json_bytes = &bytes[json_range];
     let blob = blob_range.map(|r| &bytes[r]);
-    let mut value: serde_json::Value = serde_json::from_slice(json_bytes).map_err(|e| ImportError::Json {
-        file: path.to_path_buf(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
-    })?;
-    check_version_and_extensions(path, &value)?;
+    // straight into the typed document: a plain `serde_json::Value` first would cost most of the
+    // read for a file of many meshes (tessera's own panels.glb: one per panel type); the plain
+    // JSON is parsed only to explain a document the typed parse refuses, or to look into
+    // compression extensions, which the typed document does not keep
+    let mut root: gltf::json::Root = match serde_json::from_slice(json_bytes) {
+        Ok(root) => root,
+        Err(e) => {
+            let value = plain_json(path, json_bytes)?;
+            check_version(path, value.pointer("/asset/version").and_then(|v| v.as_str()))?;
+            check_required_extensions(path, &string_list(&value, "extensionsRequired"))?;
+            return Err(unsupported(format!("not a valid glTF 2.0 document: {e}")));
+        }
+    };
+    check_version(path, Some(&root.asset.version))?;
+    check_required_extensions(path, &root.extensions_required)?;
+    check_attribute_indices(path, &root)?;
+    if [&b"_draco_mesh_compression"[..], b"_meshopt_compression"]
+        .iter()
+        .any(|name| memchr::memmem::find(json_bytes, name).is_some())
+    {
+        check_compressed_parts(path, &plain_json(path, json_bytes)?)?;
+    }
     // the required extensions were checked above; the gltf crate would refuse the appearance
     // ones it was built without
-    if let Some(obj) = value.as_object_mut() {
-        obj.remove("extensionsRequired");
-    }
-    let root: gltf::json::Root =
-        serde_json::from_value(value).map_err(|e| unsupported(format!("not a valid glTF 2.0 document: {e}")))?;
+    root.extensions_required.clear();
     let document = gltf::Document::from_json(root).map_err(|e| unsupported(first_line(&e)))?;
     let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
     for image in document.images() {
@@ -152,22 +163,37 @@ fn first_line(e: &dyn std::fmt::Display) -> String {
     e.to_string().lines().next().unwrap_or_default().to_string()
 }
 
-fn check_version_and_extensions(path: &Path, value: &serde_json::Value) -> Result<(), ImportError> {
-    let unsupported = |m: String| ImportError::unsupported(path, m);
-    let version = value.pointer("/asset/version").and_then(|v| v.as_str());
+/// The JSON chunk as plain JSON, or the syntax error with its line and column.
+fn plain_json(path: &Path, json: &[u8]) -> Result<serde_json::Value, ImportError> {
+    serde_json::from_slice(json).map_err(|e| ImportError::Json {
+        file: path.to_path_buf(),
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })
+}
+
+/// The strings of the array at `key` of a JSON object (none when it is missing).
+fn string_list(value: &serde_json::Value, key: &str) -> Vec<String> {
+    value
+        .get(key)
+        .and_then(|v| v.as_array())
+        .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
+        .unwrap_or_default()
+}
+
+/// Refuses a document that is not glTF 2.x (`asset.version`).
+fn check_version(path: &Path, version: Option<&str>) -> Result<(), ImportError> {
     match version {
-        Some(v) if v.starts_with("2.") => {}
-        Some(v) => return Err(unsupported(format!("glTF version {v}: tessera reads glTF 2.0"))),
-        None => return Err(unsupported("asset.version is missing: not a glTF 2.0 file (glTF 1.0?)".into())),
+        Some(v) if v.starts_with("2.") => Ok(()),
+        Some(v) => Err(ImportError::unsupported(path, format!("glTF version {v}: tessera reads glTF 2.0"))),
+        None => Err(ImportError::unsupported(path, "asset.version is missing: not a glTF 2.0 file (glTF 1.0?)")),
     }
-    let list = |key: &str| -> Vec<String> {
-        value
-            .get(key)
-            .and_then(|v| v.as_array())
-            .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
-            .unwrap_or_default()
-    };
-    let required = list("extensionsRequired");
+}
+
+/// Refuses compression and other required extensions that change the geometry.
+fn check_required_extensions(path: &Path, required: &[String]) -> Result<(), ImportError> {
+    let unsupported = |m: String| ImportError::unsupported(path, m);
     let compression = ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"];
     if let Some(ext) = required.iter().find(|e| compression.contains(&e.as_str())) {
         return Err(unsupported(format!(
@@ -177,22 +203,39 @@ fn check_version_and_extensions(path: &Path, value: &serde_json::Value) -> Resul
     if let Some(ext) = required.iter().find(|e| !APPEARANCE_EXTENSIONS.iter().any(|p| e.starts_with(p))) {
         return Err(unsupported(format!("required extension {ext} is not supported (it changes the geometry)")));
     }
-    let count = |key: &str| value.get(key).and_then(|v| v.as_array()).map_or(0, Vec::len);
-    let accessors = count("accessors");
+    Ok(())
+}
+
+/// Refuses an attribute naming an accessor that does not exist (the gltf crate's validation
+/// would index with it before checking it).
+fn check_attribute_indices(path: &Path, root: &gltf::json::Root) -> Result<(), ImportError> {
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &prim.attributes {
+                if index.value() >= accessors {
+                    let (name, index) = (semantic.to_string(), index.value());
+                    return Err(ImportError::unsupported(
+                        path,
+                        format!(
+                            "meshes[{m}].primitives[{p}].attributes.{name}: accessor {index} does not exist ({accessors} accessors)"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses Draco-compressed primitives and meshopt-compressed views that have no plain fallback
+/// (the compression extensions may be used without being required).
+fn check_compressed_parts(path: &Path, value: &serde_json::Value) -> Result<(), ImportError> {
+    let unsupported = |m: String| ImportError::unsupported(path, m);
     let meshes = value.get("meshes").and_then(|m| m.as_array()).map_or(&[][..], Vec::as_slice);
     for (m, mesh) in meshes.iter().enumerate() {
         let prims = mesh.get("primitives").and_then(|p| p.as_array()).map_or(&[][..], Vec::as_slice);
         for (p, prim) in prims.iter().enumerate() {
-            // attribute indices are checked here because the gltf crate's validation would index
-            // with them before checking them
-            let attributes = prim.get("attributes").and_then(|a| a.as_object());
-            for (name, index) in attributes.into_iter().flatten() {
-                if index.as_u64().is_none_or(|i| i as usize >= accessors) {
-                    return Err(unsupported(format!(
-                        "meshes[{m}].primitives[{p}].attributes.{name}: accessor {index} does not exist ({accessors} accessors)"
-                    )));
-                }
-            }
             // compressed primitives whose accessors hold no plain data
             if prim.pointer("/extensions/KHR_draco_mesh_compression").is_some() {
                 let position = prim.pointer("/attributes/POSITION").and_then(|i| i.as_u64());
