@@ -1,6 +1,6 @@
 //! Times the work that `scripts/compare_python.py` times in Python, on the same inputs, and prints
-//! the timings as JSON (seconds, the best of 5 runs after one untimed run; the Python side does
-//! the same):
+//! the timings as JSON (seconds: the best and the median of 5 runs after one untimed run, 21 runs
+//! for the reads, which take milliseconds; the Python side does the same):
 //!
 //! ```text
 //! cargo run --release --example compare -- OUT_DIR
@@ -31,19 +31,26 @@ use tessera::tessellation::{Density, GridOptions};
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// The shortest of `repeat` runs of `f`, after one untimed run (the first in a process pays for
-/// its memory's first touch), and the last run's result.
-fn best<T>(repeat: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+/// The shortest and the median of `repeat` runs of `f`, after one untimed run (the first in a
+/// process pays for its memory's first touch), and the last run's result.
+fn best<T>(repeat: usize, mut f: impl FnMut() -> T) -> (Timing, T) {
     std::hint::black_box(f());
     let mut out = None;
-    let mut best = f64::INFINITY;
+    let mut times = Vec::with_capacity(repeat);
     for _ in 0..repeat {
         let t = Instant::now();
         let r = f();
-        best = best.min(t.elapsed().as_secs_f64());
+        times.push(t.elapsed().as_secs_f64());
         out = Some(r);
     }
-    (best, out.expect("repeat >= 1"))
+    times.sort_by(f64::total_cmp);
+    (Timing { best: times[0], median: times[times.len() / 2] }, out.expect("repeat >= 1"))
+}
+
+/// Seconds.
+struct Timing {
+    best: f64,
+    median: f64,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -87,10 +94,11 @@ fn main() -> anyhow::Result<()> {
     }
     drop(w);
 
-    // the reads take milliseconds, so a few runs more steady the best against the machine's noise
-    let repeat = 5;
-    let (t_obj, m) = best(repeat, || read_obj_file(&obj, LengthUnit::Mm, 1e-3).map(|m| m.mesh.faces.len()));
-    let (t_glb, g) = best(repeat, || read_gltf_file(&glb, 1e-3).map(|m| m.mesh.faces.len()));
+    // the reads take milliseconds, and this machine's noise (a busy neighbour, a wake-up)
+    // lasts as long: more runs give their best and median a steady footing
+    let (repeat, repeat_read) = (5, 21);
+    let (t_obj, m) = best(repeat_read, || read_obj_file(&obj, LengthUnit::Mm, 1e-3).map(|m| m.mesh.faces.len()));
+    let (t_glb, g) = best(repeat_read, || read_gltf_file(&glb, 1e-3).map(|m| m.mesh.faces.len()));
     let (t_delaunay, tri) = best(repeat, || {
         let pts: Vec<Point2<f64>> = uvs.iter().map(|p| Point2::new(p.x, p.y)).collect();
         DelaunayTriangulation::<Point2<f64>>::bulk_load(pts).map(|t| t.num_inner_faces())
@@ -104,14 +112,14 @@ fn main() -> anyhow::Result<()> {
     });
     let (t_bin, types) = best(repeat, || bin(&keys, 1.0).map(|b| b.type_count()));
     let report = json!({
-        "repeat": repeat,
+        "repeat": repeat, "repeat_read": repeat_read,
         "triangles": mesh.faces.len(),
         "vertices": mesh.vertex_count(),
-        "read_obj_s": t_obj, "obj_triangles": m?,
-        "read_glb_s": t_glb, "glb_triangles": g?,
-        "delaunay_s": t_delaunay, "delaunay_triangles": tri?,
-        "relax_iterations": iterations, "relax_s": t_relax,
-        "bin_s": t_bin, "types": types?,
+        "read_obj_s": t_obj.best, "read_obj_median_s": t_obj.median, "obj_triangles": m?,
+        "read_glb_s": t_glb.best, "read_glb_median_s": t_glb.median, "glb_triangles": g?,
+        "delaunay_s": t_delaunay.best, "delaunay_median_s": t_delaunay.median, "delaunay_triangles": tri?,
+        "relax_iterations": iterations, "relax_s": t_relax.best, "relax_median_s": t_relax.median,
+        "bin_s": t_bin.best, "bin_median_s": t_bin.median, "types": types?,
     });
     std::fs::write(out.join("rust.json"), serde_json::to_vec_pretty(&report)?)?;
     println!("{report}");
