@@ -318,6 +318,9 @@ fn signed_area(uvs: &[DVec2], face: [u32; 3]) -> f64 {
     0.5 * (b - a).perp_dot(c - a)
 }
 
+/// Faces per piece of the parallel check for flips.
+const FLIP_PIECE: usize = 1 << 12;
+
 /// Resets to `old` every vertex of a face whose uv area would drop below its `floor`, repeating
 /// until no face does. Returns the reset vertices.
 fn refuse_flips(mesh: &Mesh, vertex_faces: &[Vec<u32>], floor: &[f64], old: &[DVec2], new: &mut [DVec2]) -> Vec<usize> {
@@ -325,7 +328,16 @@ fn refuse_flips(mesh: &Mesh, vertex_faces: &[Vec<u32>], floor: &[f64], old: &[DV
     // every face once, in parallel; after that only the faces around reset vertices
     let mut bad: Vec<u32> = {
         let new = &*new;
-        (0..mesh.faces.len() as u32).into_par_iter().filter(|&f| is_bad(new, f)).collect()
+        // in pieces that list their bad faces (usually none, so no list is allocated; a
+        // parallel `filter` would collect through a list of vectors, 0.1 ms more a step)
+        let pieces: Vec<Vec<u32>> = (0..mesh.faces.len().div_ceil(FLIP_PIECE))
+            .into_par_iter()
+            .map(|k| {
+                let faces = (k * FLIP_PIECE) as u32..((k + 1) * FLIP_PIECE).min(mesh.faces.len()) as u32;
+                faces.filter(|&f| is_bad(new, f)).collect()
+            })
+            .collect();
+        pieces.concat()
     };
     let mut refused = Vec::new();
     while !bad.is_empty() {
