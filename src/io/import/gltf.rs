@@ -601,20 +601,26 @@ fn read_meshes(
     // (a repeated corner makes the cross product zero too); the first primitive's triangles
     // with an index outside it are listed too, and refused below
     let (end, count) = unchecked.as_ref().map_or((0, 0), |u| (u.end, u.count));
+    let dropped = |f: usize, t: &mut [u32; 3]| {
+        if f < end && t.iter().any(|i| *i as usize >= count) {
+            return true;
+        }
+        if let Some(remap) = &welded.remap {
+            *t = t.map(|i| remap[i as usize]);
+        }
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        (b - a).cross(c - a) == DVec3::ZERO
+    };
+    // in pieces that list what they drop (usually nothing, so no list is allocated)
     let degenerate: Vec<usize> = triangles
-        .par_iter_mut()
+        .par_chunks_mut(SPLIT)
         .enumerate()
-        .filter_map(|(f, t)| {
-            if f < end && t.iter().any(|i| *i as usize >= count) {
-                return Some(f);
-            }
-            if let Some(remap) = &welded.remap {
-                *t = t.map(|i| remap[i as usize]);
-            }
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            ((b - a).cross(c - a) == DVec3::ZERO).then_some(f)
+        .map(|(k, piece)| {
+            let first = k * SPLIT;
+            piece.iter_mut().enumerate().filter_map(|(j, t)| dropped(first + j, t).then_some(first + j)).collect()
         })
-        .collect();
+        .collect::<Vec<Vec<usize>>>()
+        .concat();
     if let Some(u) = unchecked.filter(|_| degenerate.first().is_some_and(|f| *f < end)) {
         check_indices(path, &triangles[..u.end], u.count, u.mesh, u.primitive)?;
     }
