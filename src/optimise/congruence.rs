@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use faer::prelude::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
 
@@ -602,6 +603,9 @@ impl Matching<'_> {
         let mut feet = signed_distances(x, uvs);
         let folded_before = self.folded(x);
         let anchor = x.clone();
+        // the symbolic factorisation depends only on where the matrix has entries: kept for
+        // every λ trial, and for the next steps while the entries stay where they are
+        let mut symbolic: Option<KeptSymbolic> = None;
         for _ in 0..iterations {
             let pairs = self.residual_pairs(x);
             let signed: Vec<f64> = feet.iter().map(|f| f.0).collect();
@@ -693,7 +697,16 @@ impl Matching<'_> {
                 }
                 let h = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &triplets)
                     .map_err(|e| CongruenceError::Factorisation(format!("{e:?}")))?;
-                let Ok(llt) = h.sp_cholesky(Side::Lower) else {
+                let same = |known: &[(usize, usize)]| {
+                    known.len() == triplets.len() && known.iter().zip(&triplets).all(|(k, t)| *k == (t.row, t.col))
+                };
+                if symbolic.as_ref().is_none_or(|(known, _)| !same(known)) {
+                    let sym = SymbolicLlt::try_new(h.symbolic(), Side::Lower)
+                        .map_err(|e| CongruenceError::Factorisation(format!("{e:?}")))?;
+                    symbolic = Some((triplets.iter().map(|t| (t.row, t.col)).collect(), sym));
+                }
+                let sym = symbolic.as_ref().map(|(_, s)| s.clone()).expect("set above");
+                let Ok(llt) = Llt::try_new_with_symbolic(sym, h.as_ref(), Side::Lower) else {
                     lambda *= 10.0;
                     continue;
                 };
@@ -727,6 +740,9 @@ impl Matching<'_> {
         Ok(())
     }
 }
+
+/// A symbolic factorisation and the entries (row, column of every triplet) it was made for.
+type KeptSymbolic = (Vec<(usize, usize)>, SymbolicLlt<usize>);
 
 /// Weight of a node's squared move (mm²) in the matching solve. Only differences between a class's
 /// members are penalised, so a whole class may drift (its members growing or sliding together)
