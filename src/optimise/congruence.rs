@@ -691,19 +691,21 @@ impl Matching<'_> {
             let base = triplets.len();
             triplets.extend((0..dim).map(|i| Triplet::new(i, i, 0.0)));
             let mut improved = false;
+            // (the λ trials change values only: the entries are compared once a step)
+            let mut moved = symbolic.as_ref().is_none_or(|(known, _)| {
+                known.len() != triplets.len() || known.iter().zip(&triplets).any(|(k, t)| *k != (t.row, t.col))
+            });
             for _ in 0..8 {
                 for i in 0..dim {
                     triplets[base + i].val = lambda * (diag[i] + 1e-6 * mean_diag) + 1e-12;
                 }
                 let h = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &triplets)
                     .map_err(|e| CongruenceError::Factorisation(format!("{e:?}")))?;
-                let same = |known: &[(usize, usize)]| {
-                    known.len() == triplets.len() && known.iter().zip(&triplets).all(|(k, t)| *k == (t.row, t.col))
-                };
-                if symbolic.as_ref().is_none_or(|(known, _)| !same(known)) {
+                if moved {
                     let sym = SymbolicLlt::try_new(h.symbolic(), Side::Lower)
                         .map_err(|e| CongruenceError::Factorisation(format!("{e:?}")))?;
                     symbolic = Some((triplets.iter().map(|t| (t.row, t.col)).collect(), sym));
+                    moved = false;
                 }
                 let sym = symbolic.as_ref().map(|(_, s)| s.clone()).expect("set above");
                 let Ok(llt) = Llt::try_new_with_symbolic(sym, h.as_ref(), Side::Lower) else {
