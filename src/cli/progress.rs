@@ -25,7 +25,7 @@ impl Progress for Bars {
             return;
         }
         let bar = if total > 0 { ProgressBar::new(total as u64) } else { ProgressBar::new_spinner() };
-        let style = ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {elapsed}")
+        let style = ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {elapsed} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> ");
         bar.set_style(style);
@@ -36,6 +36,12 @@ impl Progress for Bars {
     fn advance(&mut self, done: usize) {
         if let Some(b) = &self.bar {
             b.set_position(done as u64);
+        }
+    }
+
+    fn message(&mut self, message: &str) {
+        if let Some(b) = &self.bar {
+            b.set_message(message.to_string());
         }
     }
 
@@ -82,6 +88,10 @@ impl Progress for JobBar {
 
     fn advance(&mut self, done: usize) {
         self.bar.set_position(done as u64);
+    }
+
+    fn message(&mut self, message: &str) {
+        self.bar.set_message(format!("{} {message}", self.name));
     }
 
     fn finish(&mut self) {

@@ -14,29 +14,32 @@
 //!    surface points (one sparse Cholesky, reused). After every step each node farther than the
 //!    budget from the surface is projected back onto the budget, so the budget holds throughout.
 //!    Boundary nodes stay fixed; the class shapes are re-averaged between rounds.
-//! 3. **Matching** (Levenberg–Marquardt, sparse Cholesky): the residuals are the differences of
-//!    equal-rank edges between each class member and its class's first member, with a weak pull
-//!    to the surface and a steep penalty beyond the budget; it turns the local–global compromise
-//!    into panels that actually coincide.
-//! 4. **Outer loop**: trials over starting meshes (the relaxed mesh and the initial tessellation),
-//!    clusterings (a cover at a radius, or nearest-neighbour pairs) and radii; each trial ends
-//!    with the exact binning at the cutting tolerance, and the trial with the fewest types that
-//!    meets the budget and folds no panel wins. The unchanged starts are trials too, so the result
-//!    is never worse than the input.
+//! 3. **Matching** (`matching`): Levenberg–Marquardt on the residuals `len(e) − t` of every
+//!    class member's edges against its class's target length per rank, the targets unknowns
+//!    too (an exact variance objective), with a weak pull to the surface and a steep penalty
+//!    beyond the budget; the damped normal equations are solved by preconditioned conjugate
+//!    gradients, matrix-free, so a step is O(V + F) whatever the classes. Rounds of matching
+//!    follow one another: after each, the solved panels are clustered afresh (classes that
+//!    came close merge) and solved again, while the rounds still pay.
+//! 4. **Outer loop**: trials over starting meshes (the relaxed mesh and the initial tessellation,
+//!    the one with fewer types first; a start far behind the best is skipped), clusterings (a
+//!    cover at a radius, or nearest-neighbour pairs for starts with little repetition) and
+//!    radii; each trial ends with the exact binning at the cutting tolerance, and the trial with
+//!    the fewest types that meets the budget and folds no panel wins. The unchanged starts are
+//!    trials too, so the result is never worse than the best of them. A time limit ends the
+//!    search with the best checked state found by then.
 //!
 //! Deterministic: every loop is ordered and the binning is order-stable.
+
+use std::time::{Duration, Instant};
 
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use faer::prelude::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
-
 use super::edge_system::EdgeSystem;
+use super::matching::Matching;
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::panels::{bin, panel_key, BinError, PanelKey};
 
@@ -71,11 +74,24 @@ pub struct CongruenceOptions {
     pub polish_iterations: usize,
     /// Weight of the signed distance to the surface in that solve (default 0.01).
     pub polish_surface_weight: f64,
-    /// Polish only meshes with at most this many free nodes (default 20,000).
+    /// Polish only meshes with at most this many free nodes (default 10,000,000: every mesh; the
+    /// polish is O(V) per conjugate-gradient iteration).
     pub polish_max_nodes: usize,
-    /// Rounds of pairing: after each matching solve the pairs that coincide are kept and the
-    /// other panels are paired again among themselves (default 3).
+    /// Rounds of matching at most: after each matching solve the panels are clustered again —
+    /// a fresh cover of the solved panels, or, for pairs, the pairs that coincide kept and the
+    /// others paired again among themselves — and solved again, until two rounds in a row each
+    /// remove less than [`MIN_ROUND_GAIN`] of the types (default 10).
     pub matching_rounds: usize,
+    /// Trials run from a start only when its types are at most this multiple of the best start's
+    /// (default 1.25: on a layout built to repeat, the relaxed start has lost that repetition and
+    /// its trials end far behind).
+    pub start_types_factor: f64,
+    /// Pairing trials run on a start only when its types are at least this fraction of its panels
+    /// (default 0.33): a start whose panels already share types in classes of three or more is
+    /// served by the cover, and pairing it breaks those classes up.
+    pub pair_min_type_fraction: f64,
+    /// Stop after this many seconds with the best checked state found by then (default none).
+    pub time_limit_s: Option<f64>,
 }
 
 impl Default for CongruenceOptions {
@@ -92,8 +108,11 @@ impl Default for CongruenceOptions {
             max_tilt_deg: 20.0,
             polish_iterations: 40,
             polish_surface_weight: 0.01,
-            polish_max_nodes: 20_000,
-            matching_rounds: 3,
+            polish_max_nodes: 10_000_000,
+            matching_rounds: 10,
+            start_types_factor: 1.25,
+            pair_min_type_fraction: 0.33,
+            time_limit_s: None,
         }
     }
 }
@@ -124,6 +143,8 @@ pub struct Trial {
     pub types: usize,
     pub max_deviation_mm: f64,
     pub folded_panels: usize,
+    /// Time the trial took, s.
+    pub seconds: f64,
 }
 
 /// What the congruence solve did.
@@ -138,6 +159,15 @@ pub struct CongruenceReport {
     pub chosen: Option<Trial>,
     pub trials: Vec<Trial>,
     pub free_nodes: usize,
+    /// Types of the best starting mesh as it is: the result never has more.
+    pub best_start_types: usize,
+    /// Time the solve took, s.
+    pub seconds: f64,
+    /// The time limit it was given, s.
+    pub time_limit_s: Option<f64>,
+    /// True when the limit ended the solve before every trial had run: the result is the best
+    /// checked state found by then.
+    pub time_limit_reached: bool,
 }
 
 /// Why the solve could not run.
@@ -169,7 +199,7 @@ pub fn congruence(
     topo: &Topology,
     surface: &dyn ReferenceSurface,
     options: &CongruenceOptions,
-    on_trial: &mut dyn FnMut(usize, usize),
+    on_trial: &mut dyn FnMut(usize, usize, Option<usize>),
 ) -> Result<(Mesh, CongruenceReport), CongruenceError> {
     congruence_from(starts, None, topo, surface, options, on_trial)
 }
@@ -185,10 +215,22 @@ pub fn congruence_from(
     topo: &Topology,
     surface: &dyn ReferenceSurface,
     options: &CongruenceOptions,
-    on_trial: &mut dyn FnMut(usize, usize),
+    on_trial: &mut dyn FnMut(usize, usize, Option<usize>),
 ) -> Result<(Mesh, CongruenceReport), CongruenceError> {
     let o = options;
     let positive = |x: f64| x.is_finite() && x > 0.0;
+    if !(o.start_types_factor.is_finite() && o.start_types_factor >= 1.0) {
+        return Err(CongruenceError::BadOption(format!(
+            "the start types factor must be >= 1, got {}",
+            o.start_types_factor
+        )));
+    }
+    if !(o.pair_min_type_fraction.is_finite() && (0.0..=1.0).contains(&o.pair_min_type_fraction)) {
+        return Err(CongruenceError::BadOption(format!(
+            "the pairing's minimum type fraction must be between 0 and 1, got {}",
+            o.pair_min_type_fraction
+        )));
+    }
     if !(o.tolerance_mm.is_finite() && o.tolerance_mm >= 0.0) {
         return Err(CongruenceError::BadOption(format!("tolerance must be >= 0 mm, got {}", o.tolerance_mm)));
     }
@@ -201,6 +243,12 @@ pub fn congruence_from(
             "surface weight and radii must be > 0, the tilt limit between 0 and 90 degrees".into(),
         ));
     }
+    if o.time_limit_s.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
+        return Err(CongruenceError::BadOption(format!(
+            "the time limit must be a number of seconds >= 0, got {}",
+            o.time_limit_s.unwrap_or_default()
+        )));
+    }
     let Some(&first) = starts.first() else {
         return Err(CongruenceError::BadOption("no starting mesh".into()));
     };
@@ -208,11 +256,14 @@ pub fn congruence_from(
         return Err(CongruenceError::NoParameters);
     }
     let faces = &first.faces;
+    let started = Instant::now();
+    let deadline = o.time_limit_s.map(|s| started + Duration::from_secs_f64(s.max(0.0)));
+    let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
     let free: Vec<bool> = topo.is_boundary_vertex.iter().map(|b| !b).collect();
     let mut system =
         EdgeSystem::new(topo, &free, o.surface_weight, &first.positions).map_err(CongruenceError::Factorisation)?;
     let cos_tilt = o.max_tilt_deg.to_radians().cos();
-    let keys = |x: &[DVec3]| -> Vec<PanelKey> { faces.iter().map(|f| panel_key(f.map(|v| x[v as usize]))).collect() };
+    let keys = |x: &[DVec3]| -> Vec<PanelKey> { faces.par_iter().map(|f| panel_key(f.map(|v| x[v as usize]))).collect() };
     let types_of = |x: &[DVec3]| -> Result<usize, BinError> { Ok(bin(&keys(x), o.tolerance_mm)?.type_count()) };
     let unit = o.tolerance_mm.max(1e-3);
     let plans: Vec<(Clustering, f64)> = o
@@ -221,24 +272,19 @@ pub fn congruence_from(
         .map(|r| (Clustering::Cover, r * unit))
         .chain(o.pair_radii.iter().map(|r| (Clustering::Pairs, r * unit)))
         .collect();
-    let total = starts.len() * (plans.len() + 1);
     let mut trials = Vec::new();
     let mut best: Best = None;
     let mut done = 0;
-    'starts: for (start, mesh) in starts.iter().enumerate() {
-        let x0 = mesh.positions.clone();
-        let uvs0 = mesh.uvs.clone().unwrap_or_default();
-        let guard = PanelGuard::new(faces, surface, &x0, &uvs0, cos_tilt);
-        let folded = |x: &[DVec3]| guard.bad(x);
-        let consider = |trial: Trial, x: Vec<DVec3>, uvs: Vec<DVec2>, trials: &mut Vec<Trial>, best: &mut Best| {
-            trials.push(trial);
-            let valid = trial.folded_panels == 0 && trial.max_deviation_mm <= o.max_deviation_mm;
-            if valid && best.as_ref().is_none_or(|b| trial.types < b.0) {
-                *best = Some((trial.types, x, uvs));
-            }
-        };
-        let (dev0, _) = deviations_and_feet(surface, &x0, &uvs0);
-        let types0 = types_of(&x0)?;
+    let mut time_limit_reached = false;
+    // every start as it is: always a checked candidate, so the result is never worse than the
+    // best of them
+    let mut unchanged = Vec::with_capacity(starts.len());
+    for (start, mesh) in starts.iter().enumerate() {
+        let x0 = &mesh.positions;
+        let uvs0 = mesh.uvs.as_deref().unwrap_or_default();
+        let guard = PanelGuard::new(faces, surface, x0, uvs0, cos_tilt);
+        let (dev0, _) = deviations_and_feet(surface, x0, uvs0);
+        let types0 = types_of(x0)?;
         let trial = Trial {
             start,
             clustering: Clustering::None,
@@ -246,13 +292,45 @@ pub fn congruence_from(
             classes: types0,
             types: types0,
             max_deviation_mm: dev0.iter().copied().fold(0.0, f64::max),
-            folded_panels: folded(&x0),
+            folded_panels: guard.bad(x0),
+            seconds: 0.0,
         };
-        consider(trial, x0.clone(), uvs0.clone(), &mut trials, &mut best);
+        consider(o, trial, x0.clone(), uvs0.to_vec(), &mut trials, &mut best);
+        unchanged.push((types0, start, guard));
         done += 1;
-        on_trial(done, total);
-        for &(clustering, radius) in &plans {
-            let start_keys = keys(&x0);
+    }
+    // the most promising start first, so that a time limit cuts the least promising trials
+    unchanged.sort_by_key(|(types, start, _)| (*types, *start));
+    let best_start_types = unchanged.first().map_or(0, |u| u.0);
+    let planned: Vec<(usize, Clustering, f64)> = unchanged
+        .iter()
+        .filter(|(types0, _, _)| *types0 as f64 <= o.start_types_factor * best_start_types as f64)
+        .flat_map(|(types0, start, _)| {
+            plans
+                .iter()
+                .filter(|(c, _)| {
+                    *c != Clustering::Pairs || *types0 as f64 >= o.pair_min_type_fraction * faces.len() as f64
+                })
+                .map(|(c, r)| (*start, *c, *r))
+        })
+        .collect();
+    let total = starts.len() + planned.len();
+    on_trial(done, total, best.as_ref().map(|b| b.0));
+    for &(start, clustering, radius) in &planned {
+        if o.max_types.is_some_and(|m| best.as_ref().is_some_and(|b| b.0 <= m)) {
+            break;
+        }
+        if out_of_time() {
+            time_limit_reached = true;
+            break;
+        }
+        let guard = &unchanged.iter().find(|u| u.1 == start).expect("every planned start is a start").2;
+        let mesh = starts[start];
+        let x0 = &mesh.positions;
+        let uvs0 = mesh.uvs.as_deref().unwrap_or_default();
+        {
+            let trial_started = Instant::now();
+            let start_keys = keys(x0);
             let (class_of, classes) = match clustering {
                 Clustering::Pairs => pairs(&start_keys, radius),
                 _ => {
@@ -262,10 +340,13 @@ pub fn congruence_from(
                 }
             };
             let mut x = x0.clone();
-            let mut uvs = uvs0.clone();
-            for _ in 0..o.rounds {
+            let mut uvs = uvs0.to_vec();
+            'rounds: for _ in 0..o.rounds {
                 let shapes = class_shapes(&keys(&x), &class_of, classes);
                 for _ in 0..o.iterations {
+                    if out_of_time() {
+                        break 'rounds;
+                    }
                     let d = edge_targets(faces, topo, &x, &class_of, &shapes);
                     let (_, feet) = deviations_and_feet(surface, &x, &uvs);
                     let anchor: Vec<DVec3> = feet.iter().map(|f| f.0).collect();
@@ -278,9 +359,17 @@ pub fn congruence_from(
             let mut class_of = class_of;
             let mut classes = classes;
             if free.iter().filter(|f| **f).count() <= o.polish_max_nodes && o.polish_iterations > 0 {
+                let state_ok = |x: &[DVec3], uvs: &[DVec2]| {
+                    let (dev, _) = deviations_and_feet(surface, x, uvs);
+                    guard.bad(x) == 0 && dev.iter().all(|d| *d <= o.max_deviation_mm)
+                };
+                let mut round_best: Option<(usize, Vec<DVec3>, Vec<DVec2>, usize)> = None;
+                let mut idle_rounds = 0;
                 for round in 0..o.matching_rounds.max(1) {
+                    if out_of_time() {
+                        break;
+                    }
                     let problem = Matching {
-                        faces,
                         topo,
                         surface,
                         free: &free,
@@ -288,17 +377,47 @@ pub fn congruence_from(
                         classes,
                         w_s: o.polish_surface_weight,
                         budget: 0.9 * o.max_deviation_mm,
-                        guard: &guard,
+                        guard,
+                        deadline,
                     };
-                    problem.solve(&mut x, &mut uvs, o.polish_iterations)?;
+                    problem.solve(&mut x, &mut uvs, o.polish_iterations);
                     project_onto_budget(surface, &free, &mut x, &mut uvs, o.max_deviation_mm * BUDGET_MARGIN);
-                    if clustering != Clustering::Pairs || round + 1 == o.matching_rounds {
+                    if round + 1 == o.matching_rounds {
                         break;
                     }
-                    // keep the pairs that now coincide; pair the others again among themselves
-                    (class_of, classes) = repair(&keys(&x), &class_of, classes, 0.5 * o.tolerance_mm, radius);
+                    // the best checked state of the rounds is what the trial ends with
+                    let types = types_of(&x)?;
+                    let previous = round_best.as_ref().map(|b| b.0);
+                    if round_best.as_ref().is_none_or(|b| types < b.0) && state_ok(&x, &uvs) {
+                        round_best = Some((types, x.clone(), uvs.clone(), classes));
+                    }
+                    // another round only while they still pay (gains come in spurts: two idle
+                    // rounds in a row end it)
+                    if previous.is_some_and(|p| (types as f64) > (1.0 - MIN_ROUND_GAIN) * p as f64) {
+                        idle_rounds += 1;
+                        if idle_rounds == 2 {
+                            break;
+                        }
+                    } else {
+                        idle_rounds = 0;
+                    }
+                    (class_of, classes) = match clustering {
+                        // keep the pairs that now coincide; pair the others again among themselves
+                        Clustering::Pairs => repair(&keys(&x), &class_of, classes, 0.5 * o.tolerance_mm, radius),
+                        // cover the solved panels afresh: classes that came close merge
+                        _ => {
+                            let b = bin(&keys(&x), radius)?;
+                            let n = b.type_count();
+                            (b.type_of, n)
+                        }
+                    };
+                }
+                let types = types_of(&x)?;
+                if let Some(b) = round_best.take().filter(|b| b.0 < types || !state_ok(&x, &uvs)) {
+                    (_, x, uvs, classes) = b;
                 }
             }
+            // whatever state the trial reached (also when the time ran out) is checked in full
             let (dev, _) = deviations_and_feet(surface, &x, &uvs);
             let trial = Trial {
                 start,
@@ -307,13 +426,16 @@ pub fn congruence_from(
                 classes,
                 types: types_of(&x)?,
                 max_deviation_mm: dev.iter().copied().fold(0.0, f64::max),
-                folded_panels: folded(&x),
+                folded_panels: guard.bad(&x),
+                seconds: trial_started.elapsed().as_secs_f64(),
             };
-            consider(trial, x, uvs, &mut trials, &mut best);
+            consider(o, trial, x, uvs, &mut trials, &mut best);
             done += 1;
-            on_trial(done, total);
-            if o.max_types.is_some_and(|m| best.as_ref().is_some_and(|b| b.0 <= m)) {
-                break 'starts;
+            on_trial(done, total, best.as_ref().map(|b| b.0));
+            // a trial the limit cut short is still checked and counted above; nothing runs after it
+            if out_of_time() {
+                time_limit_reached = true;
+                break;
             }
         }
     }
@@ -328,7 +450,7 @@ pub fn congruence_from(
         }
     }
     let types_before = trials.first().map_or(0, |t| t.types);
-    // the unchanged first start is always valid unless it already broke the budget or folded
+    // the unchanged starts are valid unless one already broke the budget or folded
     let (types_after, x, uvs) = match best {
         Some(b) => b,
         None => (types_before, first.positions.clone(), first.uvs.clone().unwrap_or_default()),
@@ -345,11 +467,25 @@ pub fn congruence_from(
         max_deviation_mm: o.max_deviation_mm,
         types_before,
         types_after,
+        best_start_types,
         chosen,
         trials,
         free_nodes: free.iter().filter(|f| **f).count(),
+        seconds: started.elapsed().as_secs_f64(),
+        time_limit_s: o.time_limit_s,
+        time_limit_reached,
     };
     Ok((mesh, report))
+}
+
+/// Records `trial` and keeps its state when it is valid (no bad panel, within the budget) and
+/// has fewer types than the best so far.
+fn consider(o: &CongruenceOptions, trial: Trial, x: Vec<DVec3>, uvs: Vec<DVec2>, trials: &mut Vec<Trial>, best: &mut Best) {
+    trials.push(trial);
+    let valid = trial.folded_panels == 0 && trial.max_deviation_mm <= o.max_deviation_mm;
+    if valid && best.as_ref().is_none_or(|b| trial.types < b.0) {
+        *best = Some((trial.types, x, uvs));
+    }
 }
 
 /// Keeps the classes whose members lie within `keep` of each other (sorted edges, L∞); the panels
@@ -432,10 +568,12 @@ fn pairs(keys: &[PanelKey], radius: f64) -> (Vec<u32>, usize) {
     (class, classes as usize)
 }
 
-/// Panels that fold, tilt past the limit from the surface normal under them, or shrink below
-/// [`MIN_AREA_FRACTION`] or grow beyond [`MAX_AREA_FACTOR`] of their starting area: what no
-/// trial may produce.
-struct PanelGuard<'a> {
+/// Panels that fold, tilt past the limit, or shrink below [`MIN_AREA_FRACTION`] or grow beyond
+/// [`MAX_AREA_FACTOR`] of their starting area: what no trial may produce. The tilt is measured
+/// from the surface normal under the panel, or, for a panel that already tilts past the limit
+/// at the start (a coarse panel over a faceted design mesh can), from its own starting normal:
+/// the guard judges what a trial changes, so a start as it is never fails it for its tilt.
+pub(super) struct PanelGuard<'a> {
     faces: &'a [[u32; 3]],
     normals: Vec<DVec3>,
     area: Vec<f64>,
@@ -450,21 +588,24 @@ const MAX_AREA_FACTOR: f64 = 2.0;
 
 impl<'a> PanelGuard<'a> {
     fn new(faces: &'a [[u32; 3]], surface: &dyn ReferenceSurface, x: &[DVec3], uvs: &[DVec2], cos_tilt: f64) -> Self {
-        let normals =
-            faces.par_iter().map(|f| surface.normal(f.iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0)).collect();
-        let area = faces
-            .iter()
+        let (normals, area) = faces
+            .par_iter()
             .map(|f| {
                 let [a, b, c] = f.map(|v| x[v as usize]);
-                (b - a).cross(c - a).length()
+                let av = (b - a).cross(c - a);
+                let len = av.length();
+                let under = surface.normal(f.iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0);
+                let normal = if len > 0.0 && av.dot(under) < cos_tilt * len { av / len } else { under };
+                (normal, len)
             })
-            .collect();
+            .unzip();
         Self { faces, normals, area, cos_tilt }
     }
 
-    fn bad(&self, x: &[DVec3]) -> usize {
+    /// How many panels of `x` break the guard.
+    pub fn bad(&self, x: &[DVec3]) -> usize {
         self.faces
-            .iter()
+            .par_iter()
             .zip(&self.normals)
             .zip(&self.area)
             .filter(|((f, n), a0)| {
@@ -500,262 +641,8 @@ fn project_onto_budget(surface: &dyn ReferenceSurface, free: &[bool], x: &mut [D
     }
 }
 
-/// The matching problem: residuals `len(e) − len(e′)` between the equal-rank edges of each class
-/// member and its class's first member, and `√W · n·(x − c)` (signed distance to the surface) per
-/// free node, minimised by Levenberg–Marquardt with a sparse Cholesky of the damped normal
-/// equations.
-struct Matching<'a> {
-    faces: &'a [[u32; 3]],
-    topo: &'a Topology,
-    surface: &'a dyn ReferenceSurface,
-    free: &'a [bool],
-    class_of: &'a [u32],
-    classes: usize,
-    w_s: f64,
-    /// Signed distances beyond this are penalised steeply (the budget, held inside).
-    budget: f64,
-    /// A step may not fold, tilt or squash a panel.
-    guard: &'a PanelGuard<'a>,
-}
-
-/// Weight of the penalty on distances beyond the budget.
-const BUDGET_WEIGHT: f64 = 100.0;
-
-impl Matching<'_> {
-    fn folded(&self, x: &[DVec3]) -> usize {
-        self.guard.bad(x)
-    }
-
-    /// Edge pairs (by rank) to be made equal, from the current geometry.
-    fn residual_pairs(&self, x: &[DVec3]) -> Vec<(u32, u32)> {
-        let mut leader = vec![u32::MAX; self.classes];
-        let ranked = |f: usize| -> [u32; 3] {
-            let fe = self.topo.face_edges[f];
-            let len = fe.map(|e| {
-                let [a, b] = self.topo.edges[e as usize];
-                x[a as usize].distance(x[b as usize])
-            });
-            let mut order = [0usize, 1, 2];
-            order.sort_by(|a, b| len[*a].total_cmp(&len[*b]).then(a.cmp(b)));
-            order.map(|k| fe[k])
-        };
-        let mut out = Vec::new();
-        for f in 0..self.faces.len() {
-            let c = self.class_of[f] as usize;
-            if leader[c] == u32::MAX {
-                leader[c] = f as u32;
-                continue;
-            }
-            let (a, b) = (ranked(leader[c] as usize), ranked(f));
-            for k in 0..3 {
-                if a[k] != b[k] {
-                    out.push((a[k], b[k]));
-                }
-            }
-        }
-        out
-    }
-
-    fn energy(&self, x: &[DVec3], anchor: &[DVec3], pairs: &[(u32, u32)], signed: &[f64]) -> f64 {
-        let drift: f64 = x
-            .iter()
-            .zip(anchor)
-            .zip(self.free)
-            .filter(|(_, f)| **f)
-            .map(|((p, q), _)| DRIFT_WEIGHT * p.distance_squared(*q))
-            .sum();
-        let len = |e: u32| {
-            let [a, b] = self.topo.edges[e as usize];
-            x[a as usize].distance(x[b as usize])
-        };
-        drift
-            + pairs.iter().map(|(p, q)| (len(*p) - len(*q)).powi(2)).sum::<f64>()
-            + signed
-                .iter()
-                .zip(self.free)
-                .filter(|(_, f)| **f)
-                .map(|(s, _)| self.w_s * s * s + BUDGET_WEIGHT * (s.abs() - self.budget).max(0.0).powi(2))
-                .sum::<f64>()
-    }
-
-    fn solve(&self, x: &mut Vec<DVec3>, uvs: &mut Vec<DVec2>, iterations: usize) -> Result<(), CongruenceError> {
-        let n = x.len();
-        let mut index = vec![usize::MAX; n];
-        let mut m = 0;
-        for v in 0..n {
-            if self.free[v] {
-                index[v] = m;
-                m += 1;
-            }
-        }
-        let dim = 3 * m;
-        let signed_distances = |x: &[DVec3], uvs: &[DVec2]| -> Vec<(f64, DVec3, DVec2)> {
-            x.par_iter()
-                .zip(uvs)
-                .map(|(p, uv)| {
-                    let c = self.surface.closest_point(*p, Some(*uv));
-                    let nrm = self.surface.normal(c.uv);
-                    (nrm.dot(*p - c.point), nrm, c.uv)
-                })
-                .collect()
-        };
-        let mut lambda = 1e-3;
-        let mut feet = signed_distances(x, uvs);
-        let folded_before = self.folded(x);
-        let anchor = x.clone();
-        // the symbolic factorisation depends only on where the matrix has entries: kept for
-        // every λ trial, and for the next steps while the entries stay where they are
-        let mut symbolic: Option<KeptSymbolic> = None;
-        for _ in 0..iterations {
-            let pairs = self.residual_pairs(x);
-            let signed: Vec<f64> = feet.iter().map(|f| f.0).collect();
-            let e_cur = self.energy(x, &anchor, &pairs, &signed);
-            // assemble JᵀJ (lower triangle) and Jᵀr
-            let mut triplets: Vec<Triplet<usize, usize, f64>> = Vec::new();
-            let mut grad = vec![0.0; dim];
-            let mut diag = vec![0.0; dim];
-            let mut push = |r: usize, c: usize, b: [[f64; 3]; 3], diag: &mut [f64]| {
-                for i in 0..3 {
-                    for j in 0..3 {
-                        let (gr, gc) = (3 * r + i, 3 * c + j);
-                        if r != c || i >= j {
-                            triplets.push(Triplet::new(gr, gc, b[i][j]));
-                        }
-                        if gr == gc {
-                            diag[gr] += b[i][j];
-                        }
-                    }
-                }
-            };
-            for v in 0..n {
-                if index[v] == usize::MAX {
-                    continue;
-                }
-                let (s, nrm, _) = feet[v];
-                // w s² + B (|s| − budget)₊²: curvature and slope along the normal
-                let over = (s.abs() - self.budget).max(0.0);
-                let (curv, slope) = (
-                    self.w_s + if over > 0.0 { BUDGET_WEIGHT } else { 0.0 },
-                    self.w_s * s + BUDGET_WEIGHT * over * s.signum(),
-                );
-                push(index[v], index[v], outer(nrm, nrm, curv), &mut diag);
-                // the drift term: DRIFT_WEIGHT |x − anchor|²
-                let mut drift = [[0.0; 3]; 3];
-                for (i, row) in drift.iter_mut().enumerate() {
-                    row[i] = DRIFT_WEIGHT;
-                }
-                push(index[v], index[v], drift, &mut diag);
-                let away = x[v] - anchor[v];
-                for i in 0..3 {
-                    grad[3 * index[v] + i] += slope * nrm[i] + DRIFT_WEIGHT * away[i];
-                }
-            }
-            for &(p, q) in &pairs {
-                // r = len(p) − len(q); its gradient on the four end points
-                let mut terms: Vec<(usize, DVec3)> = Vec::with_capacity(4);
-                let mut r = 0.0;
-                for (e, sign) in [(p, 1.0), (q, -1.0)] {
-                    let [a, b] = self.topo.edges[e as usize];
-                    let d = x[a as usize] - x[b as usize];
-                    let l = d.length();
-                    r += sign * l;
-                    if l > 0.0 {
-                        let g = d / l * sign;
-                        terms.push((a as usize, g));
-                        terms.push((b as usize, -g));
-                    }
-                }
-                // one gradient per free node (the two edges may share an end point)
-                let mut merged: Vec<(usize, DVec3)> = Vec::with_capacity(4);
-                for (v, g) in terms {
-                    if index[v] == usize::MAX {
-                        continue;
-                    }
-                    match merged.iter_mut().find(|(w, _)| *w == v) {
-                        Some((_, acc)) => *acc += g,
-                        None => merged.push((v, g)),
-                    }
-                }
-                for (i, &(va, ga)) in merged.iter().enumerate() {
-                    for k in 0..3 {
-                        grad[3 * index[va] + k] += r * ga[k];
-                    }
-                    for &(vb, gb) in &merged[..=i] {
-                        let (ia, ib) = (index[va], index[vb]);
-                        let (hi, lo, gh, gl) = if ia >= ib { (ia, ib, ga, gb) } else { (ib, ia, gb, ga) };
-                        push(hi, lo, outer(gh, gl, 1.0), &mut diag);
-                    }
-                }
-            }
-            let mean_diag = diag.iter().sum::<f64>() / dim.max(1) as f64;
-            let base = triplets.len();
-            triplets.extend((0..dim).map(|i| Triplet::new(i, i, 0.0)));
-            let mut improved = false;
-            // (the λ trials change values only: the entries are compared once a step)
-            let mut moved = symbolic.as_ref().is_none_or(|(known, _)| {
-                known.len() != triplets.len() || known.iter().zip(&triplets).any(|(k, t)| *k != (t.row, t.col))
-            });
-            for _ in 0..8 {
-                for i in 0..dim {
-                    triplets[base + i].val = lambda * (diag[i] + 1e-6 * mean_diag) + 1e-12;
-                }
-                let h = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &triplets)
-                    .map_err(|e| CongruenceError::Factorisation(format!("{e:?}")))?;
-                if moved {
-                    let sym = SymbolicLlt::try_new(h.symbolic(), Side::Lower)
-                        .map_err(|e| CongruenceError::Factorisation(format!("{e:?}")))?;
-                    symbolic = Some((triplets.iter().map(|t| (t.row, t.col)).collect(), sym));
-                    moved = false;
-                }
-                let sym = symbolic.as_ref().map(|(_, s)| s.clone()).expect("set above");
-                let Ok(llt) = Llt::try_new_with_symbolic(sym, h.as_ref(), Side::Lower) else {
-                    lambda *= 10.0;
-                    continue;
-                };
-                let step = llt.solve(Mat::<f64>::from_fn(dim, 1, |i, _| -grad[i]));
-                let mut cand = x.clone();
-                for v in 0..n {
-                    if index[v] != usize::MAX {
-                        let k = index[v];
-                        cand[v] += DVec3::new(step[(3 * k, 0)], step[(3 * k + 1, 0)], step[(3 * k + 2, 0)]);
-                    }
-                }
-                let cand_uvs: Vec<DVec2> = feet.iter().map(|f| f.2).collect();
-                let cand_feet = signed_distances(&cand, &cand_uvs);
-                let cand_signed: Vec<f64> = cand_feet.iter().map(|f| f.0).collect();
-                let e_new = self.energy(&cand, &anchor, &pairs, &cand_signed);
-                if e_new < e_cur && self.folded(&cand) <= folded_before {
-                    improved = (e_cur - e_new) > 1e-9 * e_cur;
-                    *x = cand;
-                    *uvs = cand_uvs;
-                    feet = cand_feet;
-                    lambda = (lambda / 3.0).max(1e-12);
-                    break;
-                }
-                lambda *= 4.0;
-            }
-            if !improved {
-                break;
-            }
-        }
-        *uvs = feet.iter().map(|f| f.2).collect();
-        Ok(())
-    }
-}
-
-/// A symbolic factorisation and the entries (row, column of every triplet) it was made for.
-type KeptSymbolic = (Vec<(usize, usize)>, SymbolicLlt<usize>);
-
-/// Weight of a node's squared move (mm²) in the matching solve. Only differences between a class's
-/// members are penalised, so a whole class may drift (its members growing or sliding together)
-/// at no cost; on a net of equal edges such drifts ran to metres. At this weight a 10 mm move
-/// costs what a 0.1 mm edge mismatch does.
-const DRIFT_WEIGHT: f64 = 1e-4;
-
-/// `s · a bᵀ`.
-fn outer(a: DVec3, b: DVec3, s: f64) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| s * a[i] * b[j]))
-}
+/// A matching round must remove this fraction of the types for another to follow.
+pub const MIN_ROUND_GAIN: f64 = 0.01;
 
 /// Nodes are held this fraction inside the budget, so that the final closest points (which may
 /// differ slightly from the ones the projection used) still meet it.

@@ -4,6 +4,7 @@
 pub mod anderson;
 pub mod congruence;
 mod edge_system;
+mod matching;
 pub mod relax;
 pub mod release;
 

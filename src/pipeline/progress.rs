@@ -29,6 +29,8 @@ pub trait Progress {
     fn start(&mut self, _stage: Stage, _total: usize) {}
     /// `done` of the stage's iterations are done.
     fn advance(&mut self, _done: usize) {}
+    /// A short note on the stage's state (e.g. the best type count so far).
+    fn message(&mut self, _message: &str) {}
     /// The stage ended.
     fn finish(&mut self) {}
 }

@@ -178,8 +178,12 @@ pub fn congruence_stage(
     let t = Instant::now();
     progress.start(Stage::Release, 2 * (options.radii.len() + options.pair_radii.len() + 1));
     let starts = [&prepared.relaxed, &prepared.initial];
-    let (mesh, report) =
-        congruence(&starts, &prepared.topology, surface, options, &mut |done, _| progress.advance(done))?;
+    let (mesh, report) = congruence(&starts, &prepared.topology, surface, options, &mut |done, _, best| {
+        progress.advance(done);
+        if let Some(types) = best {
+            progress.message(&format!("trials {done}, best {types} types"));
+        }
+    })?;
     progress.finish();
     Ok(Released { mesh, report: None, congruence: Some(report), seconds: t.elapsed().as_secs_f64() })
 }

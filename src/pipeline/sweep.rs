@@ -149,7 +149,7 @@ pub fn congruence_sweep(
                 let o = CongruenceOptions { tolerance_mm: tol, max_deviation_mm: budget, ..options.congruence.clone() };
                 let starts = [&prepared.relaxed, &prepared.initial];
                 let (mesh, _) =
-                    congruence_from(&starts, incumbent.as_ref(), &prepared.topology, surface, &o, &mut |_, _| {})?;
+                    congruence_from(&starts, incumbent.as_ref(), &prepared.topology, surface, &o, &mut |_, _, _| {})?;
                 let layout = PanelLayout::build(mesh.clone(), tol)?;
                 let c = costs(&prepared, &mesh, surface);
                 let dev = Summary::of(&c.deviation);
