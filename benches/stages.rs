@@ -17,7 +17,7 @@ use tessera::geometry::{shapes, LengthUnit, MeshSurface, ReferenceSurface};
 use tessera::io::export::gltf::{glb_bytes, Group};
 use tessera::io::export::obj::{write_mesh_obj, write_obj};
 use tessera::io::import::obj::read_obj;
-use tessera::optimise::{relax, release, RelaxOptions, ReleaseOptions};
+use tessera::optimise::{congruence, relax, release, CongruenceOptions, RelaxOptions, ReleaseOptions};
 use tessera::panels::PanelLayout;
 use tessera::tessellation::{delaunay, grid, DelaunayOptions, Density, GridOptions};
 
@@ -107,5 +107,28 @@ fn frame(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, stages, frame);
+/// The congruence method's two solves at 1.5k, 10k and 100k triangles, one start and one cover
+/// trial each: the local–global solve (factorisation + 5 steps, no matching) and 5 matching steps
+/// after one local–global step (each matching step: up to 200 conjugate-gradient iterations).
+fn congruence_stages(c: &mut Criterion) {
+    let s = shapes::saddle();
+    for (name, opts) in sizes().into_iter().take(3) {
+        let mesh = grid(&s, &opts).unwrap();
+        let topo = mesh.topology();
+        let mut g = c.benchmark_group(format!("congruence/{name}"));
+        g.sample_size(10);
+        let base = CongruenceOptions { radii: vec![2.0], pair_radii: vec![], rounds: 1, ..Default::default() };
+        let local_global = CongruenceOptions { iterations: 5, polish_iterations: 0, ..base.clone() };
+        g.bench_function("local_global_factorise_plus_5_steps", |b| {
+            b.iter(|| black_box(congruence(&[&mesh], &topo, &s, &local_global, &mut |_, _, _| {}).unwrap()))
+        });
+        let matching = CongruenceOptions { iterations: 1, polish_iterations: 5, matching_rounds: 1, ..base };
+        g.bench_function("matching_5_steps", |b| {
+            b.iter(|| black_box(congruence(&[&mesh], &topo, &s, &matching, &mut |_, _, _| {}).unwrap()))
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, stages, frame, congruence_stages);
 criterion_main!(benches);

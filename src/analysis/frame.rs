@@ -340,6 +340,10 @@ struct Element {
 /// Solves the frame.
 ///
 /// # Errors
+/// Largest relative difference between the reactions and the load of a solved frame; beyond it
+/// the solve met a (nearly) singular matrix and the frame is treated as a mechanism.
+const EQUILIBRIUM_TOLERANCE: f64 = 1e-6;
+
 /// [`FrameError`] for a frame without supports, a mechanism, a zero-length member or a bad section.
 ///
 /// # Complexity
@@ -459,7 +463,7 @@ pub fn solve_frame(model: &FrameModel) -> Result<FrameResult, FrameError> {
             end_forces_local: f,
         });
     }
-    let reactions = model
+    let reactions: Vec<(u32, [f64; 6])> = model
         .supports
         .iter()
         .map(|(v, _)| {
@@ -467,6 +471,13 @@ pub fn solve_frame(model: &FrameModel) -> Result<FrameResult, FrameError> {
             (v as u32, std::array::from_fn(|k| internal[6 * v + k] - model.loads[v][k]))
         })
         .collect();
+    // a nearly singular matrix can factorise and give a finite solution that is garbage: the
+    // supports must then carry the load, or the frame is a mechanism
+    let load: DVec3 = model.loads.iter().map(|l| DVec3::new(l[0], l[1], l[2])).sum();
+    let reaction: DVec3 = reactions.iter().map(|(_, r)| DVec3::new(r[0], r[1], r[2])).sum();
+    if load.length() > 0.0 && (reaction + load).length() > EQUILIBRIUM_TOLERANCE * load.length() {
+        return Err(FrameError::Mechanism);
+    }
     let displacements = (0..n).map(|v| std::array::from_fn(|k| u[6 * v + k])).collect();
     Ok(FrameResult { displacements, members, reactions })
 }

@@ -73,18 +73,24 @@ pub struct StageArgs {
     /// in tension).
     #[arg(long, default_value_t = 0.5, value_name = "F")]
     pub rest_length_factor: f64,
-    /// What moves the panels after the relaxation: release (the paper's spring release toward N
-    /// edge lengths) or congruence (the fewest panel types within --tolerance, every node within
-    /// --max-deviation of the surface).
-    #[arg(long, default_value = "release")]
+    /// What moves the panels after the relaxation: congruence (the fewest panel types within
+    /// --tolerance, every node within --max-deviation of the surface) or release (exactly the
+    /// paper's method: a spring release toward N edge lengths, which can leave nodes decimetres
+    /// off the design; bounded only when --max-deviation is given).
+    #[arg(long, default_value = "congruence")]
     pub method: Method,
-    /// Deviation budget of --method congruence: no node farther from the design surface, mm
-    /// (`sweep`: several, comma-separated).
-    #[arg(long, value_delimiter = ',', default_value = "10", value_name = "MM")]
+    /// Deviation budget: no node farther from the design surface, mm [default: 10 with --method
+    /// congruence; none with --method release, which then projects the released nodes back
+    /// within it] (`sweep`: several, comma-separated).
+    #[arg(long, value_delimiter = ',', value_name = "MM")]
     pub max_deviation: Vec<f64>,
     /// --method congruence: stop once this many types or fewer are reached.
     #[arg(long, value_name = "K")]
     pub types: Option<usize>,
+    /// --method congruence: stop the search after this many seconds of the run and keep the best
+    /// checked state found by then (the report and the summary say so).
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
     /// Release iterations (local-global steps).
     #[arg(long, default_value_t = 1_000, value_name = "K")]
     pub release_iterations: usize,
@@ -335,7 +341,7 @@ impl StageArgs {
     /// # Errors
     /// [`ArgError`] for a value out of range.
     pub fn options(&self) -> Result<PanelizeOptions, ArgError> {
-        self.options_over(PanelizeOptions::default(), &Given::All)
+        self.options_over(PanelizeOptions::default(), &Given::all())
     }
 
     /// Validated pipeline options: `base` (from a config file) with the flags that `given` says
@@ -397,11 +403,37 @@ impl StageArgs {
         if let Some(b) = self.max_deviation.iter().find(|b| !(b.is_finite() && **b >= 0.0)) {
             return Err(ArgError(format!("--max-deviation must be >= 0 mm, got {b}")));
         }
-        if g("max_deviation") {
-            o.congruence.max_deviation_mm = self.max_deviation.first().copied().unwrap_or(10.0);
+        if let Some(&budget) = self.max_deviation.first() {
+            o.congruence.max_deviation_mm = budget;
+            o.release.max_deviation_mm = Some(budget);
         }
-        if g("types") {
+        if g("types") && self.types.is_some() {
             o.congruence.max_types = self.types;
+        }
+        if let Some(t) = self.time_limit {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(ArgError(format!("--time-limit must be a number of seconds >= 0, got {t}")));
+            }
+            o.congruence.time_limit_s = Some(t);
+        }
+        // a flag of the other method would be silently ignored: refuse it
+        let release_only = [
+            ("variations", "--variations"),
+            ("release_iterations", "--release-iterations"),
+            ("surface_weight", "--surface-weight"),
+            ("boundary", "--boundary"),
+        ];
+        let congruence_only = [("types", "--types"), ("time_limit", "--time-limit")];
+        let (others, method) = match o.method {
+            Method::Congruence => (&release_only[..], "release"),
+            Method::Release => (&congruence_only[..], "congruence"),
+        };
+        if let Some((_, flag)) = others.iter().find(|(id, _)| given.on_command_line(id)) {
+            return Err(ArgError(format!(
+                "{flag} applies to --method {method}, but the method is {} (the default is congruence; \
+                 --method release runs the paper's spring release)",
+                o.method.name()
+            )));
         }
         if self.structure {
             let non_negative = [
@@ -463,23 +495,30 @@ pub fn check_variations(n: usize) -> Result<usize, ArgError> {
     }
 }
 
-/// Which flags were given on the command line (the others keep a config file's values).
+/// Which flags were given on the command line. With a config file only those override it;
+/// without one every flag applies (their defaults are the options' defaults).
 #[derive(Debug, Clone, Default)]
-pub enum Given {
-    /// No config file: every flag applies (their defaults are the options' defaults).
-    #[default]
-    All,
-    /// These argument ids were on the command line.
-    Only(std::collections::HashSet<String>),
+pub struct Given {
+    /// Whether a config file is in use.
+    pub config: bool,
+    /// The argument ids given on the command line.
+    pub ids: std::collections::HashSet<String>,
 }
 
 impl Given {
+    /// Every flag applies and none was given (the library's defaults, as in tests).
+    pub fn all() -> Self {
+        Self::default()
+    }
+
     /// Whether the flag with this argument id applies.
     pub fn has(&self, id: &str) -> bool {
-        match self {
-            Self::All => true,
-            Self::Only(ids) => ids.contains(id),
-        }
+        !self.config || self.ids.contains(id)
+    }
+
+    /// Whether the flag with this argument id was on the command line.
+    pub fn on_command_line(&self, id: &str) -> bool {
+        self.ids.contains(id)
     }
 }
 

@@ -77,7 +77,7 @@ fn stage_options(stages: &StageArgs, given: &Given) -> Result<PanelizeOptions, C
             let base = crate::pipeline::load_config(path).map_err(|e| CliError::Usage(e.to_string()))?;
             Ok(stages.options_over(base, given)?)
         }
-        None => Ok(stages.options()?),
+        None => Ok(stages.options_over(PanelizeOptions::default(), given)?),
     }
 }
 
@@ -200,6 +200,17 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
             "  release        N = {}: {} of {} edges within {} mm of their ideal length; {} iterations",
             r.variations, rel.edges_within_tolerance, rel.edges, rel.length_tolerance_mm, rel.iterations
         );
+        if let Some(b) = &rel.budget {
+            eprintln!(
+                "  budget         {} mm: {} nodes projected back (deviation max {:.2} mm before); types {} -> {}{}",
+                b.max_deviation_mm,
+                b.projected_nodes,
+                b.deviation_max_before_mm,
+                b.types_before_projection,
+                r.panel_types_after,
+                if b.flipped_panels > 0 { format!("; {} panels turned over", b.flipped_panels) } else { String::new() }
+            );
+        }
     }
     if let Some(c) = &r.congruence {
         let chosen = c.chosen.map_or("earlier result (no trial beat it)".to_string(), |t| {
@@ -207,11 +218,18 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
             format!("{start} mesh, {:?} at {:.0} mm, {} classes", t.clustering, t.radius_mm, t.classes).to_lowercase()
         });
         eprintln!(
-            "  congruence     budget {} mm: {} trials, best from the {chosen}; worst gap {:.3} mm",
+            "  congruence     budget {} mm: {} trials in {:.1} s, best from the {chosen}; worst gap {:.3} mm",
             c.max_deviation_mm,
             c.trials.len(),
+            r.timings_s.release,
             r.worst_gap_mm
         );
+        if c.time_limit_reached {
+            eprintln!(
+                "  time limit     {} s reached: the best checked state found by then is kept",
+                c.time_limit_s.unwrap_or_default()
+            );
+        }
     }
     eprintln!(
         "  cost           deviation mean {:.2} / max {:.2} mm; kink change mean {:.3} / max {:.3} deg",
@@ -287,9 +305,10 @@ pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
 
 /// `tessera sweep --method congruence`: types against budget × tolerance.
 fn congruence_sweep_command(args: &SweepArgs, options: &PanelizeOptions) -> Result<(), CliError> {
-    let budgets = &args.stages.max_deviation;
-    if budgets.is_empty() || args.tolerances.is_empty() {
-        return Err(CliError::Usage("--max-deviation and --tolerances need at least one value each".into()));
+    let default_budget = [options.congruence.max_deviation_mm];
+    let budgets = if args.stages.max_deviation.is_empty() { &default_budget[..] } else { &args.stages.max_deviation };
+    if args.tolerances.is_empty() {
+        return Err(CliError::Usage("--tolerances needs at least one value".into()));
     }
     for &t in &args.tolerances {
         check_tolerance(t)?;

@@ -69,16 +69,13 @@ pub fn main() -> ExitCode {
     };
     // with a config file, only the flags given on the command line override it
     let explicit = |with_config: bool| -> args::Given {
-        let Some((_, sub)) = matches.subcommand() else { return args::Given::All };
-        if !with_config {
-            return args::Given::All;
-        }
+        let Some((_, sub)) = matches.subcommand() else { return args::Given::all() };
         let ids = sub
             .ids()
             .filter(|id| sub.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
             .map(|id| id.as_str().to_string())
             .collect();
-        args::Given::Only(ids)
+        args::Given { config: with_config, ids }
     };
     if let args::Command::Batch(a) = &cli.command {
         return match batch::batch_command(a, &explicit(a.stages.config.is_some())) {

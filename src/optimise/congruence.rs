@@ -38,6 +38,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::budget::{deviations_and_feet, project_onto_budget};
 use super::edge_system::EdgeSystem;
 use super::matching::Matching;
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
@@ -143,8 +144,6 @@ pub struct Trial {
     pub types: usize,
     pub max_deviation_mm: f64,
     pub folded_panels: usize,
-    /// Time the trial took, s.
-    pub seconds: f64,
 }
 
 /// What the congruence solve did.
@@ -161,8 +160,6 @@ pub struct CongruenceReport {
     pub free_nodes: usize,
     /// Types of the best starting mesh as it is: the result never has more.
     pub best_start_types: usize,
-    /// Time the solve took, s.
-    pub seconds: f64,
     /// The time limit it was given, s.
     pub time_limit_s: Option<f64>,
     /// True when the limit ended the solve before every trial had run: the result is the best
@@ -263,7 +260,8 @@ pub fn congruence_from(
     let mut system =
         EdgeSystem::new(topo, &free, o.surface_weight, &first.positions).map_err(CongruenceError::Factorisation)?;
     let cos_tilt = o.max_tilt_deg.to_radians().cos();
-    let keys = |x: &[DVec3]| -> Vec<PanelKey> { faces.par_iter().map(|f| panel_key(f.map(|v| x[v as usize]))).collect() };
+    let keys =
+        |x: &[DVec3]| -> Vec<PanelKey> { faces.par_iter().map(|f| panel_key(f.map(|v| x[v as usize]))).collect() };
     let types_of = |x: &[DVec3]| -> Result<usize, BinError> { Ok(bin(&keys(x), o.tolerance_mm)?.type_count()) };
     let unit = o.tolerance_mm.max(1e-3);
     let plans: Vec<(Clustering, f64)> = o
@@ -293,7 +291,6 @@ pub fn congruence_from(
             types: types0,
             max_deviation_mm: dev0.iter().copied().fold(0.0, f64::max),
             folded_panels: guard.bad(x0),
-            seconds: 0.0,
         };
         consider(o, trial, x0.clone(), uvs0.to_vec(), &mut trials, &mut best);
         unchanged.push((types0, start, guard));
@@ -329,7 +326,6 @@ pub fn congruence_from(
         let x0 = &mesh.positions;
         let uvs0 = mesh.uvs.as_deref().unwrap_or_default();
         {
-            let trial_started = Instant::now();
             let start_keys = keys(x0);
             let (class_of, classes) = match clustering {
                 Clustering::Pairs => pairs(&start_keys, radius),
@@ -427,7 +423,6 @@ pub fn congruence_from(
                 types: types_of(&x)?,
                 max_deviation_mm: dev.iter().copied().fold(0.0, f64::max),
                 folded_panels: guard.bad(&x),
-                seconds: trial_started.elapsed().as_secs_f64(),
             };
             consider(o, trial, x, uvs, &mut trials, &mut best);
             done += 1;
@@ -471,7 +466,6 @@ pub fn congruence_from(
         chosen,
         trials,
         free_nodes: free.iter().filter(|f| **f).count(),
-        seconds: started.elapsed().as_secs_f64(),
         time_limit_s: o.time_limit_s,
         time_limit_reached,
     };
@@ -480,7 +474,14 @@ pub fn congruence_from(
 
 /// Records `trial` and keeps its state when it is valid (no bad panel, within the budget) and
 /// has fewer types than the best so far.
-fn consider(o: &CongruenceOptions, trial: Trial, x: Vec<DVec3>, uvs: Vec<DVec2>, trials: &mut Vec<Trial>, best: &mut Best) {
+fn consider(
+    o: &CongruenceOptions,
+    trial: Trial,
+    x: Vec<DVec3>,
+    uvs: Vec<DVec2>,
+    trials: &mut Vec<Trial>,
+    best: &mut Best,
+) {
     trials.push(trial);
     let valid = trial.folded_panels == 0 && trial.max_deviation_mm <= o.max_deviation_mm;
     if valid && best.as_ref().is_none_or(|b| trial.types < b.0) {
@@ -624,42 +625,12 @@ impl<'a> PanelGuard<'a> {
 /// The best state so far: types, positions, parameters.
 type Best = Option<(usize, Vec<DVec3>, Vec<DVec2>)>;
 
-/// Moves every free node farther than `limit` from the surface back onto that distance.
-fn project_onto_budget(surface: &dyn ReferenceSurface, free: &[bool], x: &mut [DVec3], uvs: &mut [DVec2], limit: f64) {
-    let (_, feet) = deviations_and_feet(surface, x, uvs);
-    for v in 0..x.len() {
-        let (foot, uv) = feet[v];
-        uvs[v] = uv;
-        if !free[v] {
-            continue;
-        }
-        let off = x[v] - foot;
-        let dist = off.length();
-        if dist > limit {
-            x[v] = foot + off * (limit / dist);
-        }
-    }
-}
-
 /// A matching round must remove this fraction of the types for another to follow.
 pub const MIN_ROUND_GAIN: f64 = 0.01;
 
 /// Nodes are held this fraction inside the budget, so that the final closest points (which may
 /// differ slightly from the ones the projection used) still meet it.
 const BUDGET_MARGIN: f64 = 0.98;
-
-/// Distance of every node to the surface and its foot point (point, parameters).
-fn deviations_and_feet(surface: &dyn ReferenceSurface, x: &[DVec3], uvs: &[DVec2]) -> (Vec<f64>, Vec<(DVec3, DVec2)>) {
-    let r: Vec<(f64, (DVec3, DVec2))> = x
-        .par_iter()
-        .zip(uvs)
-        .map(|(p, uv)| {
-            let c = surface.closest_point(*p, Some(*uv));
-            (c.distance, (c.point, c.uv))
-        })
-        .collect();
-    r.into_iter().unzip()
-}
 
 /// Mean sorted edges of every class.
 fn class_shapes(keys: &[PanelKey], class_of: &[u32], classes: usize) -> Vec<PanelKey> {

@@ -169,7 +169,8 @@ impl Matching<'_> {
 
     /// Closest points of every node: signed distance, normal, parameters.
     fn feet(&self, x: &[DVec3], uvs: &[DVec2]) -> Vec<Foot> {
-        x.par_iter().with_min_len(MIN_LEN)
+        x.par_iter()
+            .with_min_len(MIN_LEN)
             .zip(uvs)
             .map(|(p, uv)| {
                 let c = self.surface.closest_point(*p, Some(*uv));
@@ -183,7 +184,8 @@ impl Matching<'_> {
     fn residuals(&self, x: &[DVec3], size: &[usize]) -> Residuals {
         let topo = self.topo;
         let ranked: Vec<Option<[u32; 3]>> = (0..topo.face_edges.len())
-            .into_par_iter().with_min_len(MIN_LEN)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
             .map(|f| {
                 if size[self.class_of[f] as usize] < 2 {
                     return None;
@@ -196,7 +198,8 @@ impl Matching<'_> {
             })
             .collect();
         let edge_targets: Vec<[u32; 2]> = (0..topo.edges.len())
-            .into_par_iter().with_min_len(MIN_LEN)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
             .map(|e| {
                 topo.edge_faces[e].map(|f| {
                     let Some(r) = ranked.get(f as usize).copied().flatten() else {
@@ -236,18 +239,24 @@ impl Matching<'_> {
         size: &[usize],
     ) -> System<'s> {
         let topo = self.topo;
-        let dir: Vec<DVec3> =
-            topo.edges.par_iter().with_min_len(MIN_LEN).map(|[a, b]| (x[*a as usize] - x[*b as usize]).normalize_or_zero()).collect();
+        let dir: Vec<DVec3> = topo
+            .edges
+            .par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|[a, b]| (x[*a as usize] - x[*b as usize]).normalize_or_zero())
+            .collect();
         // per edge: the sum of its residuals l − t
         let rsum: Vec<f64> = (0..topo.edges.len())
-            .into_par_iter().with_min_len(MIN_LEN)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
             .map(|e| {
                 let l = edge_length(topo, x, e as u32);
                 res.edge_targets[e].iter().filter(|t| **t != NONE).map(|t| l - targets[*t as usize]).sum()
             })
             .collect();
         let nodes = (0..x.len())
-            .into_par_iter().with_min_len(MIN_LEN)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
             .map(|v| {
                 if !self.free[v] {
                     return (DVec3::ZERO, DMat3::ZERO, DMat3::ZERO);
@@ -484,7 +493,8 @@ fn outer(a: DVec3, b: DVec3, s: f64) -> DMat3 {
 /// `Σ_{i < n} f(i)`, in parallel over fixed chunks added in order: the same bits at any thread count.
 fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     let parts: Vec<f64> = (0..n.div_ceil(SUM_CHUNK))
-        .into_par_iter().with_min_len(MIN_LEN)
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
         .map(|c| (c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(n)).map(&f).sum())
         .collect();
     parts.iter().sum()

@@ -2,6 +2,7 @@
 //! paper's method) or the congruence solve (few panel shapes within a tolerance and a budget).
 
 pub mod anderson;
+pub mod budget;
 pub mod congruence;
 mod edge_system;
 mod matching;
@@ -10,4 +11,4 @@ pub mod release;
 
 pub use congruence::{congruence, congruence_from, CongruenceError, CongruenceOptions, CongruenceReport};
 pub use relax::{relax, Damping, RelaxError, RelaxOptions, RelaxReport};
-pub use release::{release, BoundaryMode, ReleaseError, ReleaseOptions, ReleaseReport};
+pub use release::{release, BoundaryMode, ReleaseBudget, ReleaseError, ReleaseOptions, ReleaseReport};

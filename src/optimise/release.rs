@@ -76,6 +76,10 @@ pub struct ReleaseOptions {
     /// Polish only meshes with at most this many free nodes (default 10,000): each polishing step
     /// factorises a 3n × 3n matrix, which at a million triangles costs minutes and gigabytes.
     pub polish_max_nodes: usize,
+    /// Deviation budget, mm (default none: the paper's method, whose nodes can end decimetres
+    /// off the design). When set, every node farther from the surface after the release is
+    /// projected back onto the budget, and the report says what that cost in types.
+    pub max_deviation_mm: Option<f64>,
 }
 
 impl Default for ReleaseOptions {
@@ -90,8 +94,23 @@ impl Default for ReleaseOptions {
             max_tilt_deg: 60.0,
             polish_iterations: 100,
             polish_max_nodes: 10_000,
+            max_deviation_mm: None,
         }
     }
+}
+
+/// The deviation budget of a bounded release and what it cost.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReleaseBudget {
+    pub max_deviation_mm: f64,
+    /// Largest node deviation of the release before the projection, mm.
+    pub deviation_max_before_mm: f64,
+    /// Nodes moved back within the budget.
+    pub projected_nodes: usize,
+    /// Panel types at the run's tolerance before the projection (after it: `panel_types_after`).
+    pub types_before_projection: usize,
+    /// Panels whose normal turned over in the projection.
+    pub flipped_panels: usize,
 }
 
 /// What a release did.
@@ -124,6 +143,8 @@ pub struct ReleaseReport {
     pub polished: bool,
     /// Levenberg–Marquardt steps accepted while polishing.
     pub polish_steps: usize,
+    /// With a deviation budget: what projecting the released nodes back within it did.
+    pub budget: Option<ReleaseBudget>,
     /// Energy `Σ (l − ideal)² + W Σ distance²` (mm²) before and after the release.
     pub energy_before: f64,
     pub energy_after: f64,
@@ -205,6 +226,12 @@ pub fn release(
             options.max_tilt_deg
         )));
     }
+    if options.max_deviation_mm.is_some_and(|b| !(b.is_finite() && b >= 0.0)) {
+        return Err(ReleaseError::BadOption(format!(
+            "max deviation must be >= 0 mm, got {}",
+            options.max_deviation_mm.unwrap_or_default()
+        )));
+    }
     let w_s = options.surface_weight;
     if !(w_s.is_finite() && w_s >= 0.0) {
         return Err(ReleaseError::BadSurfaceWeight(w_s));
@@ -255,6 +282,7 @@ pub fn release(
         acceleration_rejected: 0,
         polished: false,
         polish_steps: 0,
+        budget: None,
         energy_before: 0.0,
         energy_after: 0.0,
     };

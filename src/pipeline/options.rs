@@ -26,7 +26,8 @@ pub struct PanelizeOptions {
     pub keep_topology: bool,
     /// Dynamic relaxation.
     pub relax: RelaxOptions,
-    /// What moves the panels after the relaxation (default the paper's release).
+    /// What moves the panels after the relaxation (default the congruence method; the paper's
+    /// release is `Method::Release`).
     pub method: Method,
     /// Spring release (`method = release`).
     pub release: ReleaseOptions,
@@ -48,7 +49,7 @@ impl Default for PanelizeOptions {
             symmetry_tolerance_mm: 5.0,
             keep_topology: false,
             relax: RelaxOptions::default(),
-            method: Method::Release,
+            method: Method::Congruence,
             release: ReleaseOptions::default(),
             congruence: CongruenceOptions::default(),
             tolerance_mm: 1.0,
@@ -73,9 +74,9 @@ impl PanelizeOptions {
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// The paper's spring release toward N edge lengths.
-    #[default]
     Release,
     /// The fewest panel types within the tolerance and a deviation budget.
+    #[default]
     Congruence,
 }
 

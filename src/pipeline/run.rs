@@ -18,9 +18,10 @@ use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOpti
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
+use crate::optimise::budget::project_onto_budget;
 use crate::optimise::{
-    congruence, relax, release, CongruenceError, CongruenceReport, RelaxError, ReleaseError, ReleaseOptions,
-    ReleaseReport,
+    congruence, relax, release, CongruenceError, CongruenceReport, RelaxError, ReleaseBudget, ReleaseError,
+    ReleaseOptions, ReleaseReport,
 };
 use crate::panels::{bin, panel_key, BinError, PanelLayout};
 use crate::tessellation::{symmetry_error_mm, DelaunayError, GridError};
@@ -144,10 +145,14 @@ pub struct Released {
     pub mesh: Mesh,
     pub report: Option<ReleaseReport>,
     pub congruence: Option<CongruenceReport>,
+    /// A bounded release's nodes before they were projected within the budget.
+    pub unbounded: Option<Mesh>,
     pub seconds: f64,
 }
 
-/// Releases the relaxed mesh toward `options.variations` ideal lengths.
+/// Releases the relaxed mesh toward `options.variations` ideal lengths; with a deviation budget,
+/// then projects every node beyond it back onto it (the report's `budget` says what that moved;
+/// its `types_before_projection` is filled in by the caller, who knows the tolerance).
 ///
 /// # Errors
 /// [`PipelineError::Release`].
@@ -160,10 +165,34 @@ pub fn release_stage(
     let t = Instant::now();
     progress.start(Stage::Release, options.max_iterations);
     let mut mesh = prepared.relaxed.clone();
-    let report = release(&mut mesh, &prepared.topology, surface, options, &mut |done, _| progress.advance(done))?;
+    let mut report = release(&mut mesh, &prepared.topology, surface, options, &mut |done, _| progress.advance(done))?;
+    let mut unbounded = None;
+    if let Some(budget) = options.max_deviation_mm {
+        let before = mesh.clone();
+        let (deviation, _) = deviations(&mesh, surface);
+        let all = vec![true; mesh.vertex_count()];
+        let mut uvs = mesh.uvs.clone().unwrap_or_default();
+        let projected =
+            project_onto_budget(surface, &all, &mut mesh.positions, &mut uvs, budget * RELEASE_BUDGET_MARGIN);
+        mesh.uvs = Some(uvs);
+        let flipped =
+            (0..mesh.faces.len()).filter(|&f| mesh.face_area_vector(f).dot(before.face_area_vector(f)) <= 0.0).count();
+        report.budget = Some(ReleaseBudget {
+            max_deviation_mm: budget,
+            deviation_max_before_mm: deviation.iter().copied().fold(0.0, f64::max),
+            projected_nodes: projected,
+            types_before_projection: 0,
+            flipped_panels: flipped,
+        });
+        unbounded = Some(before);
+    }
     progress.finish();
-    Ok(Released { mesh, report: Some(report), congruence: None, seconds: t.elapsed().as_secs_f64() })
+    Ok(Released { mesh, report: Some(report), congruence: None, unbounded, seconds: t.elapsed().as_secs_f64() })
 }
+
+/// A bounded release projects its nodes to this fraction of the budget, so that the closest
+/// points measured afterwards (to rounding) still meet it.
+const RELEASE_BUDGET_MARGIN: f64 = 0.999;
 
 /// Moves the relaxed mesh toward few panel shapes within the tolerance and the deviation budget.
 ///
@@ -185,7 +214,7 @@ pub fn congruence_stage(
         }
     })?;
     progress.finish();
-    Ok(Released { mesh, report: None, congruence: Some(report), seconds: t.elapsed().as_secs_f64() })
+    Ok(Released { mesh, report: None, congruence: Some(report), unbounded: None, seconds: t.elapsed().as_secs_f64() })
 }
 
 /// Number of panel types of `mesh` at `tolerance_mm`.
@@ -230,16 +259,31 @@ pub fn panelize(
     if !(options.tolerance_mm.is_finite() && options.tolerance_mm >= 0.0) {
         return Err(BinError::BadTolerance(options.tolerance_mm).into());
     }
+    let run_started = Instant::now();
     let surface = design.surface();
     let prepared = prepare(design, options, progress)?;
-    let released = match options.method {
+    let mut released = match options.method {
         Method::Release => release_stage(&prepared, surface, &options.release, progress)?,
         Method::Congruence => {
-            let o =
-                crate::optimise::CongruenceOptions { tolerance_mm: options.tolerance_mm, ..options.congruence.clone() };
-            congruence_stage(&prepared, surface, &o, progress)?
+            // the time limit counts from the start of the run
+            let limit = options.congruence.time_limit_s;
+            let o = crate::optimise::CongruenceOptions {
+                tolerance_mm: options.tolerance_mm,
+                time_limit_s: limit.map(|t| (t - run_started.elapsed().as_secs_f64()).max(0.0)),
+                ..options.congruence.clone()
+            };
+            let mut released = congruence_stage(&prepared, surface, &o, progress)?;
+            if let Some(c) = released.congruence.as_mut() {
+                c.time_limit_s = limit;
+            }
+            released
         }
     };
+    if let (Some(unbounded), Some(budget)) =
+        (&released.unbounded, released.report.as_mut().and_then(|r| r.budget.as_mut()))
+    {
+        budget.types_before_projection = type_count(unbounded, options.tolerance_mm)?;
+    }
     let mut timings = prepared.timings;
     timings.release = released.seconds;
 
@@ -314,7 +358,10 @@ pub fn panelize(
         relax: prepared.relax,
         release: released.report,
         congruence: released.congruence,
-        max_deviation_mm: (options.method == Method::Congruence).then_some(options.congruence.max_deviation_mm),
+        max_deviation_mm: match options.method {
+            Method::Congruence => Some(options.congruence.max_deviation_mm),
+            Method::Release => options.release.max_deviation_mm,
+        },
         worst_gap_mm: layout.worst_gap_mm(),
         mapping: MappingReport {
             offset_mm: Summary::of(&offsets),

@@ -39,7 +39,7 @@ fn panelize(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) ->
 #[test]
 fn panelize_saddle_writes_the_report_and_obj() {
     let dir = tempfile::tempdir().unwrap();
-    let r = panelize(&fixture("saddle.json"), dir.path(), &[], None);
+    let r = panelize(&fixture("saddle.json"), dir.path(), &["--method", "release"], None);
     for key in [
         "input",
         "units",
@@ -106,6 +106,8 @@ fn sweep_reduces_types_for_every_variation_count() {
             input.to_str().unwrap(),
             "-o",
             dir.path().to_str().unwrap(),
+            "--method",
+            "release",
             "--variations",
             "6,8,10,12",
             "--tolerances",
@@ -139,8 +141,8 @@ fn same_input_same_report_with_one_thread_and_two() {
         v.as_object_mut().unwrap().remove("timings_s");
         v
     };
-    let ra = strip(panelize(&fixture("saddle.json"), a.path(), &["--variations", "6"], Some(1)));
-    let rb = strip(panelize(&fixture("saddle.json"), b.path(), &["--variations", "6"], Some(2)));
+    let ra = strip(panelize(&fixture("saddle.json"), a.path(), &["--method", "release", "--variations", "6"], Some(1)));
+    let rb = strip(panelize(&fixture("saddle.json"), b.path(), &["--method", "release", "--variations", "6"], Some(2)));
     assert_eq!(ra, rb);
     let oa = std::fs::read(a.path().join("panels.obj")).unwrap();
     let ob = std::fs::read(b.path().join("panels.obj")).unwrap();
@@ -150,7 +152,12 @@ fn same_input_same_report_with_one_thread_and_two() {
 #[test]
 fn dome_fixture_runs_and_nothing_folds() {
     let dir = tempfile::tempdir().unwrap();
-    let r = panelize(&fixture("dome.json"), dir.path(), &["--edge-length", "1500", "--surface-weight", "0.5"], None);
+    let r = panelize(
+        &fixture("dome.json"),
+        dir.path(),
+        &["--method", "release", "--edge-length", "1500", "--surface-weight", "0.5"],
+        None,
+    );
     assert_eq!(r["release"]["folded_panels"], 0);
     assert!(r["deviation_mm"]["max"].as_f64().unwrap() < 50.0);
     assert!(r["panel_types_after"].as_u64().unwrap() <= r["panels"].as_u64().unwrap());
@@ -206,6 +213,16 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
             "--max-deviation",
         ),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--method", "best"], "unknown method"),
+        // a flag of the method not in use is refused, not ignored
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--variations", "6"], "applies to --method release"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--boundary", "free"], "applies to --method release"),
+        (
+            vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--method", "release", "--time-limit", "5"],
+            "applies to --method congruence",
+        ),
+        (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--variations", "6,8"], "applies to --method release"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--time-limit", "-1"], "--time-limit"),
+        (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--time-limit", "nan"], "--time-limit"),
         (vec!["panelize", saddle.to_str().unwrap()], "--output"),
         (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--tolerances", "1,x"], "invalid value"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--structure", "--support-nodes", "0"], "mechanism"),
@@ -277,6 +294,8 @@ fn batch_isolates_failures_and_shards_merge() {
         "--no-charts",
         "--no-glb",
         "--no-heat-maps",
+        "--method",
+        "release",
         "--release-iterations",
         "30",
         "--edge-length",

@@ -315,3 +315,154 @@ fn the_chebyshev_layout_halves_the_saddles_grid_types_with_sound_panels() {
     let longest = faces.iter().flat_map(|(_, f)| sorted_edges(f.map(|i| positions[i]))).fold(0.0, f64::max);
     assert!(longest <= 2_500.0, "an edge of {longest:.0} mm at a 1,000 mm edge length");
 }
+
+/// The design surface of a fixture as a distance and a unit normal near a point: the NURBS
+/// (closest point by tessera's own projection, checked against geomdl elsewhere) or a mesh by brute
+/// force over its triangles (no tessera code).
+fn design_of(name: &str) -> Box<dyn Fn(DVec3) -> (f64, DVec3)> {
+    if name.ends_with(".json") {
+        let surface = tessera::io::import::read_nurbs_json_file(&fixture(name), tessera::geometry::LengthUnit::Mm)
+            .unwrap()
+            .surfaces
+            .remove(0)
+            .surface;
+        Box::new(move |p| {
+            let c = surface.closest_point(p, None);
+            (c.distance, surface.normal(c.uv))
+        })
+    } else {
+        let triangles = obj_triangles(&fixture(name));
+        Box::new(move |p| {
+            let (d, t) = triangles
+                .iter()
+                .map(|t| (point_triangle_distance(p, *t), t))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .unwrap();
+            (d, (t[1] - t[0]).cross(t[2] - t[0]).normalize())
+        })
+    }
+}
+
+/// Checks a congruence run from its files alone: the OBJ's groups recounted, every node within
+/// the budget of the design, no panel folded against it, and never more types than the best
+/// layout the run started from. Returns (panels, types).
+fn check_run(name: &str, out: &Path, report: &Value, budget: f64, tol: f64) -> (usize, usize) {
+    let (positions, faces) = read_obj(&out.join("panels.obj"));
+    assert_eq!(faces.len() as u64, report["panels"].as_u64().unwrap(), "{name}");
+    let types = recount_types(&positions, &faces, tol);
+    let after = report["panel_types_after"].as_u64().unwrap() as usize;
+    assert_eq!(types, after, "{name}: the OBJ's groups");
+    assert!(report["worst_gap_mm"].as_f64().unwrap() <= tol + 1e-9, "{name}");
+    // never worse than the best start: the layout's own types (and every candidate auto built),
+    // and the relaxed mesh's
+    let c = &report["congruence"];
+    let best_start = c["best_start_types"].as_u64().unwrap() as usize;
+    let before = report["panel_types_before"].as_u64().unwrap() as usize;
+    let relaxed = report["panel_types_relaxed"].as_u64().unwrap() as usize;
+    assert_eq!(best_start, before.min(relaxed), "{name}");
+    assert!(after <= best_start, "{name}: {best_start} types at the best start, {after} after");
+    let design = design_of(name);
+    for p in &positions {
+        let (d, _) = design(*p);
+        assert!(d <= budget + 1e-6, "{name}: a node is {d} mm from the design");
+    }
+    for (_, f) in &faces {
+        let [a, b, c] = f.map(|i| positions[i]);
+        let n = (b - a).cross(c - a);
+        assert!(n.length() > 0.0, "{name}: a degenerate panel");
+        let (_, normal) = design((a + b + c) / 3.0);
+        assert!(n.normalize().dot(normal) > 0.5, "{name}: a panel folded or tilted against the design");
+    }
+    (faces.len(), types)
+}
+
+/// Issue 18: on every fixture, and at an edge length that gives over 10,000 panels, the result
+/// never has more types than the best layout it started from, meets the budget and folds nothing.
+#[test]
+fn congruence_never_ends_above_its_best_start_on_every_fixture() {
+    let cases: [(&str, &str); 5] = [
+        ("saddle.json", "1000"),
+        ("dome.json", "1500"),
+        ("greatcourt.obj", "2500"),
+        ("roof.obj", "1000"),
+        ("roof.obj", "600"),
+    ];
+    let mut largest = 0;
+    for (name, edge) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let report = run(&fixture(name), dir.path(), &["--edge-length", edge, "--max-deviation", "10"], None);
+        let (panels, _) = check_run(name, dir.path(), &report, 10.0, 1.0);
+        largest = largest.max(panels);
+    }
+    assert!(largest >= 10_000, "the largest case has {largest} panels");
+}
+
+/// `--time-limit`: the search stops, says so, and what it returns is a checked, valid result.
+#[test]
+fn a_time_limit_returns_a_valid_recounted_result_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = run(&fixture("roof.obj"), dir.path(), &["--edge-length", "600", "--time-limit", "1"], None);
+    let c = &report["congruence"];
+    assert_eq!(c["time_limit_s"], 1.0);
+    assert_eq!(c["time_limit_reached"], true, "{c}");
+    check_run("roof.obj", dir.path(), &report, 10.0, 1.0);
+}
+
+/// The default run, no method or budget given: the congruence method, every node within 10 mm.
+#[test]
+fn the_default_run_ships_panels_within_the_default_budget() {
+    for name in ["saddle.json", "roof.obj"] {
+        let dir = tempfile::tempdir().unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+            .args(["panelize", fixture(name).to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
+            .args(["--no-schedule", "--no-charts", "--no-heat-maps", "--no-glb"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let report: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+        assert_eq!(report["method"], "congruence", "{name}");
+        assert_eq!(report["max_deviation_mm"], 10.0, "{name}");
+        check_run(name, dir.path(), &report, 10.0, 1.0);
+    }
+}
+
+/// `--method release --max-deviation`: the paper's release, then every node projected back within
+/// the budget; the report says what the projection moved and cost.
+#[test]
+fn a_bounded_release_keeps_every_node_within_its_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", fixture("saddle.json").to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
+        .args(["--method", "release", "--max-deviation", "20", "--release-iterations", "200"])
+        .args(["--no-schedule", "--no-charts", "--no-heat-maps", "--no-glb"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["method"], "release");
+    assert_eq!(report["max_deviation_mm"], 20.0);
+    let b = &report["release"]["budget"];
+    assert!(b["deviation_max_before_mm"].as_f64().unwrap() > 20.0, "{b}");
+    assert!(b["projected_nodes"].as_u64().unwrap() > 0, "{b}");
+    assert!(b["types_before_projection"].as_u64().unwrap() > 0, "{b}");
+    let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
+    let design = design_of("saddle.json");
+    let worst = positions.iter().map(|p| design(*p).0).fold(0.0, f64::max);
+    assert!(worst <= 20.0 + 1e-6, "a node is {worst} mm from the surface");
+    assert_eq!(recount_types(&positions, &faces, 1.0) as u64, report["panel_types_after"].as_u64().unwrap());
+    // without the flag the release is the paper's, unbounded
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", fixture("saddle.json").to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
+        .args(["--method", "release", "--release-iterations", "200", "--no-schedule", "--no-charts", "--no-glb"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    assert!(report["release"]["budget"].is_null());
+    assert!(report["max_deviation_mm"].is_null());
+    assert!(report["deviation_mm"]["max"].as_f64().unwrap() > 20.0);
+}

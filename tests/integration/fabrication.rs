@@ -120,7 +120,7 @@ fn structure_report_and_stress_map() {
 
 #[test]
 fn dome_fabrication_set_passes_trimesh_pymeshlab_and_the_validator() {
-    check_folder("dome.json", &["--edge-length", "1500", "--surface-weight", "0.5"]);
+    check_folder("dome.json", &["--method", "release", "--edge-length", "1500", "--surface-weight", "0.5"]);
 }
 
 #[test]
@@ -186,6 +186,8 @@ fn schedule_and_charts_render_with_the_embedded_font() {
             input.to_str().unwrap(),
             "-o",
             dir.path().to_str().unwrap(),
+            "--method",
+            "release",
             "--variations",
             "6,8",
             "--tolerances",
