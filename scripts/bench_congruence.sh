@@ -32,7 +32,7 @@ run() {
     python3 - "$out/run/report.json" "$input" "$e" "$secs" "$kb" "$prev_panels" "$prev_time" <<'EOF' > "$out/row"
 import json, math, sys
 r = json.load(open(sys.argv[1]))
-_, name, edge, secs, kb, pp, pt = sys.argv
+_, _, name, edge, secs, kb, pp, pt = sys.argv
 secs, kb = float(secs), float(kb)
 slope = ""
 if pp:

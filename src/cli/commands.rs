@@ -215,7 +215,12 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     if let Some(c) = &r.congruence {
         let chosen = c.chosen.map_or("earlier result (no trial beat it)".to_string(), |t| {
             let start = if t.start == 0 { "relaxed" } else { "initial" };
-            format!("{start} mesh, {:?} at {:.0} mm, {} classes", t.clustering, t.radius_mm, t.classes).to_lowercase()
+            if t.clustering == crate::optimise::congruence::Clustering::None {
+                format!("{start} mesh as it is (no solve beat it)")
+            } else {
+                format!("{start} mesh, {:?} at {:.0} mm, {} classes", t.clustering, t.radius_mm, t.classes)
+                    .to_lowercase()
+            }
         });
         eprintln!(
             "  congruence     budget {} mm: {} trials in {:.1} s, best from the {chosen}; worst gap {:.3} mm",

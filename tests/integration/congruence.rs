@@ -13,9 +13,16 @@ fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
 }
 
+/// `tessera panelize --method congruence` with `extra`; the report.
 fn run(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) -> Value {
+    let args: Vec<&str> = ["--method", "congruence"].iter().chain(extra).copied().collect();
+    run_with(input, out, &args, threads)
+}
+
+/// `tessera panelize` with only `extra` (and no schedule, charts or GLBs); the report.
+fn run_with(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) -> Value {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_tessera"));
-    cmd.args(["panelize", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", "congruence"])
+    cmd.args(["panelize", input.to_str().unwrap(), "-o", out.to_str().unwrap()])
         .args(["--no-schedule", "--no-charts", "--no-heat-maps", "--no-glb"])
         .args(extra);
     if let Some(t) = threads {
@@ -413,14 +420,7 @@ fn a_time_limit_returns_a_valid_recounted_result_and_says_so() {
 fn the_default_run_ships_panels_within_the_default_budget() {
     for name in ["saddle.json", "roof.obj"] {
         let dir = tempfile::tempdir().unwrap();
-        let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
-            .args(["panelize", fixture(name).to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
-            .args(["--no-schedule", "--no-charts", "--no-heat-maps", "--no-glb"])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let report: Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+        let report = run_with(&fixture(name), dir.path(), &[], None);
         assert_eq!(report["method"], "congruence", "{name}");
         assert_eq!(report["max_deviation_mm"], 10.0, "{name}");
         check_run(name, dir.path(), &report, 10.0, 1.0);
@@ -432,15 +432,9 @@ fn the_default_run_ships_panels_within_the_default_budget() {
 #[test]
 fn a_bounded_release_keeps_every_node_within_its_budget() {
     let dir = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
-        .args(["panelize", fixture("saddle.json").to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
-        .args(["--method", "release", "--max-deviation", "20", "--release-iterations", "200"])
-        .args(["--no-schedule", "--no-charts", "--no-heat-maps", "--no-glb"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let report: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    let release = ["--method", "release", "--release-iterations", "200"];
+    let bounded: Vec<&str> = release.iter().chain(&["--max-deviation", "20"]).copied().collect();
+    let report = run_with(&fixture("saddle.json"), dir.path(), &bounded, None);
     assert_eq!(report["method"], "release");
     assert_eq!(report["max_deviation_mm"], 20.0);
     let b = &report["release"]["budget"];
@@ -454,14 +448,7 @@ fn a_bounded_release_keeps_every_node_within_its_budget() {
     assert_eq!(recount_types(&positions, &faces, 1.0) as u64, report["panel_types_after"].as_u64().unwrap());
     // without the flag the release is the paper's, unbounded
     let dir = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
-        .args(["panelize", fixture("saddle.json").to_str().unwrap(), "-o", dir.path().to_str().unwrap()])
-        .args(["--method", "release", "--release-iterations", "200", "--no-schedule", "--no-charts", "--no-glb"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let report: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    let report = run_with(&fixture("saddle.json"), dir.path(), &release, None);
     assert!(report["release"]["budget"].is_null());
     assert!(report["max_deviation_mm"].is_null());
     assert!(report["deviation_mm"]["max"].as_f64().unwrap() > 20.0);
