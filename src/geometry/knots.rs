@@ -13,11 +13,17 @@ pub enum KnotError {
     /// Degree must be at least 1.
     #[error("degree {degree} is below 1")]
     DegreeTooLow { degree: usize },
+    /// Degrees above [`MAX_ORDER`] − 1 are not evaluated (architectural surfaces are cubic or
+    /// quintic; a higher degree is almost always a broken file).
+    #[error(
+        "degree {degree} is above the supported maximum {max}: reduce the degree (rebuild the surface) before export"
+    )]
+    DegreeTooHigh { degree: usize, max: usize },
     /// A surface of degree p needs at least p + 1 control points in that direction.
     #[error("degree {degree} needs at least {} control points, found {count}", degree + 1)]
     TooFewPoints { degree: usize, count: usize },
     /// `len(knots) == count + degree + 1` is violated.
-    #[error("knot count is {found} but {count} control points of degree {degree} need {} (count + degree + 1)", count + degree + 1)]
+    #[error("knot count is {found} but {count} control points of degree {degree} need {} (count + degree + 1)", count.saturating_add(*degree).saturating_add(1))]
     WrongLength { found: usize, count: usize, degree: usize },
     /// A knot is NaN or infinite.
     #[error("knot {index} is not finite")]
@@ -28,6 +34,9 @@ pub enum KnotError {
     /// The active domain `[knots[p], knots[n]]` has zero length.
     #[error("the parameter domain [{start}, {end}] is empty")]
     EmptyDomain { start: f64, end: f64 },
+    /// The active domain's width overflows (knots near ±1e308).
+    #[error("the parameter domain [{start:e}, {end:e}] is wider than a number can hold: rescale the knots")]
+    DomainNotFinite { start: f64, end: f64 },
 }
 
 /// A validated knot vector for a given degree and control-point count.
@@ -44,13 +53,11 @@ impl KnotVector {
     /// # Errors
     /// A [`KnotError`] naming the broken rule.
     pub fn new(knots: Vec<f64>, degree: usize, count: usize) -> Result<Self, KnotError> {
-        if degree < 1 {
-            return Err(KnotError::DegreeTooLow { degree });
-        }
+        Self::check_degree(degree)?;
         if count < degree + 1 {
             return Err(KnotError::TooFewPoints { degree, count });
         }
-        if knots.len() != count + degree + 1 {
+        if count.checked_add(degree + 1) != Some(knots.len()) {
             return Err(KnotError::WrongLength { found: knots.len(), count, degree });
         }
         for (i, k) in knots.iter().enumerate() {
@@ -65,11 +72,29 @@ impl KnotVector {
         if end <= start {
             return Err(KnotError::EmptyDomain { start, end });
         }
+        if !(end - start).is_finite() {
+            return Err(KnotError::DomainNotFinite { start, end });
+        }
         Ok(Self { knots, degree, count })
+    }
+
+    /// The degrees tessera evaluates: 1 to [`MAX_ORDER`] − 1.
+    ///
+    /// # Errors
+    /// [`KnotError::DegreeTooLow`] or [`KnotError::DegreeTooHigh`].
+    pub fn check_degree(degree: usize) -> Result<(), KnotError> {
+        if degree < 1 {
+            return Err(KnotError::DegreeTooLow { degree });
+        }
+        if degree >= MAX_ORDER {
+            return Err(KnotError::DegreeTooHigh { degree, max: MAX_ORDER - 1 });
+        }
+        Ok(())
     }
 
     /// A clamped uniform knot vector on [0, 1].
     pub fn clamped_uniform(degree: usize, count: usize) -> Result<Self, KnotError> {
+        Self::check_degree(degree)?;
         let spans = count.saturating_sub(degree).max(1);
         let mut knots = vec![0.0; degree + 1];
         knots.extend((1..spans).map(|i| i as f64 / spans as f64));
@@ -203,6 +228,19 @@ mod tests {
             KnotVector::new(vec![0.0, 0.0, 1.0], 1, 2),
             Err(KnotError::WrongLength { found: 3, count: 2, degree: 1 })
         );
+        // issue 17: degrees past the evaluator's are refused, not a panic later
+        assert_eq!(
+            KnotVector::new(vec![0.0; 13].into_iter().chain(vec![1.0; 13]).collect(), 12, 13),
+            Err(KnotError::DegreeTooHigh { degree: 12, max: MAX_ORDER - 1 })
+        );
+        assert_eq!(KnotVector::clamped_uniform(1000, 1001), Err(KnotError::DegreeTooHigh { degree: 1000, max: 11 }));
+        // a domain whose width overflows
+        assert_eq!(
+            KnotVector::new(vec![-1e308, -1e308, 1e308, 1e308], 1, 2),
+            Err(KnotError::DomainNotFinite { start: -1e308, end: 1e308 })
+        );
+        // a count so large that count + degree + 1 overflows is a wrong length, not a wrap
+        assert!(matches!(KnotVector::new(vec![0.0, 1.0], 1, usize::MAX - 1), Err(KnotError::WrongLength { .. })));
         assert!(matches!(KnotVector::new(vec![0.0, 0.5, 0.2, 1.0], 1, 2), Err(KnotError::Decreasing { index: 2, .. })));
         assert!(matches!(KnotVector::new(vec![0.0, f64::NAN, 1.0, 1.0], 1, 2), Err(KnotError::NotFinite { index: 1 })));
         assert_eq!(KnotVector::new(vec![0.0; 6], 2, 3), Err(KnotError::EmptyDomain { start: 0.0, end: 0.0 }));

@@ -269,3 +269,40 @@ mod obj {
         assert!(crlf.mesh.validate().is_empty(), "{:?}", crlf.mesh.validate());
     }
 }
+
+/// Issue 17, items 3 and 4: a degree past the evaluator's (12) and knots whose domain width
+/// overflows (±1e308) are refused by `info` and `panelize` with exit 2, the file and the JSON
+/// path, instead of a panic in the basis functions or the span search.
+#[test]
+fn a_degree_above_eleven_and_an_overflowing_domain_are_refused_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let deg12 = dir.path().join("degree12.json");
+    let knots: Vec<f64> = std::iter::repeat_n(0.0, 13).chain(std::iter::repeat_n(1.0, 13)).collect();
+    let net: Vec<Vec<[f64; 3]>> =
+        (0..13).map(|i| (0..2).map(|j| [i as f64 * 100.0, j as f64 * 100.0, 0.0]).collect()).collect();
+    let doc = serde_json::json!({"units": "mm", "degree_u": 12, "degree_v": 1, "knots_u": knots,
+        "knots_v": [0, 0, 1, 1], "control_points": net});
+    std::fs::write(&deg12, doc.to_string()).unwrap();
+    let wide = dir.path().join("wide.json");
+    std::fs::write(
+        &wide,
+        r#"{"units": "mm", "degree_u": 1, "degree_v": 1, "knots_u": [-1e308, -1e308, 1e308, 1e308],
+            "knots_v": [0, 0, 1, 1], "control_points": [[[0, 0, 0], [0, 1000, 0]], [[1000, 0, 0], [1000, 1000, 0]]]}"#,
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    for (file, needle) in
+        [(&deg12, "knots_u: degree 12 is above the supported maximum 11"), (&wide, "knots_u: the parameter domain")]
+    {
+        for args in [
+            vec!["info", file.to_str().unwrap()],
+            vec!["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap()],
+        ] {
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_tessera")).args(&args).output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(err.contains(needle) && err.contains(file.to_str().unwrap()), "{args:?}: {err}");
+            assert!(!err.contains("panicked"), "{args:?}: {err}");
+        }
+    }
+}
