@@ -311,3 +311,28 @@ fn relaxation_on_the_roof_mesh_keeps_nodes_on_it_and_the_boundary_on_the_boundar
     let after = tessera::analysis::EdgeStats::of(&topo.edge_lengths(&prepared.relaxed));
     assert!(after.std < before.std, "{before:?} -> {after:?}");
 }
+
+/// Issue 17, item 5: a node graph that is a DAG (each of 40 nodes lists the next twice, a mesh
+/// at the leaf: 2^40 paths) is refused at once, naming the node, instead of running for ever.
+#[test]
+fn a_gltf_node_reached_twice_is_refused_not_walked_once_per_path() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("tri.bin"), triangle_bytes()).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&triangle_gltf("tri.bin", None)).unwrap();
+    let mut nodes: Vec<serde_json::Value> = (0..40).map(|i| serde_json::json!({"children": [i + 1, i + 1]})).collect();
+    nodes.push(serde_json::json!({"mesh": 0}));
+    doc["nodes"] = serde_json::Value::Array(nodes);
+    let path = dir.path().join("dag.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let (tx, rx) = mpsc::channel();
+    let p = path.clone();
+    std::thread::spawn(move || tx.send(read_gltf_file(&p, 1e-3).map(|_| ()).map_err(|e| e.to_string())));
+    let result = rx.recv_timeout(Duration::from_secs(10)).expect("the reader did not return within 10 s");
+    let err = result.expect_err("a DAG of nodes was accepted");
+    assert!(err.contains("nodes[0].children") && err.contains("nodes[1] is a child of more than one node"), "{err}");
+    // the same file with each child listed once reads
+    let chain: Vec<serde_json::Value> = (0..40).map(|i| serde_json::json!({"children": [i + 1]})).collect();
+    doc["nodes"] = serde_json::Value::Array(chain.into_iter().chain([serde_json::json!({"mesh": 0})]).collect());
+    std::fs::write(&path, doc.to_string()).unwrap();
+    read_gltf_file(&path, 1e-3).unwrap();
+}

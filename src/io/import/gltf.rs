@@ -447,10 +447,29 @@ fn read_meshes(
         Some(s) => vec![s],
         None => document.scenes().collect(),
     };
+    // glTF nodes form disjoint trees: a node listed as a child more than once (by two parents,
+    // or twice by one) would be read once per path, and a chain of such nodes doubles the paths
+    // at every level, so it is refused before any traversal
+    let mut parents = vec![0u32; document.nodes().len()];
+    for n in document.nodes() {
+        for c in n.children() {
+            parents[c.index()] += 1;
+            if parents[c.index()] > 1 {
+                return Err(ImportError::Invalid {
+                    file: path.to_path_buf(),
+                    path: format!("nodes[{}].children", n.index()),
+                    rule: format!(
+                        "nodes[{}] is a child of more than one node (or listed twice): glTF nodes must form \
+                         disjoint trees",
+                        c.index()
+                    ),
+                });
+            }
+        }
+    }
     // nodes to visit with their parent transforms, pushed in reverse so that they are read
-    // depth first in the file's order (groups and faces come out in that order); a node reached
-    // twice (not allowed by the spec, but possible in a malformed file) is read once per path,
-    // bounded by the depth guard
+    // depth first in the file's order (groups and faces come out in that order); a cycle is
+    // caught by the depth guard
     let mut stack: Vec<(gltf::Node, DMat4, usize)> = Vec::new();
     for scene in scenes.iter().rev() {
         let roots: Vec<gltf::Node> = scene.nodes().collect();
