@@ -38,8 +38,8 @@ pub struct SummaryRow {
 
 const READABLE: [&str; 4] = ["json", "obj", "gltf", "glb"];
 
-/// Files, folders (searched recursively for inputs tessera reads) and glob patterns, in a stable
-/// order without repeats.
+/// Files, folders (searched recursively for inputs tessera reads, links to folders not followed)
+/// and glob patterns, in a stable order without repeats.
 ///
 /// # Errors
 /// [`CliError::Usage`] for a path that does not exist or a malformed pattern.
@@ -54,9 +54,16 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
             while let Some(d) = stack.pop() {
                 let entries = std::fs::read_dir(&d).map_err(|e| CliError::Usage(format!("{}: {e}", d.display())))?;
                 for e in entries {
-                    let p = e.map_err(|e| CliError::Usage(format!("{}: {e}", d.display())))?.path();
+                    let e = e.map_err(|e| CliError::Usage(format!("{}: {e}", d.display())))?;
+                    let p = e.path();
+                    // a link to a folder is not followed: `ln -s . d/x` would make the walk
+                    // endless (and one link repeats every file below it)
+                    let link =
+                        e.file_type().map_err(|e| CliError::Usage(format!("{}: {e}", p.display())))?.is_symlink();
                     if p.is_dir() {
-                        stack.push(p);
+                        if !link {
+                            stack.push(p);
+                        }
                     } else if READABLE.contains(&extension(&p).as_str()) {
                         out.push(p);
                     }
@@ -325,4 +332,26 @@ fn merge(args: &BatchArgs) -> Result<u8, CliError> {
     write_summary(&args.output, &rows)?;
     print_table(&rows, rows.iter().map(|r| r.seconds).sum());
     Ok(if rows.iter().all(|r| r.status == "ok") { 0 } else { EXIT_SOME_FAILED })
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    /// Issue 17, item 8: links to folders inside a batch folder (`ln -s . d/x; ln -s . d/y`) are
+    /// not followed: the walk ends and every file comes once.
+    #[test]
+    fn links_back_into_the_folder_are_not_followed() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path().join("d");
+        std::fs::create_dir_all(d.join("sub")).unwrap();
+        std::fs::write(d.join("a.obj"), "v 0 0 0\n").unwrap();
+        std::fs::write(d.join("sub/b.json"), "{}").unwrap();
+        std::os::unix::fs::symlink(".", d.join("x")).unwrap();
+        std::os::unix::fs::symlink("..", d.join("sub/y")).unwrap();
+        // a link to a file is an input like the file
+        std::os::unix::fs::symlink("a.obj", d.join("c.obj")).unwrap();
+        let found = expand_inputs(&[d.clone()]).unwrap();
+        assert_eq!(found, vec![d.join("a.obj"), d.join("c.obj"), d.join("sub/b.json")]);
+    }
 }
