@@ -351,7 +351,7 @@ mod tests {
         std::os::unix::fs::symlink("..", d.join("sub/y")).unwrap();
         // a link to a file is an input like the file
         std::os::unix::fs::symlink("a.obj", d.join("c.obj")).unwrap();
-        let found = expand_inputs(&[d.clone()]).unwrap();
+        let found = expand_inputs(std::slice::from_ref(&d)).unwrap();
         assert_eq!(found, vec![d.join("a.obj"), d.join("c.obj"), d.join("sub/b.json")]);
     }
 }
