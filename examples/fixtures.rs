@@ -25,28 +25,11 @@ use std::path::Path;
 
 use glam::{DVec2, DVec3};
 use serde_json::json;
-use tessera::geometry::{shapes, ClosestPoint, Mesh, ReferenceSurface, UvRect, UvRegion};
+use tessera::geometry::shapes::{self, Plan};
+use tessera::geometry::{Mesh, UvRegion};
 use tessera::io::export::gltf::{write_glb, Group};
 use tessera::io::export::nurbs_json::write_native_json;
 use tessera::tessellation::{delaunay, DelaunayOptions};
-
-/// The horizontal plane z = 0, parametrised by x and y in mm.
-struct Plan;
-
-impl ReferenceSurface for Plan {
-    fn domain(&self) -> UvRect {
-        UvRect { min: DVec2::splat(-1e9), max: DVec2::splat(1e9) }
-    }
-    fn point(&self, uv: DVec2) -> DVec3 {
-        uv.extend(0.0)
-    }
-    fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3) {
-        (uv.extend(0.0), DVec3::X, DVec3::Y)
-    }
-    fn closest_point(&self, target: DVec3, _hint: Option<DVec2>) -> ClosestPoint {
-        ClosestPoint { uv: target.truncate(), point: target.truncate().extend(0.0), distance: target.z.abs() }
-    }
-}
 
 /// Height of the roof over plan point (x, y), mm.
 fn roof_height(p: DVec2) -> f64 {

@@ -66,13 +66,23 @@ pub struct StageArgs {
     /// Diagonal pattern of the grid: alternating or uniform.
     #[arg(long, default_value = "alternating")]
     pub pattern: DiagonalPattern,
-    /// Relaxation iterations.
+    /// Relaxation iterations. The lattice, chebyshev and symmetric layouts are built to repeat
+    /// and are not relaxed unless this (or --rest-length-factor) is given; a relaxed mesh that is
+    /// not whole and sound is not used.
     #[arg(long, default_value_t = 300, value_name = "K")]
     pub relax_iterations: usize,
     /// Relaxation rest length as a fraction of the mean edge length (below 1 keeps every spring
     /// in tension).
     #[arg(long, default_value_t = 0.5, value_name = "F")]
     pub rest_length_factor: f64,
+    /// No panel tessera lays out has a corner under this, and no later stage makes a panel's
+    /// smallest corner smaller than this or than it was, degrees.
+    #[arg(long, default_value_t = 15.0, value_name = "DEG")]
+    pub min_angle: f64,
+    /// No panel edge is longer than this multiple of the edge length (of the layout's mean edge
+    /// with --grid), nor made longer than that or than it was by a later stage.
+    #[arg(long, default_value_t = 3.0, value_name = "X")]
+    pub max_edge_factor: f64,
     /// What moves the panels after the relaxation: congruence (the fewest panel types within
     /// --tolerance, every node within --max-deviation of the surface) or release (exactly the
     /// paper's method: a spring release toward N edge lengths, which can leave nodes decimetres
@@ -384,6 +394,21 @@ impl StageArgs {
         }
         if g("rest_length_factor") {
             o.relax.rest_length_factor = self.rest_length_factor;
+        }
+        if given.on_command_line("relax_iterations") || given.on_command_line("rest_length_factor") {
+            o.relax_repeating_layouts = true;
+        }
+        if !(self.min_angle.is_finite() && (0.0..60.0).contains(&self.min_angle)) {
+            return Err(ArgError(format!("--min-angle must be at least 0 and under 60 degrees, got {}", self.min_angle)));
+        }
+        if g("min_angle") {
+            o.min_angle_deg = self.min_angle;
+        }
+        if !(self.max_edge_factor.is_finite() && self.max_edge_factor >= 1.0) {
+            return Err(ArgError(format!("--max-edge-factor must be at least 1, got {}", self.max_edge_factor)));
+        }
+        if g("max_edge_factor") {
+            o.max_edge_factor = self.max_edge_factor;
         }
         if g("release_iterations") {
             o.release.max_iterations = self.release_iterations;

@@ -184,17 +184,28 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
         eprintln!("  symmetry       {}{errors}", s.found.summary());
     }
     if !t.candidates.is_empty() {
-        let list: Vec<String> = t.candidates.iter().map(|c| format!("{} {}", c.layout, c.types)).collect();
+        let list: Vec<String> = t
+            .candidates
+            .iter()
+            .map(|c| match &c.refused {
+                None => format!("{} {}", c.layout, c.types),
+                Some(_) => format!("{} refused (not whole or sound: see the report)", c.layout),
+            })
+            .collect();
         eprintln!("  layout auto    types per layout: {}; kept {}", list.join(", "), t.method);
     }
-    eprintln!(
-        "  relaxation     {} iterations: edge length range {:.1} -> {:.1} mm, std {:.1} -> {:.1} mm",
-        r.relax.iterations,
-        e.initial.range(),
-        e.relaxed.range(),
-        e.initial.std,
-        e.relaxed.std
-    );
+    match (&r.relax.run, &r.relax.note) {
+        (Some(run), None) => eprintln!(
+            "  relaxation     {} iterations: edge length range {:.1} -> {:.1} mm, std {:.1} -> {:.1} mm",
+            run.iterations,
+            e.initial.range(),
+            e.relaxed.range(),
+            e.initial.std,
+            e.relaxed.std
+        ),
+        (_, Some(note)) => eprintln!("  relaxation     not used: {note}"),
+        (None, None) => eprintln!("  relaxation     not run"),
+    }
     if let Some(rel) = &r.release {
         eprintln!(
             "  release        N = {}: {} of {} edges within {} mm of their ideal length; {} iterations",
@@ -214,12 +225,14 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     }
     if let Some(c) = &r.congruence {
         let chosen = c.chosen.map_or("earlier result (no trial beat it)".to_string(), |t| {
-            let start = if t.start == 0 { "relaxed" } else { "initial" };
+            let start = match c.starts.get(t.start).map(String::as_str) {
+                Some("relaxed") => "relaxed mesh",
+                _ => "layout",
+            };
             if t.clustering == crate::optimise::congruence::Clustering::None {
-                format!("{start} mesh as it is (no solve beat it)")
+                format!("{start} as it is (no solve beat it)")
             } else {
-                format!("{start} mesh, {:?} at {:.0} mm, {} classes", t.clustering, t.radius_mm, t.classes)
-                    .to_lowercase()
+                format!("{start}, {:?} at {:.0} mm, {} classes", t.clustering, t.radius_mm, t.classes).to_lowercase()
             }
         });
         eprintln!(

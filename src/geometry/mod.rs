@@ -9,6 +9,7 @@ pub mod nurbs;
 pub mod param;
 pub mod region;
 pub mod shapes;
+pub mod soundness;
 pub mod surface;
 pub mod symmetry;
 pub mod trimmed;

@@ -2,11 +2,31 @@
 //!
 //! [`saddle`] is the paper-like freeform roof (about 30 × 24 m, a saddle point, rational,
 //! non-uniform knots); [`sphere_patch`] and [`cylinder_patch`] are exact rational patches whose
-//! points have closed-form radii. `examples/fixtures.rs` writes them to `fixtures/`.
+//! points have closed-form radii; [`Plan`] is the horizontal plane, over which the mesh fixtures
+//! are triangulated before they are lifted. `examples/fixtures.rs` writes them to `fixtures/`.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
-use super::nurbs::NurbsSurface;
+use super::nurbs::{ClosestPoint, NurbsSurface};
+use super::surface::{ReferenceSurface, UvRect};
+
+/// The horizontal plane z = 0, parametrised by x and y in mm (over ±10⁹ mm).
+pub struct Plan;
+
+impl ReferenceSurface for Plan {
+    fn domain(&self) -> UvRect {
+        UvRect { min: DVec2::splat(-1e9), max: DVec2::splat(1e9) }
+    }
+    fn point(&self, uv: DVec2) -> DVec3 {
+        uv.extend(0.0)
+    }
+    fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3) {
+        (uv.extend(0.0), DVec3::X, DVec3::Y)
+    }
+    fn closest_point(&self, target: DVec3, _hint: Option<DVec2>) -> ClosestPoint {
+        ClosestPoint { uv: target.truncate(), point: target.truncate().extend(0.0), distance: target.z.abs() }
+    }
+}
 
 /// The project's saddle fixture: a bicubic rational freeform over 30 m × 24 m (mm), with a saddle
 /// point near its middle, a non-uniform knot vector in u and a deliberate lack of symmetry (as a

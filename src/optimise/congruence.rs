@@ -41,6 +41,7 @@ use thiserror::Error;
 use super::budget::{deviations_and_feet, project_onto_budget};
 use super::edge_system::EdgeSystem;
 use super::matching::Matching;
+use crate::geometry::soundness::ShapeLimits;
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::panels::{bin, panel_key, BinError, PanelKey};
 
@@ -93,6 +94,11 @@ pub struct CongruenceOptions {
     pub pair_min_type_fraction: f64,
     /// Stop after this many seconds with the best checked state found by then (default none).
     pub time_limit_s: Option<f64>,
+    /// No panel's smallest corner may fall below the limit or below what it was at the start,
+    /// whichever is lower, nor its longest edge grow past the limit or what it was (set by the
+    /// pipeline from its own shape limits; none by default).
+    #[serde(skip)]
+    pub shape_limits: ShapeLimits,
 }
 
 impl Default for CongruenceOptions {
@@ -114,6 +120,7 @@ impl Default for CongruenceOptions {
             start_types_factor: 1.25,
             pair_min_type_fraction: 0.33,
             time_limit_s: None,
+            shape_limits: ShapeLimits::NONE,
         }
     }
 }
@@ -165,6 +172,8 @@ pub struct CongruenceReport {
     /// True when the limit ended the solve before every trial had run: the result is the best
     /// checked state found by then.
     pub time_limit_reached: bool,
+    /// What each start (`trials[].start`) is: `relaxed` or `layout` (filled in by the pipeline).
+    pub starts: Vec<String>,
 }
 
 /// Why the solve could not run.
@@ -280,7 +289,7 @@ pub fn congruence_from(
     for (start, mesh) in starts.iter().enumerate() {
         let x0 = &mesh.positions;
         let uvs0 = mesh.uvs.as_deref().unwrap_or_default();
-        let guard = PanelGuard::new(faces, surface, x0, uvs0, cos_tilt);
+        let guard = PanelGuard::new(faces, surface, x0, uvs0, cos_tilt, o.shape_limits);
         let (dev0, _) = deviations_and_feet(surface, x0, uvs0);
         let types0 = types_of(x0)?;
         let trial = Trial {
@@ -468,6 +477,7 @@ pub fn congruence_from(
         free_nodes: free.iter().filter(|f| **f).count(),
         time_limit_s: o.time_limit_s,
         time_limit_reached,
+        starts: Vec::new(),
     };
     Ok((mesh, report))
 }
@@ -569,8 +579,10 @@ fn pairs(keys: &[PanelKey], radius: f64) -> (Vec<u32>, usize) {
     (class, classes as usize)
 }
 
-/// Panels that fold, tilt past the limit, or shrink below [`MIN_AREA_FRACTION`] or grow beyond
-/// [`MAX_AREA_FACTOR`] of their starting area: what no trial may produce. The tilt is measured
+/// Panels that fold, tilt past the limit, shrink below [`MIN_AREA_FRACTION`] or grow beyond
+/// [`MAX_AREA_FACTOR`] of their starting area, or leave the shape limits (a corner under the
+/// limit or under the panel's own at the start, an edge past the limit or its own): what no
+/// trial may produce. The tilt is measured
 /// from the surface normal under the panel, or, for a panel that already tilts past the limit
 /// at the start (a coarse panel over a faceted design mesh can), from its own starting normal:
 /// the guard judges what a trial changes, so a start as it is never fails it for its tilt.
@@ -579,6 +591,18 @@ pub(super) struct PanelGuard<'a> {
     normals: Vec<DVec3>,
     area: Vec<f64>,
     cos_tilt: f64,
+    /// Per panel: the largest cosine a corner may have, and the longest edge (squared) it may have.
+    max_corner_cos: Vec<f64>,
+    max_edge_sq: Vec<f64>,
+}
+
+/// The largest corner cosine (at the smallest corner) and the longest squared edge of a triangle.
+fn corner_cos_and_edge([a, b, c]: [DVec3; 3]) -> (f64, f64) {
+    let (ab, bc, ca) = (b - a, c - b, a - c);
+    let (lab, lbc, lca) = (ab.length_squared(), bc.length_squared(), ca.length_squared());
+    let cos = |u: DVec3, v: DVec3, lu: f64, lv: f64| u.dot(v) / (lu * lv).sqrt();
+    let worst = cos(ab, -ca, lab, lca).max(cos(bc, -ab, lbc, lab)).max(cos(ca, -bc, lca, lbc));
+    (if worst.is_nan() { 1.0 } else { worst }, lab.max(lbc).max(lca))
 }
 
 /// A panel may not shrink below this fraction of its area at the start.
@@ -588,7 +612,24 @@ const MIN_AREA_FRACTION: f64 = 0.5;
 const MAX_AREA_FACTOR: f64 = 2.0;
 
 impl<'a> PanelGuard<'a> {
-    fn new(faces: &'a [[u32; 3]], surface: &dyn ReferenceSurface, x: &[DVec3], uvs: &[DVec2], cos_tilt: f64) -> Self {
+    fn new(
+        faces: &'a [[u32; 3]],
+        surface: &dyn ReferenceSurface,
+        x: &[DVec3],
+        uvs: &[DVec2],
+        cos_tilt: f64,
+        limits: ShapeLimits,
+    ) -> Self {
+        let limit_cos = limits.min_angle_deg.to_radians().cos();
+        let limit_edge_sq = limits.max_edge_mm * limits.max_edge_mm;
+        let (max_corner_cos, max_edge_sq) = faces
+            .par_iter()
+            .map(|f| {
+                let (c, e) = corner_cos_and_edge(f.map(|v| x[v as usize]));
+                // a hair of slack, so that a panel a trial did not move is never refused
+                (limit_cos.max(c) + 1e-12, limit_edge_sq.max(e) * (1.0 + 1e-12))
+            })
+            .unzip();
         let (normals, area) = faces
             .par_iter()
             .map(|f| {
@@ -600,23 +641,26 @@ impl<'a> PanelGuard<'a> {
                 (normal, len)
             })
             .unzip();
-        Self { faces, normals, area, cos_tilt }
+        Self { faces, normals, area, cos_tilt, max_corner_cos, max_edge_sq }
     }
 
     /// How many panels of `x` break the guard.
     pub fn bad(&self, x: &[DVec3]) -> usize {
-        self.faces
-            .par_iter()
-            .zip(&self.normals)
-            .zip(&self.area)
-            .filter(|((f, n), a0)| {
-                let [a, b, c] = f.map(|v| x[v as usize]);
+        (0..self.faces.len())
+            .into_par_iter()
+            .filter(|&i| {
+                let t = self.faces[i].map(|v| x[v as usize]);
+                let [a, b, c] = t;
                 let area = (b - a).cross(c - a);
                 let len = area.length();
+                let a0 = self.area[i];
+                let (corner_cos, edge_sq) = corner_cos_and_edge(t);
                 len == 0.0
-                    || len < MIN_AREA_FRACTION * **a0
-                    || len > MAX_AREA_FACTOR * **a0
-                    || area.dot(**n) < self.cos_tilt * len
+                    || len < MIN_AREA_FRACTION * a0
+                    || len > MAX_AREA_FACTOR * a0
+                    || area.dot(self.normals[i]) < self.cos_tilt * len
+                    || corner_cos > self.max_corner_cos[i]
+                    || edge_sq > self.max_edge_sq[i]
             })
             .count()
     }

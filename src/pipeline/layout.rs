@@ -10,6 +10,7 @@ use super::input::Design;
 use super::options::{Layout, PanelizeOptions};
 use super::report::TessellationReport;
 use super::run::{type_count, PipelineError};
+use crate::geometry::soundness::{self, Defect, ShapeLimits};
 use crate::geometry::symmetry::{self, uv_mirror};
 use crate::geometry::{Mesh, ReferenceSurface, Symmetry, SymmetryReport, UvRegion};
 use crate::tessellation::{
@@ -39,12 +40,14 @@ pub struct SymmetryLayoutReport {
     pub used: Option<Symmetry>,
 }
 
-/// One layout `auto` tried: its name and the panels and types of its tessellation.
+/// One layout `auto` tried: its name and the panels and types of its tessellation, or why it
+/// was refused (not whole, or a panel out of the shape limits: see [`soundness`]).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct LayoutCandidate {
     pub layout: String,
     pub panels: usize,
     pub types: usize,
+    pub refused: Option<String>,
 }
 
 /// The initial triangulation of the design at `options.layout`.
@@ -52,15 +55,42 @@ pub struct LayoutCandidate {
 /// # Errors
 /// [`PipelineError`] from the tessellation, a layout that does not apply to the design, or
 /// `symmetric` asked of a design without a mirror symmetry.
+/// The layout is checked whole and sound ([`soundness`]): a layout asked for by name that is
+/// not is an error ([`PipelineError::Unsound`]); `auto` refuses it and keeps the best of the others.
 pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, PipelineError> {
-    match options.layout() {
-        Layout::Auto => auto(design, options),
+    let t = match options.layout() {
+        Layout::Auto => return auto(design, options),
         Layout::Symmetric => {
             let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
-            symmetric(design, options, found)
+            symmetric(design, options, found)?
         }
-        layout => plain(design, options, layout),
+        layout => plain(design, options, layout)?,
+    };
+    let defects = check(design, &t.mesh, shape_limits(options, &t), None);
+    if !defects.is_empty() {
+        return Err(PipelineError::Unsound {
+            stage: format!("the {} layout", t.report.method),
+            defects: soundness::describe(&defects),
+        });
     }
+    Ok(t)
+}
+
+/// The panel shape limits of `options` for a tessellation: none for a designer's own triangles
+/// (`source`), else the smallest corner and the longest edge (a multiple of the target edge
+/// length, or of the layout's mean edge with `--grid`).
+pub fn shape_limits(options: &PanelizeOptions, t: &Tessellation) -> ShapeLimits {
+    if t.report.method == "source" {
+        return ShapeLimits::NONE;
+    }
+    let target = match options.grid.density {
+        Density::EdgeLength { mm } => mm,
+        Density::Grid { .. } => {
+            let lengths = t.mesh.topology().edge_lengths(&t.mesh);
+            lengths.iter().sum::<f64>() / lengths.len().max(1) as f64
+        }
+    };
+    ShapeLimits { min_angle_deg: options.min_angle_deg, max_edge_mm: options.max_edge_factor * target }
 }
 
 /// A layout without symmetry.
@@ -136,6 +166,14 @@ fn retriangulation_edge(options: &PanelizeOptions, layout: &str) -> Result<f64, 
     }
 }
 
+/// The defects of `mesh` as a layout of `design` (see [`soundness`]).
+pub fn check(design: &Design, mesh: &Mesh, limits: ShapeLimits, start: Option<&Mesh>) -> Vec<Defect> {
+    match design_region(design) {
+        Ok((surface, region)) => soundness::check_on_surface(mesh, surface, &region, limits, start),
+        Err(_) => Vec::new(),
+    }
+}
+
 /// The rectangle of a patch's domain as a region.
 fn domain_region(surface: &dyn ReferenceSurface) -> Result<UvRegion, PipelineError> {
     let d = surface.domain();
@@ -186,7 +224,7 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
 }
 
 /// Every layout that applies to the design, keeping the one whose tessellation has the fewest
-/// panel types at the tolerance (the first listed on a tie).
+/// panel types at the tolerance (the first listed on a tie) among those that are whole and sound.
 fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, PipelineError> {
     if matches!(design, Design::Mesh { .. }) && options.keep_topology {
         return plain(design, options, Layout::Grid);
@@ -206,8 +244,12 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     let mut candidates = Vec::new();
     let mut consider = |t: Tessellation, name: &str| -> Result<(), PipelineError> {
         let types = type_count(&t.mesh, options.tolerance_mm)?;
-        candidates.push(LayoutCandidate { layout: name.into(), panels: t.mesh.faces.len(), types });
-        if best.as_ref().is_none_or(|(b, _)| types < *b) {
+        let defects = check(design, &t.mesh, shape_limits(options, &t), None);
+        let refused = (!defects.is_empty()).then(|| soundness::describe(&defects));
+        let panels = t.mesh.faces.len();
+        let sound = refused.is_none();
+        candidates.push(LayoutCandidate { layout: name.into(), panels, types, refused });
+        if sound && best.as_ref().is_none_or(|(b, _)| types < *b) {
             best = Some((types, t));
         }
         Ok(())
@@ -221,7 +263,11 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
             consider(t, Layout::Symmetric.name())?;
         }
     }
-    let (_, mut chosen) = best.expect("auto tries at least one layout");
+    let Some((_, mut chosen)) = best else {
+        let list: Vec<String> =
+            candidates.iter().map(|c| format!("{}: {}", c.layout, c.refused.as_deref().unwrap_or(""))).collect();
+        return Err(PipelineError::Unsound { stage: "every layout auto tried".into(), defects: list.join(" | ") });
+    };
     chosen.report.candidates = candidates;
     let used = chosen.mirror.as_ref().map(|m| m.symmetry);
     chosen.report.symmetry = Some(SymmetryLayoutReport { found, used });

@@ -26,6 +26,9 @@ pub struct PanelizeOptions {
     pub keep_topology: bool,
     /// Dynamic relaxation.
     pub relax: RelaxOptions,
+    /// Relax the layouts built to repeat (lattice, chebyshev, symmetric) too (default false: the
+    /// relaxation evens out their repetition, so they go to the solve as laid out).
+    pub relax_repeating_layouts: bool,
     /// What moves the panels after the relaxation (default the congruence method; the paper's
     /// release is `Method::Release`).
     pub method: Method,
@@ -37,6 +40,12 @@ pub struct PanelizeOptions {
     pub tolerance_mm: f64,
     /// The structural check of the released panel grid (default off).
     pub structure: Option<FrameOptions>,
+    /// No panel tessera lays out has a corner under this, degrees (default 15); a later stage
+    /// leaves no panel's smallest corner below the limit or below what it was, whichever is lower.
+    pub min_angle_deg: f64,
+    /// No panel edge is longer than this multiple of the target edge length (default 3; of the
+    /// layout's mean edge with `--grid`), or, in a later stage, than the limit or what it was.
+    pub max_edge_factor: f64,
 }
 
 impl Default for PanelizeOptions {
@@ -49,11 +58,14 @@ impl Default for PanelizeOptions {
             symmetry_tolerance_mm: 5.0,
             keep_topology: false,
             relax: RelaxOptions::default(),
+            relax_repeating_layouts: false,
             method: Method::Congruence,
             release: ReleaseOptions::default(),
             congruence: CongruenceOptions::default(),
             tolerance_mm: 1.0,
             structure: None,
+            min_angle_deg: 15.0,
+            max_edge_factor: 3.0,
         }
     }
 }

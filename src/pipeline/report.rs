@@ -112,6 +112,15 @@ pub struct MeshReport {
     pub boundary_edges: usize,
     pub boundary_loops: usize,
     pub non_manifold_edges: usize,
+    /// Total panel area of the layout as tessellated and of the final panels, m².
+    pub area_initial_m2: f64,
+    pub area_m2: f64,
+    /// Smallest panel corner (degrees) and longest panel edge (mm) of the final panels, and the
+    /// limits every stage was held to.
+    pub min_angle_deg: f64,
+    pub max_edge_mm: f64,
+    pub min_angle_limit_deg: f64,
+    pub max_edge_limit_mm: f64,
 }
 
 /// Range limits of the heat maps (kink.glb, deviation.glb): per-panel maxima in seven ranges.
@@ -153,7 +162,7 @@ pub struct Report {
     /// What the mesh reader and the parametrisation found (mesh inputs).
     pub mesh_input: Option<MeshInputReport>,
     pub mesh: MeshReport,
-    pub relax: RelaxReport,
+    pub relax: RelaxSection,
     /// What the release did (`method = release`).
     pub release: Option<ReleaseReport>,
     /// What the congruence solve did (`method = congruence`).
@@ -171,4 +180,15 @@ pub struct Report {
     /// initial tessellation and in the final mesh, mm.
     pub symmetry_error_mm: Option<SymmetryError>,
     pub timings_s: Timings,
+}
+
+/// Whether the relaxation ran and its mesh was used: what it did (absent when it did not run),
+/// and why its mesh was not used (a layout built to repeat is not relaxed unless asked; a
+/// relaxed mesh that is not whole and sound is dropped).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RelaxSection {
+    #[serde(flatten)]
+    pub run: Option<RelaxReport>,
+    pub used: bool,
+    pub note: Option<String>,
 }

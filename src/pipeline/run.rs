@@ -3,19 +3,22 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use thiserror::Error;
 
 use super::input::Design;
-use super::layout::{tessellate, MeshMirror, Tessellation};
+use super::layout::{check, shape_limits, tessellate, MeshMirror, Tessellation};
 use super::options::Method;
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
 use super::report::{
-    EdgeLengthReport, HeatMapReport, KinkReport, MappingReport, MeshReport, Report, SymmetryError, TessellationReport,
-    Timings,
+    EdgeLengthReport, HeatMapReport, KinkReport, MappingReport, MeshReport, RelaxSection, Report, SymmetryError,
+    TessellationReport, Timings,
 };
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
+use crate::geometry::soundness::{self, ShapeLimits};
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::budget::project_onto_budget;
@@ -49,6 +52,10 @@ pub enum PipelineError {
     Frame(#[from] FrameError),
     #[error("the tessellated mesh is invalid: {0}")]
     InvalidMesh(String),
+    /// A stage left the layout with a hole, a turned panel or a panel out of the shape limits:
+    /// tessera's fault, not the input's (nothing is written).
+    #[error("{stage} left the layout broken: {defects}")]
+    Unsound { stage: String, defects: String },
     #[error(transparent)]
     Write(#[from] crate::io::export::WriteError),
 }
@@ -64,7 +71,7 @@ impl PipelineError {
             Self::Relax(e) => !matches!(e, RelaxError::NoEdges),
             Self::Release(e) => !matches!(e, ReleaseError::Factorisation(_)),
             Self::Congruence(e) => !matches!(e, CongruenceError::Factorisation(_)),
-            Self::InvalidMesh(_) | Self::Write(_) => false,
+            Self::InvalidMesh(_) | Self::Unsound { .. } | Self::Write(_) => false,
         }
     }
 }
@@ -99,14 +106,34 @@ pub struct InputInfo {
 #[derive(Debug, Clone)]
 pub struct Prepared {
     pub initial: Mesh,
+    /// The relaxed mesh, or the initial one where the relaxation was not used
+    /// (`relax.used` false).
     pub relaxed: Mesh,
     pub topology: Topology,
     pub tessellation: TessellationReport,
     /// The mirror of a symmetric layout, with each vertex's twin.
     pub mirror: Option<MeshMirror>,
-    pub relax: crate::optimise::RelaxReport,
+    pub relax: RelaxSection,
+    /// The panel shape limits every stage is held to.
+    pub limits: ShapeLimits,
     pub timings: Timings,
 }
+
+impl Prepared {
+    /// The meshes a solve may start from, with their names: the relaxed mesh (when the
+    /// relaxation was used) and the layout as it was tessellated.
+    pub fn starts(&self) -> (Vec<&Mesh>, Vec<String>) {
+        if self.relax.used {
+            (vec![&self.relaxed, &self.initial], vec!["relaxed".into(), "layout".into()])
+        } else {
+            (vec![&self.initial], vec!["layout".into()])
+        }
+    }
+}
+
+/// Layouts built to repeat, which the relaxation would even out (and so lose their repetition):
+/// they are not relaxed unless asked.
+const REPEATING_LAYOUTS: [&str; 3] = ["lattice", "chebyshev", "symmetric"];
 
 /// Tessellates and relaxes.
 ///
@@ -121,7 +148,9 @@ pub fn prepare(
     let mut timings = Timings::default();
     let t = Instant::now();
     progress.start(Stage::Tessellate, 0);
-    let Tessellation { mesh: initial, report: tessellation, mirror } = tessellate(design, options)?;
+    let laid_out = tessellate(design, options)?;
+    let limits = shape_limits(options, &laid_out);
+    let Tessellation { mesh: initial, report: tessellation, mirror } = laid_out;
     let defects = initial.validate();
     if !defects.is_empty() {
         let list: Vec<String> = defects.iter().take(5).map(ToString::to_string).collect();
@@ -132,12 +161,51 @@ pub fn prepare(
     timings.tessellate = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    progress.start(Stage::Relax, options.relax.max_iterations);
-    let mut relaxed = initial.clone();
-    let relax_report = relax(&mut relaxed, &topology, surface, &options.relax, &mut |done, _| progress.advance(done))?;
-    progress.finish();
+    let repeating = REPEATING_LAYOUTS.contains(&tessellation.method.as_str());
+    let (relaxed, relax_section) = if repeating && !options.relax_repeating_layouts {
+        let note = format!(
+            "the {} layout is built to repeat and the relaxation would even that out (relax_repeating_layouts, or \
+             --relax-iterations on the command line, relaxes it)",
+            tessellation.method
+        );
+        (initial.clone(), RelaxSection { run: None, used: false, note: Some(note) })
+    } else {
+        progress.start(Stage::Relax, options.relax.max_iterations);
+        let mut relaxed = initial.clone();
+        let report = relax(&mut relaxed, &topology, surface, &options.relax, &mut |done, _| progress.advance(done))?;
+        progress.finish();
+        // a relaxation that would open, turn or squash panels is not used
+        let defects = check(design, &relaxed, limits, Some(&initial));
+        if defects.is_empty() {
+            (relaxed, RelaxSection { run: Some(report), used: true, note: None })
+        } else {
+            let note = format!("the relaxed mesh was not used: {}", soundness::describe(&defects));
+            (initial.clone(), RelaxSection { run: Some(report), used: false, note: Some(note) })
+        }
+    };
     timings.relax = t.elapsed().as_secs_f64();
-    Ok(Prepared { initial, relaxed, topology, tessellation, mirror, relax: relax_report, timings })
+    Ok(Prepared { initial, relaxed, topology, tessellation, mirror, relax: relax_section, limits, timings })
+}
+
+/// Whether the mesh a moving stage (`stage`) returns is sound against the mesh it started from
+/// (`hold_area`: the stage kept its nodes within a deviation budget, so the area holds too).
+///
+/// # Errors
+/// [`PipelineError::Unsound`] naming the stage and the panels.
+pub fn check_stage(
+    stage: &str,
+    moved: &Mesh,
+    start: &Mesh,
+    surface: &dyn ReferenceSurface,
+    limits: ShapeLimits,
+    hold_area: bool,
+) -> Result<(), PipelineError> {
+    let defects = soundness::check_moved(moved, surface, limits, start, hold_area);
+    if defects.is_empty() {
+        Ok(())
+    } else {
+        Err(PipelineError::Unsound { stage: stage.into(), defects: soundness::describe(&defects) })
+    }
 }
 
 /// The released mesh and what the release (or the congruence solve) did.
@@ -187,6 +255,7 @@ pub fn release_stage(
         unbounded = Some(before);
     }
     progress.finish();
+    check_stage("the release", &mesh, &prepared.relaxed, surface, prepared.limits, options.max_deviation_mm.is_some())?;
     Ok(Released { mesh, report: Some(report), congruence: None, unbounded, seconds: t.elapsed().as_secs_f64() })
 }
 
@@ -206,14 +275,18 @@ pub fn congruence_stage(
 ) -> Result<Released, PipelineError> {
     let t = Instant::now();
     progress.start(Stage::Release, 2 * (options.radii.len() + options.pair_radii.len() + 1));
-    let starts = [&prepared.relaxed, &prepared.initial];
-    let (mesh, report) = congruence(&starts, &prepared.topology, surface, options, &mut |done, _, best| {
+    let (starts, names) = prepared.starts();
+    let options = &crate::optimise::CongruenceOptions { shape_limits: prepared.limits, ..options.clone() };
+    let (mesh, mut report) = congruence(&starts, &prepared.topology, surface, options, &mut |done, _, best| {
         progress.advance(done);
         if let Some(types) = best {
             progress.message(&format!("trials {done}, best {types} types"));
         }
     })?;
     progress.finish();
+    let start = report.chosen.map_or(0, |c| c.start);
+    check_stage("the congruence method", &mesh, starts[start], surface, prepared.limits, true)?;
+    report.starts = names;
     Ok(Released { mesh, report: None, congruence: Some(report), unbounded: None, seconds: t.elapsed().as_secs_f64() })
 }
 
@@ -315,6 +388,10 @@ pub fn panelize(
         }
         None => (None, None),
     };
+    let shapes: Vec<(f64, f64)> = (0..released.mesh.faces.len())
+        .into_par_iter()
+        .map(|f| soundness::panel_shape(released.mesh.triangle(f)))
+        .collect();
     let report = Report {
         input: input.path.clone(),
         input_format: input.format.clone(),
@@ -354,6 +431,12 @@ pub fn panelize(
                 .iter()
                 .filter(|d| matches!(d, crate::geometry::MeshDefect::NonManifoldEdge { .. }))
                 .count(),
+            area_initial_m2: soundness::total_area(&prepared.initial) * 1e-6,
+            area_m2: soundness::total_area(&released.mesh) * 1e-6,
+            min_angle_deg: shapes.iter().map(|s| s.0).fold(180.0, f64::min),
+            max_edge_mm: shapes.iter().map(|s| s.1).fold(0.0, f64::max),
+            min_angle_limit_deg: prepared.limits.min_angle_deg,
+            max_edge_limit_mm: prepared.limits.max_edge_mm,
         },
         relax: prepared.relax,
         release: released.report,

@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::input::Design;
 use super::options::PanelizeOptions;
 use super::progress::NoProgress;
-use super::run::{costs, prepare, release_stage, structure_check, type_count, PipelineError};
+use super::run::{check_stage, costs, prepare, release_stage, structure_check, type_count, PipelineError};
 use crate::analysis::Summary;
 use crate::optimise::{congruence_from, CongruenceOptions, ReleaseOptions};
 use crate::panels::{BinError, PanelLayout};
@@ -146,10 +146,18 @@ pub fn congruence_sweep(
             let mut incumbent: Option<crate::geometry::Mesh> = None;
             for &budget in &budgets {
                 let t = std::time::Instant::now();
-                let o = CongruenceOptions { tolerance_mm: tol, max_deviation_mm: budget, ..options.congruence.clone() };
-                let starts = [&prepared.relaxed, &prepared.initial];
-                let (mesh, _) =
+                let o = CongruenceOptions {
+                    tolerance_mm: tol,
+                    max_deviation_mm: budget,
+                    shape_limits: prepared.limits,
+                    ..options.congruence.clone()
+                };
+                let (starts, _) = prepared.starts();
+                let (mesh, report) =
                     congruence_from(&starts, incumbent.as_ref(), &prepared.topology, surface, &o, &mut |_, _, _| {})?;
+                // (an incumbent that won is checked against the first start: it came from one)
+                let start = starts[report.chosen.map_or(0, |c| c.start)];
+                check_stage("the congruence method", &mesh, start, surface, prepared.limits, true)?;
                 let layout = PanelLayout::build(mesh.clone(), tol)?;
                 let c = costs(&prepared, &mesh, surface);
                 let dev = Summary::of(&c.deviation);

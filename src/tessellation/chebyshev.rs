@@ -39,6 +39,44 @@ const NEWTON: usize = 30;
 const MIN_ANGLE_DEG: f64 = 25.0;
 const MAX_ANGLE_DEG: f64 = 155.0;
 
+/// No node is placed closer than this fraction of the edge length to another: where the net runs
+/// into itself (it folds over on a strongly curved saddle, or two quadrants meet) it stops
+/// instead of stacking nodes (the shortest diagonal a sound quad has is 2 L sin 12.5° = 0.43 L).
+const MIN_GAP: f64 = 0.3;
+
+/// The nodes placed so far, hashed by their cell of side L in 3D.
+struct Placed {
+    cell: f64,
+    cells: std::collections::HashMap<[i64; 3], Vec<DVec3>>,
+}
+
+impl Placed {
+    fn new(l: f64) -> Self {
+        Self { cell: l, cells: std::collections::HashMap::new() }
+    }
+
+    fn key(&self, p: DVec3) -> [i64; 3] {
+        (p / self.cell).floor().as_i64vec3().to_array()
+    }
+
+    /// Whether a node already lies within `MIN_GAP · L` of `p`.
+    fn crowded(&self, p: DVec3) -> bool {
+        let [i, j, k] = self.key(p);
+        let gap = MIN_GAP * self.cell;
+        (-1..=1).any(|di| {
+            (-1..=1).any(|dj| {
+                (-1..=1).any(|dk| {
+                    self.cells.get(&[i + di, j + dj, k + dk]).is_some_and(|c| c.iter().any(|q| q.distance(p) < gap))
+                })
+            })
+        })
+    }
+
+    fn insert(&mut self, p: DVec3) {
+        self.cells.entry(self.key(p)).or_default().push(p);
+    }
+}
+
 /// The surface point `x` at (u, v) with `|x − a| = l` and `g(x) = 0`, by Newton's method from
 /// `start`; `g` returns its value and its gradient in 3D.
 fn solve(
@@ -97,6 +135,8 @@ pub fn chebyshev_net(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) 
     };
     let mut net: Vec<Option<Node>> = vec![None; side * side];
     net[at(0, 0).expect("the seed is in the net")] = Some(Node { uv: seed_uv, p: seed_p });
+    let mut placed = Placed::new(l);
+    placed.insert(seed_p);
     // the generators: normal sections through the seed along t1 and t2, both ways
     for (di, dj, t) in [(1, 0, t1), (-1, 0, -t1), (0, 1, t2), (0, -1, -t2)] {
         let (mut prev, mut dir) = (Node { uv: seed_uv, p: seed_p }, t);
@@ -112,9 +152,10 @@ pub fn chebyshev_net(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) 
             let Some(next) = solve(surface, region, start, prev.p, l, |x| ((x - prev.p).dot(b), b)) else {
                 break;
             };
-            if (next.p - prev.p).dot(dir) <= 0.0 {
+            if (next.p - prev.p).dot(dir) <= 0.0 || placed.crowded(next.p) {
                 break;
             }
+            placed.insert(next.p);
             net[at(di * k, dj * k).expect("inside the net")] = Some(next);
             dir = (next.p - prev.p).normalize();
             duv = next.uv - prev.uv;
@@ -148,7 +189,8 @@ pub fn chebyshev_net(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) 
                 let (ea, eb) = (a.p - node.p, b.p - node.p);
                 let angle = ea.angle_between(eb).to_degrees();
                 let far_side = (node.p - c.p).dot(a.p + b.p - 2.0 * c.p) > 0.0;
-                if far_side && (MIN_ANGLE_DEG..=MAX_ANGLE_DEG).contains(&angle) {
+                if far_side && (MIN_ANGLE_DEG..=MAX_ANGLE_DEG).contains(&angle) && !placed.crowded(node.p) {
+                    placed.insert(node.p);
                     net[k] = Some(node);
                 }
             }

@@ -285,19 +285,107 @@ fn triangulate_with(
         }
     }
     let lattice_vertices = vertices.len() - boundary_vertices;
+    // with a net, the faces spade spares the refinement may be slivers where the net meets the
+    // filling: a point inside the region at a sliver's widest corner is dropped and the rest
+    // triangulated again (a few passes at most; without a net the refinement sees every face)
+    let mut dropped = vec![false; vertices.len()];
+    let mut pass = 0;
+    let (cdt_vertices, faces, uvs) = loop {
+        let (cdt_vertices, faces, uvs, kept) = triangulate_points(
+            &vertices,
+            &known_uv,
+            &edges,
+            &dropped,
+            &boundary,
+            &metric,
+            options.min_angle_deg,
+            with_net,
+            h,
+        )?;
+        pass += 1;
+        let mut more = false;
+        if with_net && pass < SLIVER_PASSES {
+            for f in &faces {
+                let corners = f.map(|v| metric.to_plane(uvs[v as usize]));
+                let angle = |k: usize| {
+                    let (p, q, r) = (corners[k], corners[(k + 1) % 3], corners[(k + 2) % 3]);
+                    (q - p).angle_to(r - p).abs()
+                };
+                let angles = [angle(0), angle(1), angle(2)];
+                if angles.iter().fold(f64::MAX, |a, b| a.min(*b)) >= SLIVER_DEG.to_radians() {
+                    continue;
+                }
+                // the widest corner that is not on the boundary (input points only)
+                let mut order = [0, 1, 2];
+                order.sort_by(|a, b| angles[*b].total_cmp(&angles[*a]));
+                if let Some(k) = order.iter().map(|k| kept[f[*k] as usize]).find(|k| *k >= boundary_vertices && *k < vertices.len()) {
+                    more |= !dropped[k];
+                    dropped[k] = true;
+                }
+            }
+        }
+        if !more {
+            break (cdt_vertices, faces, uvs);
+        }
+    };
+    let before_refinement = vertices.len() - dropped.iter().filter(|d| **d).count();
+    let positions: Vec<DVec3> = {
+        use rayon::prelude::*;
+        uvs.par_iter().map(|uv| surface.point(*uv)).collect()
+    };
+    let report = DelaunayReport {
+        target_edge_mm: h,
+        boundary_vertices,
+        lattice_vertices,
+        refinement_vertices: cdt_vertices - before_refinement,
+        holes: region.hole_count(),
+    };
+    let on_line = uvs.iter().map(|uv| cut.is_some() && side(*uv).abs() <= on_line_eps).collect();
+    Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
+}
+
+/// The constrained Delaunay triangulation of the points not `dropped` (with the constraint
+/// `edges` between them), refined against corners under `min_angle_deg` (faces spade counts as
+/// outer are spared; with a net they are kept by their centroid instead), and the faces inside
+/// `boundary`: the number of triangulation vertices, the faces, the (u, v) of their vertices,
+/// and which input point each vertex is (`usize::MAX` for one the refinement added).
+#[allow(clippy::too_many_arguments)]
+fn triangulate_points(
+    vertices: &[Point2<f64>],
+    known_uv: &[DVec2],
+    edges: &[[usize; 2]],
+    dropped: &[bool],
+    boundary: &UvRegion,
+    metric: &Flattening,
+    min_angle_deg: f64,
+    with_net: bool,
+    h: f64,
+) -> Result<(usize, Vec<[u32; 3]>, Vec<DVec2>, Vec<usize>), DelaunayError> {
+    let mut input: Vec<usize> = Vec::with_capacity(vertices.len());
+    let mut at = vec![usize::MAX; vertices.len()];
+    for (k, d) in dropped.iter().enumerate() {
+        if !d {
+            at[k] = input.len();
+            input.push(k);
+        }
+    }
+    let points: Vec<Point2<f64>> = input.iter().map(|k| vertices[*k]).collect();
+    let kept_edges: Vec<[usize; 2]> = edges
+        .iter()
+        .filter(|[a, b]| !dropped[*a] && !dropped[*b])
+        .map(|[a, b]| [at[*a], at[*b]])
+        .collect();
     // a net edge that would cross another constraint (a net folding near the boundary) is dropped
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(vertices, edges, |_| {})
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(points, kept_edges, |_| {})
         .map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
     let before_refinement = cdt.num_vertices();
     // spade keeps the input order (it would only drop duplicates, which there are none of): the
     // boundary points keep their exact (u, v) on the original loops
-    if before_refinement != known_uv.len() {
-        known_uv.clear();
-    }
+    let known = before_refinement == input.len();
     let params = RefinementParameters::<f64>::new()
         .exclude_outer_faces(true)
         .keep_constraint_edges()
-        .with_angle_limit(AngleLimit::from_deg(options.min_angle_deg))
+        .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
         .with_max_additional_vertices(before_refinement / 2 + 16);
     let result = cdt.refine(params);
     let mut excluded = vec![false; cdt.num_all_faces()];
@@ -306,6 +394,7 @@ fn triangulate_with(
     }
     let mut index = vec![u32::MAX; cdt.num_vertices()];
     let mut uvs = Vec::with_capacity(cdt.num_vertices());
+    let mut origin = Vec::with_capacity(cdt.num_vertices());
     let mut faces = Vec::with_capacity(cdt.num_inner_faces());
     for face in cdt.inner_faces() {
         // (the hull's slivers of collinear boundary points have no area and a centroid on the
@@ -323,25 +412,15 @@ fn triangulate_with(
             if index[k] == u32::MAX {
                 index[k] = uvs.len() as u32;
                 let p = v.position();
-                uvs.push(known_uv.get(k).copied().unwrap_or_else(|| metric.to_uv(DVec2::new(p.x, p.y))));
+                let source = if known { input.get(k).copied() } else { None };
+                uvs.push(source.map_or_else(|| metric.to_uv(DVec2::new(p.x, p.y)), |s| known_uv[s]));
+                origin.push(source.unwrap_or(usize::MAX));
             }
             index[k]
         });
         faces.push(corners);
     }
-    let positions: Vec<DVec3> = {
-        use rayon::prelude::*;
-        uvs.par_iter().map(|uv| surface.point(*uv)).collect()
-    };
-    let report = DelaunayReport {
-        target_edge_mm: h,
-        boundary_vertices,
-        lattice_vertices,
-        refinement_vertices: cdt.num_vertices() - before_refinement,
-        holes: region.hole_count(),
-    };
-    let on_line = uvs.iter().map(|uv| cut.is_some() && side(*uv).abs() <= on_line_eps).collect();
-    Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
+    Ok((cdt.num_vertices(), faces, uvs, origin))
 }
 
 /// `lp` with its crossings of `mirror`'s fixed line inserted, and which points are on the line
@@ -363,6 +442,11 @@ fn insert_crossings(lp: &[DVec2], mirror: &UvMirror, eps: f64) -> (Vec<DVec2>, V
     }
     (points, on)
 }
+
+/// With a net, faces with a corner under this (degrees) lose a point and are triangulated again,
+/// at most this many times.
+const SLIVER_DEG: f64 = 20.0;
+const SLIVER_PASSES: usize = 4;
 
 /// Lattice points closer to the boundary than this fraction of the edge length are dropped.
 const CLEARANCE: f64 = 0.6;

@@ -1,0 +1,259 @@
+//! Whether a layout is whole and its panels sound, checked after every stage.
+//!
+//! A layout on its design surface (the tessellation, the relaxed mesh) must cover the design
+//! region exactly: one boundary loop on each of the region's loops, no panel turned over in (u, v)
+//! or against the surface's normal, and its (u, v) area that of the region (to
+//! [`AREA_TOLERANCE`], which the boundary's resampling stays well within). A stage that moves the
+//! nodes in 3D (the congruence method, the release) keeps the faces, so the loops stay; it must
+//! not turn a panel over against the surface, and one that holds the nodes within a deviation
+//! budget must not change the panels' total area by more than [`AREA_TOLERANCE`] (the paper's
+//! unbounded release changes it by about 1% by design: it is reported, not refused). Every panel keeps its smallest corner at or above the limit and its longest
+//! edge at or below it — or, in a stage after the layout, no worse than the panel was when the
+//! stage began (a designer's own triangles are not refused for their shapes).
+
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+
+use super::mesh::Mesh;
+use super::region::UvRegion;
+use super::surface::ReferenceSurface;
+
+/// The panels' total area may differ from the design region's (or, in a later stage, from the
+/// stage's start) by this fraction.
+pub const AREA_TOLERANCE: f64 = 0.005;
+
+/// Panel shape limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShapeLimits {
+    /// Smallest corner angle of a panel, degrees.
+    pub min_angle_deg: f64,
+    /// Longest edge of a panel, mm.
+    pub max_edge_mm: f64,
+}
+
+impl ShapeLimits {
+    /// No limits (a designer's own triangles at the layout stage).
+    pub const NONE: Self = Self { min_angle_deg: 0.0, max_edge_mm: f64::INFINITY };
+}
+
+impl Default for ShapeLimits {
+    fn default() -> Self {
+        Self::NONE
+    }
+}
+
+/// Smallest corner angle (degrees) and longest edge (mm) of a triangle.
+pub fn panel_shape([a, b, c]: [DVec3; 3]) -> (f64, f64) {
+    let corner = |p: DVec3, q: DVec3, r: DVec3| (q - p).angle_between(r - p).to_degrees();
+    let angle = corner(a, b, c).min(corner(b, c, a)).min(corner(c, a, b));
+    let edge = a.distance(b).max(b.distance(c)).max(c.distance(a));
+    (if angle.is_nan() { 0.0 } else { angle }, edge)
+}
+
+/// One way a layout is not whole or a panel not sound. Panels are named by index and by the
+/// centroid of their corners, so that a user can find them.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Defect {
+    /// The layout's boundary loops do not match the region's loops one to one.
+    Loops { expected: usize, found: usize, off_boundary: usize },
+    /// The panels' (u, v) or 3D area differs from what it must be.
+    Area { expected: f64, found: f64, what: &'static str },
+    /// A panel turned over in the (u, v) plane.
+    TurnedInUv { panel: usize, at: DVec3 },
+    /// A panel whose normal points away from the surface's normal under it.
+    TurnedOnSurface { panel: usize, at: DVec3 },
+    /// A corner below the limit.
+    Sliver { panel: usize, at: DVec3, angle_deg: f64, limit_deg: f64 },
+    /// An edge past the limit.
+    LongEdge { panel: usize, at: DVec3, length_mm: f64, limit_mm: f64 },
+    /// How many more panels than those listed have the defect before this one.
+    More { count: usize },
+}
+
+impl std::fmt::Display for Defect {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let at = |p: &DVec3| format!("({:.0}, {:.0}, {:.0}) mm", p.x, p.y, p.z);
+        match self {
+            Self::Loops { expected, found, off_boundary } => write!(
+                f,
+                "{found} boundary loops where the design has {expected} ({off_boundary} not on the design's boundary: \
+                 holes opened in the layout)"
+            ),
+            Self::Area { expected, found, what } => write!(
+                f,
+                "the panels' {what} area is {:+.2}% off ({found:.6e} against {expected:.6e}; the limit is ±{}%)",
+                100.0 * (found / expected - 1.0),
+                100.0 * AREA_TOLERANCE
+            ),
+            Self::TurnedInUv { panel, at: p } => write!(f, "panel {panel} at {} is turned over in (u, v)", at(p)),
+            Self::TurnedOnSurface { panel, at: p } => {
+                write!(f, "panel {panel} at {} faces away from the design surface", at(p))
+            }
+            Self::Sliver { panel, at: p, angle_deg, limit_deg } => {
+                write!(f, "panel {panel} at {} has a corner of {angle_deg:.2} deg (the limit is {limit_deg:.2})", at(p))
+            }
+            Self::LongEdge { panel, at: p, length_mm, limit_mm } => write!(
+                f,
+                "panel {panel} at {} has an edge of {length_mm:.0} mm (the limit is {limit_mm:.0} mm)",
+                at(p)
+            ),
+            Self::More { count } => write!(f, "and {count} more such panels"),
+        }
+    }
+}
+
+/// Most panels a check lists of each kind (the count of the rest is what matters then).
+const LISTED: usize = 3;
+
+/// The defects of `mesh` as a layout on `surface` over `region` (its nodes on the surface, with
+/// (u, v)): loops, turned panels, (u, v) area, and panel shapes against `limits`, each panel held
+/// to the worse of the limit and its own shape in `start` when given.
+pub fn check_on_surface(
+    mesh: &Mesh,
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    limits: ShapeLimits,
+    start: Option<&Mesh>,
+) -> Vec<Defect> {
+    let mut defects = Vec::new();
+    let Some(uvs) = mesh.uvs.as_deref() else {
+        return shape_defects(mesh, surface, limits, start);
+    };
+    // every boundary loop on its own loop of the region
+    let topo = mesh.topology();
+    let mut claimed = vec![0usize; region.loops().len()];
+    let mut off_boundary = 0;
+    for lp in &topo.boundary_loops {
+        let mean_edge = (0..lp.len())
+            .map(|k| uvs[lp[k] as usize].distance(uvs[lp[(k + 1) % lp.len()] as usize]))
+            .sum::<f64>()
+            / lp.len() as f64;
+        let near: Vec<_> = lp.iter().map(|v| region.nearest_boundary_point(uvs[*v as usize])).collect();
+        let first = near[0].loop_index;
+        if near.iter().all(|b| b.loop_index == first && b.distance <= 0.25 * mean_edge) {
+            claimed[first] += 1;
+        } else {
+            off_boundary += 1;
+        }
+    }
+    if off_boundary > 0 || claimed.iter().any(|c| *c != 1) {
+        defects.push(Defect::Loops { expected: region.loops().len(), found: topo.boundary_loops.len(), off_boundary });
+    }
+    let centroid = |f: usize| mesh.triangle(f).iter().sum::<DVec3>() / 3.0;
+    let turned: Vec<usize> = (0..mesh.faces.len())
+        .into_par_iter()
+        .filter(|&f| {
+            let [a, b, c] = mesh.faces[f].map(|v| uvs[v as usize]);
+            (b - a).perp_dot(c - a) <= 0.0
+        })
+        .collect();
+    defects.extend(turned.iter().take(LISTED).map(|&f| Defect::TurnedInUv { panel: f, at: centroid(f) }));
+    if turned.len() > LISTED {
+        defects.push(Defect::More { count: turned.len() - LISTED });
+    }
+    let uv_area: f64 = mesh
+        .faces
+        .par_chunks(4096)
+        .map(|c| {
+            c.iter()
+                .map(|f| {
+                    let [a, b, c] = f.map(|v| uvs[v as usize]);
+                    0.5 * (b - a).perp_dot(c - a)
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<_>>()
+        .iter()
+        .sum();
+    if (uv_area / region.area() - 1.0).abs() > AREA_TOLERANCE {
+        defects.push(Defect::Area { expected: region.area(), found: uv_area, what: "(u, v)" });
+    }
+    defects.extend(shape_defects(mesh, surface, limits, start));
+    defects
+}
+
+/// Total area of the panels, mm² (summed in fixed chunks: the same whatever the thread count).
+pub fn total_area(m: &Mesh) -> f64 {
+    (0..m.faces.len())
+        .into_par_iter()
+        .chunks(4096)
+        .map(|c| c.iter().map(|f| 0.5 * m.face_area_vector(*f).length()).sum::<f64>())
+        .collect::<Vec<_>>()
+        .iter()
+        .sum()
+}
+
+/// The defects of `mesh` after a stage that moved its nodes in 3D from `start` (same faces):
+/// panels turned against the surface, shapes against `limits` or the start's, whichever is
+/// worse, and (`hold_area`: a stage that keeps the nodes near the surface) the total area against
+/// the start's.
+pub fn check_moved(
+    mesh: &Mesh,
+    surface: &dyn ReferenceSurface,
+    limits: ShapeLimits,
+    start: &Mesh,
+    hold_area: bool,
+) -> Vec<Defect> {
+    let mut defects = Vec::new();
+    let (before, after) = (total_area(start), total_area(mesh));
+    if hold_area && (after / before - 1.0).abs() > AREA_TOLERANCE {
+        defects.push(Defect::Area { expected: before, found: after, what: "3D" });
+    }
+    defects.extend(shape_defects(mesh, surface, limits, Some(start)));
+    defects
+}
+
+/// Panels turned against the surface's normal (at the mean of their corners' (u, v), when the
+/// mesh has them), and panels outside the shape limits (or their shape in `start`).
+fn shape_defects(mesh: &Mesh, surface: &dyn ReferenceSurface, limits: ShapeLimits, start: Option<&Mesh>) -> Vec<Defect> {
+    let centroid = |f: usize| mesh.triangle(f).iter().sum::<DVec3>() / 3.0;
+    let found: Vec<(usize, u8, f64, f64)> = (0..mesh.faces.len())
+        .into_par_iter()
+        .flat_map_iter(|f| {
+            let mut out = Vec::new();
+            if let Some(uvs) = mesh.uvs.as_deref() {
+                let uv = mesh.faces[f].iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0;
+                if mesh.face_area_vector(f).dot(surface.normal(uv)) <= 0.0 {
+                    out.push((f, 0, 0.0, 0.0));
+                }
+            }
+            let (angle, edge) = panel_shape(mesh.triangle(f));
+            let (floor, ceiling) = match start {
+                Some(s) => {
+                    let (a0, e0) = panel_shape(s.triangle(f));
+                    (limits.min_angle_deg.min(a0), limits.max_edge_mm.max(e0))
+                }
+                None => (limits.min_angle_deg, limits.max_edge_mm),
+            };
+            // a hair of slack: a panel the stage did not touch is not refused for rounding
+            if angle < floor - 1e-9 {
+                out.push((f, 1, angle, floor));
+            }
+            if edge > ceiling * (1.0 + 1e-12) {
+                out.push((f, 2, edge, ceiling));
+            }
+            out
+        })
+        .collect();
+    let mut defects = Vec::new();
+    for kind in 0..3u8 {
+        let of_kind: Vec<_> = found.iter().filter(|d| d.1 == kind).collect();
+        for &&(f, _, value, limit) in of_kind.iter().take(LISTED) {
+            let at = centroid(f);
+            defects.push(match kind {
+                0 => Defect::TurnedOnSurface { panel: f, at },
+                1 => Defect::Sliver { panel: f, at, angle_deg: value, limit_deg: limit },
+                _ => Defect::LongEdge { panel: f, at, length_mm: value, limit_mm: limit },
+            });
+        }
+        if of_kind.len() > LISTED {
+            defects.push(Defect::More { count: of_kind.len() - LISTED });
+        }
+    }
+    defects
+}
+
+/// The defects as one message.
+pub fn describe(defects: &[Defect]) -> String {
+    defects.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+}
