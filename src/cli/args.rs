@@ -399,7 +399,10 @@ impl StageArgs {
             o.relax_repeating_layouts = true;
         }
         if !(self.min_angle.is_finite() && (0.0..60.0).contains(&self.min_angle)) {
-            return Err(ArgError(format!("--min-angle must be at least 0 and under 60 degrees, got {}", self.min_angle)));
+            return Err(ArgError(format!(
+                "--min-angle must be at least 0 and under 60 degrees, got {}",
+                self.min_angle
+            )));
         }
         if g("min_angle") {
             o.min_angle_deg = self.min_angle;

@@ -66,8 +66,17 @@ pub enum Defect {
     Sliver { panel: usize, at: DVec3, angle_deg: f64, limit_deg: f64 },
     /// An edge past the limit.
     LongEdge { panel: usize, at: DVec3, length_mm: f64, limit_mm: f64 },
-    /// How many more panels than those listed have the defect before this one.
-    More { count: usize },
+    /// How many more panels than those listed have the defect before this one (`shape`: a
+    /// sliver or a long edge).
+    More { count: usize, shape: bool },
+}
+
+impl Defect {
+    /// Whether the defect is a panel outside the shape limits (which a user's limits can ask
+    /// too much of), rather than a layout that is not whole or a panel turned over.
+    pub fn is_shape(&self) -> bool {
+        matches!(self, Self::Sliver { .. } | Self::LongEdge { .. } | Self::More { shape: true, .. })
+    }
 }
 
 impl std::fmt::Display for Defect {
@@ -92,12 +101,10 @@ impl std::fmt::Display for Defect {
             Self::Sliver { panel, at: p, angle_deg, limit_deg } => {
                 write!(f, "panel {panel} at {} has a corner of {angle_deg:.2} deg (the limit is {limit_deg:.2})", at(p))
             }
-            Self::LongEdge { panel, at: p, length_mm, limit_mm } => write!(
-                f,
-                "panel {panel} at {} has an edge of {length_mm:.0} mm (the limit is {limit_mm:.0} mm)",
-                at(p)
-            ),
-            Self::More { count } => write!(f, "and {count} more such panels"),
+            Self::LongEdge { panel, at: p, length_mm, limit_mm } => {
+                write!(f, "panel {panel} at {} has an edge of {length_mm:.0} mm (the limit is {limit_mm:.0} mm)", at(p))
+            }
+            Self::More { count, .. } => write!(f, "and {count} more such panels"),
         }
     }
 }
@@ -124,10 +131,9 @@ pub fn check_on_surface(
     let mut claimed = vec![0usize; region.loops().len()];
     let mut off_boundary = 0;
     for lp in &topo.boundary_loops {
-        let mean_edge = (0..lp.len())
-            .map(|k| uvs[lp[k] as usize].distance(uvs[lp[(k + 1) % lp.len()] as usize]))
-            .sum::<f64>()
-            / lp.len() as f64;
+        let mean_edge =
+            (0..lp.len()).map(|k| uvs[lp[k] as usize].distance(uvs[lp[(k + 1) % lp.len()] as usize])).sum::<f64>()
+                / lp.len() as f64;
         let near: Vec<_> = lp.iter().map(|v| region.nearest_boundary_point(uvs[*v as usize])).collect();
         let first = near[0].loop_index;
         if near.iter().all(|b| b.loop_index == first && b.distance <= 0.25 * mean_edge) {
@@ -149,7 +155,7 @@ pub fn check_on_surface(
         .collect();
     defects.extend(turned.iter().take(LISTED).map(|&f| Defect::TurnedInUv { panel: f, at: centroid(f) }));
     if turned.len() > LISTED {
-        defects.push(Defect::More { count: turned.len() - LISTED });
+        defects.push(Defect::More { count: turned.len() - LISTED, shape: false });
     }
     let uv_area: f64 = mesh
         .faces
@@ -205,7 +211,12 @@ pub fn check_moved(
 
 /// Panels turned against the surface's normal (at the mean of their corners' (u, v), when the
 /// mesh has them), and panels outside the shape limits (or their shape in `start`).
-fn shape_defects(mesh: &Mesh, surface: &dyn ReferenceSurface, limits: ShapeLimits, start: Option<&Mesh>) -> Vec<Defect> {
+fn shape_defects(
+    mesh: &Mesh,
+    surface: &dyn ReferenceSurface,
+    limits: ShapeLimits,
+    start: Option<&Mesh>,
+) -> Vec<Defect> {
     let centroid = |f: usize| mesh.triangle(f).iter().sum::<DVec3>() / 3.0;
     let found: Vec<(usize, u8, f64, f64)> = (0..mesh.faces.len())
         .into_par_iter()
@@ -247,7 +258,7 @@ fn shape_defects(mesh: &Mesh, surface: &dyn ReferenceSurface, limits: ShapeLimit
             });
         }
         if of_kind.len() > LISTED {
-            defects.push(Defect::More { count: of_kind.len() - LISTED });
+            defects.push(Defect::More { count: of_kind.len() - LISTED, shape: kind > 0 });
         }
     }
     defects
@@ -256,4 +267,92 @@ fn shape_defects(mesh: &Mesh, surface: &dyn ReferenceSurface, limits: ShapeLimit
 /// The defects as one message.
 pub fn describe(defects: &[Defect]) -> String {
     defects.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::shapes::Plan;
+
+    /// A 6 × 6 grid of 1 m squares in the plane, split along one diagonal, with (u, v) = (x, y).
+    fn grid() -> (Mesh, UvRegion) {
+        let n = 6;
+        let mut positions = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                positions.push(DVec3::new(1_000.0 * i as f64, 1_000.0 * j as f64, 0.0));
+            }
+        }
+        let at = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+        let mut faces = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                faces.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                faces.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let uvs = positions.iter().map(|p| p.truncate()).collect();
+        let side = 1_000.0 * n as f64;
+        let region = UvRegion::new(vec![vec![
+            DVec2::ZERO,
+            DVec2::new(side, 0.0),
+            DVec2::new(side, side),
+            DVec2::new(0.0, side),
+        ]])
+        .unwrap();
+        (Mesh { positions, uvs: Some(uvs), faces }, region)
+    }
+
+    const LIMITS: ShapeLimits = ShapeLimits { min_angle_deg: 15.0, max_edge_mm: 3_000.0 };
+
+    #[test]
+    fn a_whole_grid_passes() {
+        let (mesh, region) = grid();
+        assert_eq!(check_on_surface(&mesh, &Plan, &region, LIMITS, None), vec![]);
+    }
+
+    #[test]
+    fn a_hole_is_found_as_a_loop_off_the_boundary_and_as_missing_area() {
+        let (mut mesh, region) = grid();
+        mesh.faces.drain(30..32); // an interior square
+        let defects = check_on_surface(&mesh, &Plan, &region, LIMITS, None);
+        assert!(matches!(defects[0], Defect::Loops { expected: 1, found: 2, off_boundary: 1 }), "{defects:?}");
+        assert!(defects.iter().any(|d| matches!(d, Defect::Area { .. })), "{defects:?}");
+    }
+
+    #[test]
+    fn turned_and_squashed_panels_are_named() {
+        let (mut mesh, region) = grid();
+        // an interior node pushed across its neighbours' edges: panels turn over in (u, v) and in 3D
+        let v = 3 * 7 + 3;
+        mesh.uvs.as_mut().unwrap()[v].x += 1_500.0;
+        mesh.positions[v].x += 1_500.0;
+        let defects = check_on_surface(&mesh, &Plan, &region, LIMITS, None);
+        assert!(defects.iter().any(|d| matches!(d, Defect::TurnedInUv { .. })), "{defects:?}");
+        assert!(defects.iter().any(|d| matches!(d, Defect::TurnedOnSurface { .. })), "{defects:?}");
+        let text = describe(&defects);
+        assert!(text.contains("panel ") && text.contains(" mm"), "{text}");
+    }
+
+    #[test]
+    fn shape_limits_hold_a_later_stage_to_the_worse_of_the_limit_and_the_start() {
+        let (mut start, region) = grid();
+        // a node moved 900 mm along a row: corners of about 6 degrees next to it
+        let v = 3 * 7 + 3;
+        start.positions[v].x += 900.0;
+        start.uvs.as_mut().unwrap()[v].x += 900.0;
+        let layout = check_on_surface(&start, &Plan, &region, LIMITS, None);
+        assert!(!layout.is_empty() && layout.iter().all(Defect::is_shape), "{layout:?}");
+        // a stage that leaves it as it was is not refused for it; one that makes it worse is
+        assert_eq!(check_moved(&start, &Plan, LIMITS, &start, true), vec![]);
+        let mut worse = start.clone();
+        worse.positions[v].x += 50.0;
+        let defects = check_moved(&worse, &Plan, LIMITS, &start, true);
+        assert!(defects.iter().any(|d| matches!(d, Defect::Sliver { .. })), "{defects:?}");
+        // and a long edge against the limit
+        let mut long = grid().0;
+        long.positions[0] -= DVec3::new(3_000.0, 3_000.0, 0.0);
+        let defects = check_moved(&long, &Plan, LIMITS, &grid().0, false);
+        assert!(defects.iter().any(|d| matches!(d, Defect::LongEdge { .. })), "{defects:?}");
+    }
 }

@@ -68,10 +68,7 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
     };
     let defects = check(design, &t.mesh, shape_limits(options, &t), None);
     if !defects.is_empty() {
-        return Err(PipelineError::Unsound {
-            stage: format!("the {} layout", t.report.method),
-            defects: soundness::describe(&defects),
-        });
+        return Err(PipelineError::of_defects(format!("the {} layout", t.report.method), &defects));
     }
     Ok(t)
 }
@@ -242,10 +239,12 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     }
     let mut best: Option<(usize, Tessellation)> = None;
     let mut candidates = Vec::new();
+    let mut all_shape = true;
     let mut consider = |t: Tessellation, name: &str| -> Result<(), PipelineError> {
         let types = type_count(&t.mesh, options.tolerance_mm)?;
         let defects = check(design, &t.mesh, shape_limits(options, &t), None);
         let refused = (!defects.is_empty()).then(|| soundness::describe(&defects));
+        all_shape &= defects.iter().all(Defect::is_shape);
         let panels = t.mesh.faces.len();
         let sound = refused.is_none();
         candidates.push(LayoutCandidate { layout: name.into(), panels, types, refused });
@@ -266,7 +265,12 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     let Some((_, mut chosen)) = best else {
         let list: Vec<String> =
             candidates.iter().map(|c| format!("{}: {}", c.layout, c.refused.as_deref().unwrap_or(""))).collect();
-        return Err(PipelineError::Unsound { stage: "every layout auto tried".into(), defects: list.join(" | ") });
+        let (stage, defects) = ("every layout auto tried".to_string(), list.join(" | "));
+        return Err(if all_shape {
+            PipelineError::ShapeLimits { stage, defects }
+        } else {
+            PipelineError::Unsound { stage, defects }
+        });
     };
     chosen.report.candidates = candidates;
     let used = chosen.mirror.as_ref().map(|m| m.symmetry);

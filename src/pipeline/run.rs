@@ -18,7 +18,7 @@ use super::report::{
 };
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
-use crate::geometry::soundness::{self, ShapeLimits};
+use crate::geometry::soundness::{self, Defect, ShapeLimits};
 use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::budget::project_onto_budget;
@@ -56,6 +56,9 @@ pub enum PipelineError {
     /// tessera's fault, not the input's (nothing is written).
     #[error("{stage} left the layout broken: {defects}")]
     Unsound { stage: String, defects: String },
+    /// A layout whose panels cannot meet the shape limits the options ask for.
+    #[error("{stage} cannot meet the panel shape limits (--min-angle, --max-edge-factor): {defects}")]
+    ShapeLimits { stage: String, defects: String },
     #[error(transparent)]
     Write(#[from] crate::io::export::WriteError),
 }
@@ -65,7 +68,7 @@ impl PipelineError {
     /// internal one (exit code 1).
     pub fn is_user_error(&self) -> bool {
         match self {
-            Self::Import(_) | Self::Grid(_) | Self::Bin(_) | Self::Options(_) => true,
+            Self::Import(_) | Self::Grid(_) | Self::Bin(_) | Self::Options(_) | Self::ShapeLimits { .. } => true,
             Self::Delaunay(e) => !matches!(e, DelaunayError::Spade(_)),
             Self::Frame(e) => !matches!(e, FrameError::Solver(_)),
             Self::Relax(e) => !matches!(e, RelaxError::NoEdges),
@@ -205,6 +208,19 @@ pub fn check_stage(
         Ok(())
     } else {
         Err(PipelineError::Unsound { stage: stage.into(), defects: soundness::describe(&defects) })
+    }
+}
+
+impl PipelineError {
+    /// The error for a stage's `defects`: the limits' (a user error) when every defect is a
+    /// panel's shape, a broken layout (tessera's) otherwise.
+    pub fn of_defects(stage: String, defects: &[Defect]) -> Self {
+        let text = soundness::describe(defects);
+        if defects.iter().all(Defect::is_shape) {
+            Self::ShapeLimits { stage, defects: text }
+        } else {
+            Self::Unsound { stage, defects: text }
+        }
     }
 }
 

@@ -291,7 +291,7 @@ fn triangulate_with(
     let mut dropped = vec![false; vertices.len()];
     let mut pass = 0;
     let (cdt_vertices, faces, uvs) = loop {
-        let (cdt_vertices, faces, uvs, kept) = triangulate_points(
+        let Triangulated { vertices: cdt_vertices, faces, uvs, origin: kept } = triangulate_points(
             &vertices,
             &known_uv,
             &edges,
@@ -318,7 +318,9 @@ fn triangulate_with(
                 // the widest corner that is not on the boundary (input points only)
                 let mut order = [0, 1, 2];
                 order.sort_by(|a, b| angles[*b].total_cmp(&angles[*a]));
-                if let Some(k) = order.iter().map(|k| kept[f[*k] as usize]).find(|k| *k >= boundary_vertices && *k < vertices.len()) {
+                if let Some(k) =
+                    order.iter().map(|k| kept[f[*k] as usize]).find(|k| *k >= boundary_vertices && *k < vertices.len())
+                {
                     more |= !dropped[k];
                     dropped[k] = true;
                 }
@@ -360,7 +362,7 @@ fn triangulate_points(
     min_angle_deg: f64,
     with_net: bool,
     h: f64,
-) -> Result<(usize, Vec<[u32; 3]>, Vec<DVec2>, Vec<usize>), DelaunayError> {
+) -> Result<Triangulated, DelaunayError> {
     let mut input: Vec<usize> = Vec::with_capacity(vertices.len());
     let mut at = vec![usize::MAX; vertices.len()];
     for (k, d) in dropped.iter().enumerate() {
@@ -370,11 +372,8 @@ fn triangulate_points(
         }
     }
     let points: Vec<Point2<f64>> = input.iter().map(|k| vertices[*k]).collect();
-    let kept_edges: Vec<[usize; 2]> = edges
-        .iter()
-        .filter(|[a, b]| !dropped[*a] && !dropped[*b])
-        .map(|[a, b]| [at[*a], at[*b]])
-        .collect();
+    let kept_edges: Vec<[usize; 2]> =
+        edges.iter().filter(|[a, b]| !dropped[*a] && !dropped[*b]).map(|[a, b]| [at[*a], at[*b]]).collect();
     // a net edge that would cross another constraint (a net folding near the boundary) is dropped
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(points, kept_edges, |_| {})
         .map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
@@ -420,7 +419,16 @@ fn triangulate_points(
         });
         faces.push(corners);
     }
-    Ok((cdt.num_vertices(), faces, uvs, origin))
+    Ok(Triangulated { vertices: cdt.num_vertices(), faces, uvs, origin })
+}
+
+/// What [`triangulate_points`] made: the number of triangulation vertices, the faces kept, the
+/// (u, v) of their vertices and which input point each is (`usize::MAX`: added by the refinement).
+struct Triangulated {
+    vertices: usize,
+    faces: Vec<[u32; 3]>,
+    uvs: Vec<DVec2>,
+    origin: Vec<usize>,
 }
 
 /// `lp` with its crossings of `mirror`'s fixed line inserted, and which points are on the line

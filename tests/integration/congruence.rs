@@ -9,7 +9,7 @@ use std::process::Command;
 use glam::DVec3;
 use serde_json::Value;
 
-fn fixture(name: &str) -> PathBuf {
+pub fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
 }
 
@@ -20,7 +20,7 @@ fn run(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) -> Valu
 }
 
 /// `tessera panelize` with only `extra` (and no schedule, charts or GLBs); the report.
-fn run_with(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) -> Value {
+pub fn run_with(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) -> Value {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_tessera"));
     cmd.args(["panelize", input.to_str().unwrap(), "-o", out.to_str().unwrap()])
         .args(["--no-schedule", "--no-charts", "--no-heat-maps", "--no-glb"])
@@ -34,7 +34,7 @@ fn run_with(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>) ->
 }
 
 /// Vertex positions (mm) and the faces of each OBJ group, read without tessera's reader.
-fn read_obj(path: &Path) -> (Vec<DVec3>, Vec<(String, [usize; 3])>) {
+pub fn read_obj(path: &Path) -> (Vec<DVec3>, Vec<(String, [usize; 3])>) {
     let mut v = Vec::new();
     let mut faces = Vec::new();
     let mut group = String::new();
@@ -56,7 +56,7 @@ fn read_obj(path: &Path) -> (Vec<DVec3>, Vec<(String, [usize; 3])>) {
 /// The panel types recounted from an OBJ's groups: every panel of a group must lie within
 /// 2 × `tol` of every other (each is within the tolerance of the group's reference); returns the
 /// number of groups.
-fn recount_types(positions: &[DVec3], faces: &[(String, [usize; 3])], tol: f64) -> usize {
+pub fn recount_types(positions: &[DVec3], faces: &[(String, [usize; 3])], tol: f64) -> usize {
     let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
     for (g, f) in faces {
         groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
@@ -219,7 +219,7 @@ fn obj_triangles(path: &Path) -> Vec<[DVec3; 3]> {
 }
 
 /// Distance from `p` to triangle `t` (closest point by the regions of the triangle's plane).
-fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+pub fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
     let n = (b - a).cross(c - a);
     let q = p - n * (p - a).dot(n) / n.length_squared();
     let inside = [(a, b), (b, c), (c, a)].iter().all(|(s, e)| (*e - *s).cross(q - *s).dot(n) >= 0.0);

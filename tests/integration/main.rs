@@ -7,5 +7,7 @@ mod fabrication;
 mod geomdl_oracle;
 mod mesh_input;
 mod nurbs_import;
+mod shells;
 mod structure;
 mod trimmed;
+mod wholeness;

@@ -32,7 +32,9 @@ fn plan_mesh(loops: Vec<Vec<DVec2>>, edge_mm: f64, jitter_mm: f64) -> Mesh {
     let before = mesh.positions.clone();
     for (v, p) in mesh.positions.iter_mut().enumerate() {
         if !boundary[v] {
-            let h = |k: u64| ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0;
+            let h = |k: u64| {
+                ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0
+            };
             p.x += 2.0 * jitter_mm * (h(1) - 0.5);
             p.y += 2.0 * jitter_mm * (h(2) - 0.5);
         }
