@@ -395,8 +395,9 @@ impl StageArgs {
         if g("rest_length_factor") {
             o.relax.rest_length_factor = self.rest_length_factor;
         }
-        if given.on_command_line("relax_iterations") || given.on_command_line("rest_length_factor") {
-            o.relax_repeating_layouts = true;
+        let relax_given = given.on_command_line("relax_iterations") || given.on_command_line("rest_length_factor");
+        if relax_given && o.relax_repeating_layouts.is_none() {
+            o.relax_repeating_layouts = Some(true);
         }
         if !(self.min_angle.is_finite() && (0.0..60.0).contains(&self.min_angle)) {
             return Err(ArgError(format!(

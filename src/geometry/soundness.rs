@@ -2,8 +2,8 @@
 //!
 //! A layout on its design surface (the tessellation, the relaxed mesh) must cover the design
 //! region exactly: one boundary loop on each of the region's loops, no panel turned over in (u, v)
-//! or against the surface's normal, and its (u, v) area that of the region (to
-//! [`AREA_TOLERANCE`], which the boundary's resampling stays well within). A stage that moves the
+//! or against the surface's normal, and its (u, v) area that of the region, to what the
+//! boundary's resampling cuts off (a layout that covers part of the region twice fails it). A stage that moves the
 //! nodes in 3D (the congruence method, the release) keeps the faces, so the loops stay; it must
 //! not turn a panel over against the surface, and one that holds the nodes within a deviation
 //! budget must not change the panels' total area by more than [`AREA_TOLERANCE`] (the paper's
@@ -18,9 +18,12 @@ use super::mesh::Mesh;
 use super::region::UvRegion;
 use super::surface::ReferenceSurface;
 
-/// The panels' total area may differ from the design region's (or, in a later stage, from the
-/// stage's start) by this fraction.
+/// A moving stage may change the panels' total area by this fraction of its start's.
 pub const AREA_TOLERANCE: f64 = 0.005;
+
+/// A layout's (u, v) area may differ from the region's by what its boundary's resampling cuts off
+/// or adds (measured edge by edge) and this fraction of the region's area.
+pub const RESAMPLING_SLACK: f64 = 0.001;
 
 /// Panel shape limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,9 +93,8 @@ impl std::fmt::Display for Defect {
             ),
             Self::Area { expected, found, what } => write!(
                 f,
-                "the panels' {what} area is {:+.2}% off ({found:.6e} against {expected:.6e}; the limit is ±{}%)",
-                100.0 * (found / expected - 1.0),
-                100.0 * AREA_TOLERANCE
+                "the panels' {what} area is {:+.2}% off ({found:.6e} against {expected:.6e})",
+                100.0 * (found / expected - 1.0)
             ),
             Self::TurnedInUv { panel, at: p } => write!(f, "panel {panel} at {} is turned over in (u, v)", at(p)),
             Self::TurnedOnSurface { panel, at: p } => {
@@ -130,17 +132,20 @@ pub fn check_on_surface(
     let topo = mesh.topology();
     let mut claimed = vec![0usize; region.loops().len()];
     let mut off_boundary = 0;
+    let mut on_region = Vec::with_capacity(topo.boundary_loops.len());
     for lp in &topo.boundary_loops {
         let mean_edge =
             (0..lp.len()).map(|k| uvs[lp[k] as usize].distance(uvs[lp[(k + 1) % lp.len()] as usize])).sum::<f64>()
                 / lp.len() as f64;
         let near: Vec<_> = lp.iter().map(|v| region.nearest_boundary_point(uvs[*v as usize])).collect();
         let first = near[0].loop_index;
-        if near.iter().all(|b| b.loop_index == first && b.distance <= 0.25 * mean_edge) {
+        let on = near.iter().all(|b| b.loop_index == first && b.distance <= 0.25 * mean_edge);
+        if on {
             claimed[first] += 1;
         } else {
             off_boundary += 1;
         }
+        on_region.push(on);
     }
     if off_boundary > 0 || claimed.iter().any(|c| *c != 1) {
         defects.push(Defect::Loops { expected: region.loops().len(), found: topo.boundary_loops.len(), off_boundary });
@@ -171,7 +176,22 @@ pub fn check_on_surface(
         .collect::<Vec<_>>()
         .iter()
         .sum();
-    if (uv_area / region.area() - 1.0).abs() > AREA_TOLERANCE {
+    // what the boundary's resampling may cut off or add: between each boundary edge (a chord)
+    // and the region's boundary, about 2/3 of the chord times its midpoint's distance (loops on
+    // the region's boundary only: a hole in the layout is no resampling)
+    let resampling: f64 = topo
+        .boundary_loops
+        .iter()
+        .zip(&on_region)
+        .filter(|(_, on)| **on)
+        .flat_map(|(lp, _)| (0..lp.len()).map(move |k| (lp[k], lp[(k + 1) % lp.len()])))
+        .map(|(a, b)| {
+            let (a, b) = (uvs[a as usize], uvs[b as usize]);
+            2.0 / 3.0 * a.distance(b) * region.nearest_boundary_point(0.5 * (a + b)).distance
+        })
+        .sum();
+    let allowed = 1.5 * resampling + RESAMPLING_SLACK * region.area();
+    if (uv_area - region.area()).abs() > allowed {
         defects.push(Defect::Area { expected: region.area(), found: uv_area, what: "(u, v)" });
     }
     defects.extend(shape_defects(mesh, surface, limits, start));

@@ -52,7 +52,17 @@ pub fn load_config(path: &Path) -> Result<PanelizeOptions, ConfigError> {
             file.version
         )));
     }
-    Ok(file.panelize)
+    let mut options = file.panelize;
+    // relaxation settings the file changes from the defaults are asked for, on every layout (as
+    // on the command line), unless the file says otherwise (the printed defaults change nothing)
+    let defaults = crate::optimise::RelaxOptions::default();
+    let relax = &options.relax;
+    let asked =
+        relax.max_iterations != defaults.max_iterations || relax.rest_length_factor != defaults.rest_length_factor;
+    if asked && options.relax_repeating_layouts.is_none() {
+        options.relax_repeating_layouts = Some(true);
+    }
+    Ok(options)
 }
 
 /// The default config, commented, as `tessera config --print-default` prints it.
@@ -66,7 +76,10 @@ pub fn default_config_text() -> String {
          #\n\
          # [panelize]            units, surface_index, method (release | congruence), layout\n\
          #                       (grid | lattice | delaunay | symmetric | chebyshev | auto; unset: grid for the release,\n\
-         #                       auto for congruence), symmetry_tolerance_mm, keep_topology, tolerance_mm\n\
+         #                       auto for congruence), symmetry_tolerance_mm, keep_topology, tolerance_mm,\n\
+         #                       min_angle_deg and max_edge_factor (the panel shape limits every stage is held to),\n\
+         #                       relax_repeating_layouts (relax lattice, chebyshev and symmetric layouts too; unset:\n\
+         #                       only when [panelize.relax] changes max_iterations or rest_length_factor)\n\
          # [panelize.grid]       density (edge_length.mm or grid.u / grid.v), pattern, spacing\n\
          # [panelize.relax]      dynamic relaxation\n\
          # [panelize.release]    the paper's spring release\n\
@@ -102,5 +115,23 @@ mod tests {
         let o = load_config(&p).unwrap();
         assert_eq!(o.tolerance_mm, 0.5);
         assert_eq!(o.method, crate::pipeline::Method::Congruence);
+    }
+
+    /// Relaxation settings changed in the file ask for the repeating layouts to be relaxed too,
+    /// as the flags do; the printed defaults and an explicit `false` do not.
+    #[test]
+    fn relaxation_changed_in_the_file_relaxes_every_layout() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.toml");
+        let read = |text: &str| {
+            std::fs::write(&p, text).unwrap();
+            load_config(&p).unwrap().relax_repeating_layouts
+        };
+        assert_eq!(read(&default_config_text()), None);
+        assert_eq!(read("version = 1\n[panelize.relax]\nmax_iterations = 40\n"), Some(true));
+        assert_eq!(
+            read("version = 1\n[panelize]\nrelax_repeating_layouts = false\n[panelize.relax]\nmax_iterations = 40\n"),
+            Some(false)
+        );
     }
 }

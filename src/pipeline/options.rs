@@ -26,9 +26,12 @@ pub struct PanelizeOptions {
     pub keep_topology: bool,
     /// Dynamic relaxation.
     pub relax: RelaxOptions,
-    /// Relax the layouts built to repeat (lattice, chebyshev, symmetric) too (default false: the
-    /// relaxation evens out their repetition, so they go to the solve as laid out).
-    pub relax_repeating_layouts: bool,
+    /// Relax the layouts built to repeat (lattice, chebyshev, symmetric) too. Unset (the
+    /// default): only when relaxation settings are given (`--relax-iterations`,
+    /// `--rest-length-factor`, or `max_iterations` / `rest_length_factor` changed from their defaults
+    /// in `[panelize.relax]`);
+    /// otherwise they go to the solve as laid out, since the relaxation evens out their repetition.
+    pub relax_repeating_layouts: Option<bool>,
     /// What moves the panels after the relaxation (default the congruence method; the paper's
     /// release is `Method::Release`).
     pub method: Method,
@@ -58,7 +61,7 @@ impl Default for PanelizeOptions {
             symmetry_tolerance_mm: 5.0,
             keep_topology: false,
             relax: RelaxOptions::default(),
-            relax_repeating_layouts: false,
+            relax_repeating_layouts: None,
             method: Method::Congruence,
             release: ReleaseOptions::default(),
             congruence: CongruenceOptions::default(),

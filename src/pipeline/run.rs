@@ -165,7 +165,7 @@ pub fn prepare(
 
     let t = Instant::now();
     let repeating = REPEATING_LAYOUTS.contains(&tessellation.method.as_str());
-    let (relaxed, relax_section) = if repeating && !options.relax_repeating_layouts {
+    let (relaxed, relax_section) = if repeating && options.relax_repeating_layouts != Some(true) {
         let note = format!(
             "the {} layout is built to repeat and the relaxation would even that out (relax_repeating_layouts, or \
              --relax-iterations on the command line, relaxes it)",

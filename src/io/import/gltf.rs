@@ -22,6 +22,7 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use rayon::prelude::*;
 
+use super::limits::{MAX_TRIANGLES, MAX_VERTICES};
 use super::weld::{weld, NonFinite};
 use super::ImportError;
 use crate::geometry::Mesh;
@@ -372,6 +373,14 @@ fn check_accessors(path: &Path, document: &gltf::Document, buffers: &[Cow<[u8]>]
     };
     let span_ok = |view: &gltf::buffer::View, offset: usize, count: usize, elem: usize, what: String| {
         view_ok(view)?;
+        // elements may not overlap (the validator's ACCESSOR_SMALL_BYTESTRIDE; the gltf crate's
+        // reader would panic on it)
+        if let Some(stride) = view.stride().filter(|s| *s < elem) {
+            return Err(bad(format!(
+                "bufferViews[{}] has a byteStride of {stride} bytes, smaller than the {elem}-byte elements of {what}",
+                view.index()
+            )));
+        }
         let stride = view.stride().unwrap_or(elem).max(elem);
         let need = if count == 0 { Some(0) } else { (count - 1).checked_mul(stride).and_then(|s| s.checked_add(elem)) };
         match need.and_then(|n| n.checked_add(offset)) {
@@ -409,6 +418,16 @@ fn check_accessors(path: &Path, document: &gltf::Document, buffers: &[Cow<[u8]>]
             let accessors = prim.get(&gltf::Semantic::Positions).into_iter().chain(prim.indices());
             for a in accessors {
                 let what = format!("accessors[{}]", a.index());
+                // (an accessor without a buffer view is all zeros but for its sparse values, so its
+                // count is backed by nothing: bounded here, before the reader allocates it)
+                if a.count() > MAX_VERTICES.max(3 * MAX_TRIANGLES) {
+                    return Err(bad(format!(
+                        "{what} has {} elements, more than tessera reads ({} vertices, {} triangles)",
+                        a.count(),
+                        MAX_VERTICES,
+                        MAX_TRIANGLES
+                    )));
+                }
                 if let Some(view) = a.view() {
                     span_ok(&view, a.offset(), a.count(), a.size(), what.clone())?;
                 }
@@ -517,6 +536,25 @@ fn read_meshes(
                 let to_mm = |p: [f32; 3]| linear * DVec3::new(p[0].into(), p[1].into(), p[2].into()) + shift;
                 let before = triangles.len();
                 let indices = prim.indices();
+                // the totals over every instance, before anything of their size is allocated
+                let corner_count = indices.as_ref().map_or(accessor.count(), gltf::Accessor::count);
+                let new_triangles =
+                    if mode == Mode::Triangles { corner_count / 3 } else { corner_count.saturating_sub(2) };
+                // primitives often share one vertex buffer (one accessor of all the positions,
+                // each primitive with its own indices): its points are read once per transform
+                let key = (accessor.index(), m.to_cols_array().map(f64::to_bits));
+                let new_vertices = if decoded.contains_key(&key) { 0 } else { accessor.count() };
+                if raw.len() + new_vertices > MAX_VERTICES || before + new_triangles > MAX_TRIANGLES {
+                    return Err(ImportError::unsupported(
+                        path,
+                        format!(
+                            "the meshes in the scene have more than {MAX_VERTICES} vertices or {MAX_TRIANGLES} triangles \
+                             (at meshes[{}].primitives[{}]): more than tessera reads",
+                            mesh.index(),
+                            prim.index()
+                        ),
+                    ));
+                }
                 // the positions and the triangles side by side (each pass is bound by memory
                 // more than by arithmetic, so two passes at once gain more than one split)
                 let positions = |raw: &mut Vec<DVec3>| match plain(&accessor, buffers) {
@@ -560,9 +598,6 @@ fn read_meshes(
                     }
                     out_group.resize(out.len(), group);
                 };
-                // primitives often share one vertex buffer (one accessor of all the positions,
-                // each primitive with its own indices): its points are read once per transform
-                let key = (accessor.index(), m.to_cols_array().map(f64::to_bits));
                 let (base, count) = match decoded.get(&key) {
                     Some(&known) => {
                         corners(&mut triangles, &mut triangle_group);
@@ -1024,6 +1059,65 @@ mod tests {
             assert!(e.contains(expected), "{e}");
             assert!(e.contains(&format!("bad-{position_type}-{index_type}.gltf")), "{e}");
         }
+    }
+
+    /// Issue 17, items 1 and 2: a sparse POSITION accessor without a buffer view claiming 2^31
+    /// elements (once a 48 GB allocation and an abort), and a sparse accessor over a buffer view
+    /// whose byteStride is smaller than its elements (once a panic in the gltf crate's reader), are
+    /// refused by name before anything is allocated or read.
+    #[test]
+    fn hostile_accessor_counts_and_strides_are_refused_before_reading() {
+        let dir = tempfile::tempdir().unwrap();
+        // sparse data: one index (u32) and one VEC3 value, then a triangle's indices
+        let mut bin = Vec::new();
+        bin.extend_from_slice(&0u32.to_le_bytes());
+        for x in [1.0f32, 2.0, 3.0] {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+        for i in [0u32, 1, 2] {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        let uri = data_uri(&bin);
+        let doc = |position: serde_json::Value, views: serde_json::Value| {
+            serde_json::json!({
+                "asset": {"version": "2.0"},
+                "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+                "buffers": [{"byteLength": bin.len(), "uri": uri}],
+                "bufferViews": views,
+                "accessors": [position, {"bufferView": 2, "componentType": 5125, "count": 3, "type": "SCALAR"}]
+            })
+        };
+        let sparse = serde_json::json!({"count": 1, "indices": {"bufferView": 0, "componentType": 5125},
+                                        "values": {"bufferView": 1}});
+        let views = serde_json::json!([
+            {"buffer": 0, "byteOffset": 0, "byteLength": 4},
+            {"buffer": 0, "byteOffset": 4, "byteLength": 12},
+            {"buffer": 0, "byteOffset": 16, "byteLength": 12}
+        ]);
+        let huge = serde_json::json!({"componentType": 5126, "count": 1u64 << 31, "type": "VEC3",
+                                      "min": [0.0, 0.0, 0.0], "max": [1.0, 2.0, 3.0], "sparse": sparse});
+        let file = dir.path().join("huge.gltf");
+        std::fs::write(&file, serde_json::to_vec(&doc(huge.clone(), views.clone())).unwrap()).unwrap();
+        let e = read_gltf_file(&file, 1e-3).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("huge.gltf") && e.contains("accessors[0] has 2147483648 elements"), "{e}");
+        // a count under the accessor bound but past the scene's vertex limit: refused before it
+        // is decoded
+        let mut over = huge.clone();
+        over["count"] = (MAX_VERTICES + 1).into();
+        let file = dir.path().join("over.gltf");
+        std::fs::write(&file, serde_json::to_vec(&doc(over, views.clone())).unwrap()).unwrap();
+        let e = read_gltf_file(&file, 1e-3).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("over.gltf") && e.contains("more than 16777216 vertices"), "{e}");
+        // a base view (the index view, 12 bytes long) declared with a 4-byte stride under VEC3s
+        let mut strided = views;
+        strided[2]["byteStride"] = 4.into();
+        let small = serde_json::json!({"bufferView": 2, "componentType": 5126, "count": 1, "type": "VEC3",
+                                       "min": [0.0, 0.0, 0.0], "max": [1.0, 2.0, 3.0], "sparse": sparse});
+        let file = dir.path().join("stride.gltf");
+        std::fs::write(&file, serde_json::to_vec(&doc(small, strided)).unwrap()).unwrap();
+        let e = read_gltf_file(&file, 1e-3).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("stride.gltf") && e.contains("byteStride of 4 bytes"), "{e}");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 pub mod gltf;
 pub mod json_path;
+pub mod limits;
 pub mod nurbs_json;
 pub mod obj;
 mod weld;
