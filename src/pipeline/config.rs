@@ -35,8 +35,13 @@ pub enum ConfigError {
 /// [`ConfigError`] naming the file: unreadable, not TOML, an unknown key (named, with its line),
 /// a value of the wrong type, or a version this build does not read.
 pub fn load_config(path: &Path) -> Result<PanelizeOptions, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { file: path.to_path_buf(), source })?;
     let invalid = |message: String| ConfigError::Invalid { file: path.to_path_buf(), message };
+    // (a regular file only: a FIFO named as the config would block)
+    let bytes = crate::io::import::limits::read_file(path, None).map_err(|e| match e {
+        crate::io::import::limits::FileError::Io(source) => ConfigError::Io { file: path.to_path_buf(), source },
+        other => invalid(other.to_string()),
+    })?;
+    let text = String::from_utf8(bytes).map_err(|_| invalid("the file is not UTF-8 text".into()))?;
     let file: ConfigFile = toml::from_str(&text).map_err(|e| {
         let place = e.span().map(|span| {
             let before = &text[..span.start.min(text.len())];

@@ -22,7 +22,8 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use rayon::prelude::*;
 
-use super::limits::{MAX_TRIANGLES, MAX_VERTICES};
+use super::limits::{read_file, MAX_TRIANGLES, MAX_VERTICES};
+use super::read_input;
 use super::weld::{weld, NonFinite};
 use super::ImportError;
 use crate::geometry::Mesh;
@@ -74,7 +75,7 @@ pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError
 }
 
 fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
+    let bytes = read_input(path)?;
     let unsupported = |m: String| ImportError::unsupported(path, m);
     let (json_range, blob_range) = if bytes.starts_with(b"glTF") {
         if bytes.len() >= 8 {
@@ -333,8 +334,9 @@ fn load_buffers<'a>(
                 })?)
             }
             gltf::buffer::Source::Uri(uri) => {
+                // a regular file, and only as far as the buffer's declared length
                 let file = resolve_relative(path, folder, uri, "buffer")?;
-                Cow::Owned(std::fs::read(&file).map_err(|e| {
+                Cow::Owned(read_file(&file, Some(buffer.length() as u64)).map_err(|e| {
                     ImportError::unsupported(path, format!("buffer {} ('{uri}') cannot be read: {e}", buffer.index()))
                 })?)
             }
@@ -1118,6 +1120,49 @@ mod tests {
         std::fs::write(&file, serde_json::to_vec(&doc(small, strided)).unwrap()).unwrap();
         let e = read_gltf_file(&file, 1e-3).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("stride.gltf") && e.contains("byteStride of 4 bytes"), "{e}");
+    }
+
+    /// Issue 17, item 7: an external buffer is read only as far as its byteLength (a 72-byte
+    /// buffer backed by a 3 GB file took 3 GB), and only from a regular file (a FIFO hung).
+    #[test]
+    fn external_buffers_are_read_to_their_length_and_only_from_regular_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut bin = Vec::new();
+        for x in [0.0f32, 0.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, 0.0] {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+        let declared = bin.len();
+        // the file holds 4 MB more than the buffer declares
+        let mut file = bin.clone();
+        file.resize(declared + (4 << 20), 0xAB);
+        std::fs::write(dir.path().join("big.bin"), &file).unwrap();
+        let doc = |uri: &str| {
+            serde_json::json!({
+                "asset": {"version": "2.0"},
+                "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+                "buffers": [{"byteLength": declared, "uri": uri}],
+                "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": declared}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                               "min": [0.0, 0.0, 0.0], "max": [2.0, 1.0, 0.0]}]
+            })
+        };
+        let gltf = dir.path().join("big.gltf");
+        std::fs::write(&gltf, serde_json::to_vec(&doc("big.bin")).unwrap()).unwrap();
+        // (that only the declared bytes are read is `limits::read_file`'s test)
+        assert_eq!(read_gltf_file(&gltf, 1e-3).unwrap().mesh.faces.len(), 1);
+        #[cfg(unix)]
+        {
+            let fifo = dir.path().join("fifo.bin");
+            assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+            let gltf = dir.path().join("fifo.gltf");
+            std::fs::write(&gltf, serde_json::to_vec(&doc("fifo.bin")).unwrap()).unwrap();
+            let e = read_gltf_file(&gltf, 1e-3).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(e.contains("fifo.gltf") && e.contains("not a regular file"), "{e}");
+            // nor is a FIFO read as the input itself
+            let e = read_gltf_file(&fifo, 1e-3).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(e.contains("not a regular file"), "{e}");
+        }
     }
 
     #[test]

@@ -41,3 +41,15 @@ impl ImportError {
         Self::Unsupported { file: file.to_path_buf(), message: message.into() }
     }
 }
+
+/// The whole of an input file: a regular file of at most [`limits::MAX_FILE_BYTES`].
+///
+/// # Errors
+/// [`ImportError::Io`] when it cannot be read, [`ImportError::Unsupported`] when it is not a
+/// regular file or too large.
+pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, ImportError> {
+    limits::read_file(path, None).map_err(|e| match e {
+        limits::FileError::Io(source) => ImportError::Io { file: path.to_path_buf(), source },
+        other => ImportError::unsupported(path, other.to_string()),
+    })
+}

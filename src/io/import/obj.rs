@@ -59,7 +59,7 @@ pub fn read_obj(reader: impl BufRead, file: &Path, units: LengthUnit, weld_mm: f
 /// # Errors
 /// See [`read_obj`].
 pub fn read_obj_file(path: &Path, units: LengthUnit, weld_mm: f64) -> Result<ObjMesh, ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
+    let bytes = super::read_input(path)?;
     read_obj_bytes(&bytes, path, units, weld_mm, CHUNK_BYTES)
 }
 
@@ -332,6 +332,52 @@ fn resolve_corners(c: &Chunk, before: usize) -> Result<Vec<u32>, (usize, String)
     Ok(out)
 }
 
+/// Polygons with more corners than this are triangulated by constrained Delaunay (O(n log n));
+/// ear clipping is quadratic (an OBJ face of 200,000 corners took over a minute).
+const EAR_CLIPPING_MAX: usize = 64;
+
+/// The constrained Delaunay triangulation of a simple polygon given in its plane (`flat`,
+/// counter-clockwise), its faces inside the polygon as vertex ids of `ring`; false (nothing
+/// written) when the polygon is not simple or repeats a point, so that the caller falls back.
+fn constrained_delaunay(ring: &[usize], flat: &[DVec2], out: &mut Vec<[usize; 3]>) -> bool {
+    use spade::{ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation};
+    let n = flat.len();
+    let points: Vec<Point2<f64>> = flat.iter().map(|p| Point2::new(p.x, p.y)).collect();
+    let edges: Vec<[usize; 2]> = (0..n).map(|k| [k, (k + 1) % n]).collect();
+    let mut crossing = false;
+    let Ok(mut cdt) =
+        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(points, edges, |_| crossing = true)
+    else {
+        return false;
+    };
+    // (spade keeps the input order unless it merged a repeated point)
+    if crossing || cdt.num_vertices() != n {
+        return false;
+    }
+    // the faces outside the polygon, by spade's parity of constraint crossings; nothing inserted
+    let result =
+        cdt.refine(RefinementParameters::<f64>::new().exclude_outer_faces(true).with_max_additional_vertices(0));
+    if cdt.num_vertices() != n {
+        return false;
+    }
+    let mut excluded = vec![false; cdt.num_all_faces()];
+    for f in &result.excluded_faces {
+        excluded[f.index()] = true;
+    }
+    let before = out.len();
+    for face in cdt.inner_faces() {
+        if !excluded[face.fix().index()] {
+            out.push(face.vertices().map(|v| ring[v.fix().index()]));
+        }
+    }
+    // a simple polygon of n corners has n − 2 triangles
+    if out.len() - before != n - 2 {
+        out.truncate(before);
+        return false;
+    }
+    true
+}
+
 /// Ear clipping of a polygon (vertex ids into `positions`) in its best-fit (Newell) plane, keeping
 /// the polygon's winding.
 fn triangulate(ring: &[usize], positions: &[DVec3], out: &mut Vec<[usize; 3]>) {
@@ -348,6 +394,9 @@ fn triangulate(ring: &[usize], positions: &[DVec3], out: &mut Vec<[usize; 3]>) {
     let u = n.any_orthonormal_vector();
     let v = n.cross(u);
     let flat: Vec<DVec2> = ring.iter().map(|i| DVec2::new(positions[*i].dot(u), positions[*i].dot(v))).collect();
+    if ring.len() > EAR_CLIPPING_MAX && constrained_delaunay(ring, &flat, out) {
+        return;
+    }
     let mut left: Vec<usize> = (0..ring.len()).collect();
     let cross = |a: DVec2, b: DVec2, c: DVec2| (b - a).perp_dot(c - a);
     while left.len() > 3 {
@@ -389,6 +438,34 @@ mod tests {
 
     fn read(text: &str) -> Result<ObjMesh, ImportError> {
         read_obj(text.as_bytes(), Path::new("t.obj"), LengthUnit::M, DEFAULT_WELD_MM)
+    }
+
+    /// Issue 17, item 6: a face of 200,000 corners (a concave star) is triangulated in
+    /// O(n log n), into n − 2 triangles that cover it exactly and keep its winding.
+    #[test]
+    fn a_polygon_of_200k_corners_is_triangulated_fast_and_exactly() {
+        let n = 200_000;
+        let corner = |k: usize| {
+            let t = std::f64::consts::TAU * k as f64 / n as f64;
+            let r = if k % 2 == 0 { 10.0 } else { 9.0 };
+            DVec2::new(r * t.cos(), r * t.sin())
+        };
+        let mut text = String::new();
+        for k in 0..n {
+            let p = corner(k);
+            text.push_str(&format!("v {:.9} {:.9} 0\n", p.x, p.y));
+        }
+        text.push('f');
+        for k in 1..=n {
+            text.push_str(&format!(" {k}"));
+        }
+        text.push('\n');
+        let m = read(&text).unwrap();
+        assert_eq!(m.mesh.faces.len(), n - 2);
+        let area: f64 = (0..m.mesh.faces.len()).map(|f| 0.5 * m.mesh.face_area_vector(f).z).sum();
+        let polygon: f64 = (0..n).map(|k| 0.5 * corner(k).perp_dot(corner((k + 1) % n))).sum::<f64>() * 1e6;
+        assert!((area - polygon).abs() < 1e-6 * polygon, "{area} against {polygon} mm²");
+        assert!((0..m.mesh.faces.len()).all(|f| m.mesh.face_area_vector(f).z > 0.0), "the winding is kept");
     }
 
     #[test]

@@ -192,8 +192,8 @@ pub fn read_nurbs_json(
 /// # Errors
 /// See [`read_nurbs_json`].
 pub fn read_nurbs_json_file(path: &Path, default_units: LengthUnit) -> Result<NurbsDocument, ImportError> {
-    let f = std::fs::File::open(path).map_err(|source| ImportError::Io { file: path.to_path_buf(), source })?;
-    read_nurbs_json(std::io::BufReader::new(f), path, default_units)
+    let bytes = super::read_input(path)?;
+    read_nurbs_json(bytes.as_slice(), path, default_units)
 }
 
 /// Recognises the layout from the keys, or says what the file seems to be instead.
