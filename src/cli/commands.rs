@@ -66,6 +66,8 @@ pub(crate) fn resolve_options(
     if given.has("variations") {
         options.release.variations = check_variations(variations)?;
     }
+    // flags and config file alike
+    options.validate().map_err(CliError::Usage)?;
     Ok(options)
 }
 

@@ -58,6 +58,19 @@ pub fn load_config(path: &Path) -> Result<PanelizeOptions, ConfigError> {
         )));
     }
     let mut options = file.panelize;
+    // every value in its range, at once, with the line that sets it
+    options.validate().map_err(|message| {
+        let key = message.split(' ').next().unwrap_or_default();
+        let name = key.rsplit('.').next().unwrap_or(key);
+        let line = text.lines().position(|l| {
+            let l = l.trim_start();
+            l.strip_prefix(name).is_some_and(|rest| rest.trim_start().starts_with('='))
+        });
+        invalid(match line {
+            Some(k) => format!("line {}: {message}", k + 1),
+            None => message,
+        })
+    })?;
     // relaxation settings the file changes from the defaults are asked for, on every layout (as
     // on the command line), unless the file says otherwise (the printed defaults change nothing)
     let defaults = crate::optimise::RelaxOptions::default();
@@ -120,6 +133,31 @@ mod tests {
         let o = load_config(&p).unwrap();
         assert_eq!(o.tolerance_mm, 0.5);
         assert_eq!(o.method, crate::pipeline::Method::Congruence);
+    }
+
+    /// Issue 17, item 9: values out of range in the file are refused at once, by key and line, as
+    /// their flags are (an 80 GB allocation for `variations = 10000000000`; NaN accepted).
+    #[test]
+    fn values_out_of_range_are_refused_by_key_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.toml");
+        for (text, expected) in [
+            (
+                "version = 1\n[panelize.release]\nvariations = 10000000000\n",
+                "line 3: release.variations must be between 1 and 1000",
+            ),
+            (
+                "version = 1\n[panelize.relax]\ncorner_angle_deg = nan\n",
+                "line 3: relax.corner_angle_deg must be between 0 and 180, got NaN",
+            ),
+            ("version = 1\n[panelize.relax]\nresidual_tolerance = nan\n", "relax.residual_tolerance must be >= 0"),
+            ("version = 1\n[panelize.congruence]\nmax_types = 0\n", "congruence.max_types must be >= 1"),
+            ("version = 1\n[panelize.congruence]\nradii = []\n", "congruence.radii must be at least one"),
+        ] {
+            std::fs::write(&p, text).unwrap();
+            let e = load_config(&p).unwrap_err().to_string();
+            assert!(e.contains("c.toml") && e.contains(expected), "{text}: {e}");
+        }
     }
 
     /// Relaxation settings changed in the file ask for the repeating layouts to be relaxed too,

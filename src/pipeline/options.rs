@@ -73,7 +73,175 @@ impl Default for PanelizeOptions {
     }
 }
 
+/// Most iterations of any loop an option sets (more would run for days, not finish better).
+const MAX_ITERATIONS: usize = 1_000_000;
+
+/// Most release variations (the paper uses 6 to 12; each is a length every edge is tested against).
+pub const MAX_VARIATIONS: usize = 1000;
+
 impl PanelizeOptions {
+    /// Every option in its range, whether it came from the command line or a config file: the
+    /// first one out of range named by its config key (`release.variations`), with its value.
+    ///
+    /// # Errors
+    /// A message naming the option, its value and its range.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = |x: f64| x.is_finite();
+        let mut checks: Vec<(&str, bool, String, &str)> = Vec::new();
+        let mut check = |key: &'static str, ok: bool, value: String, range: &'static str| {
+            checks.push((key, ok, value, range));
+        };
+        let f = |x: f64| format!("{x}");
+        check("tolerance_mm", finite(self.tolerance_mm) && self.tolerance_mm >= 0.0, f(self.tolerance_mm), ">= 0");
+        let s = self.symmetry_tolerance_mm;
+        check("symmetry_tolerance_mm", finite(s) && s >= 0.0, f(s), ">= 0");
+        let a = self.min_angle_deg;
+        check("min_angle_deg", finite(a) && (0.0..60.0).contains(&a), f(a), "at least 0 and under 60");
+        let e = self.max_edge_factor;
+        check("max_edge_factor", finite(e) && e >= 1.0, f(e), ">= 1");
+        match self.grid.density {
+            crate::tessellation::Density::EdgeLength { mm } => {
+                check("grid.density.edge_length.mm", finite(mm) && mm > 0.0, f(mm), "> 0")
+            }
+            crate::tessellation::Density::Grid { u, v } => check(
+                "grid.density.grid",
+                u >= 1 && v >= 1 && u.saturating_mul(v) <= crate::io::import::limits::MAX_TRIANGLES / 2,
+                format!("{u} x {v}"),
+                "at least 1 x 1 and at most 2^23 quads",
+            ),
+        }
+        let r = &self.relax;
+        check("relax.max_iterations", r.max_iterations <= MAX_ITERATIONS, r.max_iterations.to_string(), "<= 1000000");
+        check(
+            "relax.residual_tolerance",
+            finite(r.residual_tolerance) && r.residual_tolerance >= 0.0,
+            f(r.residual_tolerance),
+            ">= 0",
+        );
+        if let Some(mm) = r.rest_length_mm {
+            check("relax.rest_length_mm", finite(mm) && mm > 0.0, f(mm), "> 0");
+        }
+        check(
+            "relax.rest_length_factor",
+            finite(r.rest_length_factor) && r.rest_length_factor >= 0.0,
+            f(r.rest_length_factor),
+            ">= 0",
+        );
+        let c = r.corner_angle_deg;
+        check("relax.corner_angle_deg", finite(c) && (0.0..=180.0).contains(&c), f(c), "between 0 and 180");
+        let l = &self.release;
+        check(
+            "release.variations",
+            (1..=MAX_VARIATIONS).contains(&l.variations),
+            l.variations.to_string(),
+            "between 1 and 1000",
+        );
+        check("release.max_iterations", l.max_iterations <= MAX_ITERATIONS, l.max_iterations.to_string(), "<= 1000000");
+        check(
+            "release.move_tolerance_mm",
+            finite(l.move_tolerance_mm) && l.move_tolerance_mm >= 0.0,
+            f(l.move_tolerance_mm),
+            ">= 0",
+        );
+        check(
+            "release.length_tolerance_mm",
+            finite(l.length_tolerance_mm) && l.length_tolerance_mm >= 0.0,
+            f(l.length_tolerance_mm),
+            ">= 0",
+        );
+        check(
+            "release.surface_weight",
+            finite(l.surface_weight) && l.surface_weight >= 0.0,
+            f(l.surface_weight),
+            ">= 0",
+        );
+        check(
+            "release.max_tilt_deg",
+            finite(l.max_tilt_deg) && l.max_tilt_deg > 0.0 && l.max_tilt_deg <= 90.0,
+            f(l.max_tilt_deg),
+            "above 0 and at most 90",
+        );
+        check(
+            "release.polish_iterations",
+            l.polish_iterations <= MAX_ITERATIONS,
+            l.polish_iterations.to_string(),
+            "<= 1000000",
+        );
+        if let Some(d) = l.max_deviation_mm {
+            check("release.max_deviation_mm", finite(d) && d >= 0.0, f(d), ">= 0");
+        }
+        let g = &self.congruence;
+        check(
+            "congruence.max_deviation_mm",
+            finite(g.max_deviation_mm) && g.max_deviation_mm >= 0.0,
+            f(g.max_deviation_mm),
+            ">= 0",
+        );
+        if let Some(t) = g.max_types {
+            check("congruence.max_types", t >= 1, t.to_string(), ">= 1");
+        }
+        check(
+            "congruence.radii",
+            !g.radii.is_empty() && g.radii.iter().all(|r| finite(*r) && *r > 0.0),
+            format!("{:?}", g.radii),
+            "at least one, each > 0",
+        );
+        check(
+            "congruence.pair_radii",
+            g.pair_radii.iter().all(|r| finite(*r) && *r > 0.0),
+            format!("{:?}", g.pair_radii),
+            "each > 0",
+        );
+        check("congruence.rounds", g.rounds <= 1000, g.rounds.to_string(), "<= 1000");
+        check("congruence.iterations", g.iterations <= MAX_ITERATIONS, g.iterations.to_string(), "<= 1000000");
+        check(
+            "congruence.surface_weight",
+            finite(g.surface_weight) && g.surface_weight > 0.0,
+            f(g.surface_weight),
+            "> 0",
+        );
+        check(
+            "congruence.max_tilt_deg",
+            finite(g.max_tilt_deg) && g.max_tilt_deg > 0.0 && g.max_tilt_deg < 90.0,
+            f(g.max_tilt_deg),
+            "above 0 and under 90",
+        );
+        check(
+            "congruence.polish_iterations",
+            g.polish_iterations <= MAX_ITERATIONS,
+            g.polish_iterations.to_string(),
+            "<= 1000000",
+        );
+        check(
+            "congruence.polish_surface_weight",
+            finite(g.polish_surface_weight) && g.polish_surface_weight >= 0.0,
+            f(g.polish_surface_weight),
+            ">= 0",
+        );
+        check("congruence.matching_rounds", g.matching_rounds <= 1000, g.matching_rounds.to_string(), "<= 1000");
+        check(
+            "congruence.start_types_factor",
+            finite(g.start_types_factor) && g.start_types_factor >= 1.0,
+            f(g.start_types_factor),
+            ">= 1",
+        );
+        let p = g.pair_min_type_fraction;
+        check("congruence.pair_min_type_fraction", finite(p) && (0.0..=1.0).contains(&p), f(p), "between 0 and 1");
+        if let Some(t) = g.time_limit_s {
+            check("congruence.time_limit_s", finite(t) && t >= 0.0, f(t), ">= 0");
+        }
+        if let Some(st) = &self.structure {
+            let t = st.glass_thickness_mm;
+            check("structure.glass_thickness_mm", finite(t) && t >= 0.0, f(t), ">= 0");
+            let d = st.glass_density_kg_m3;
+            check("structure.glass_density_kg_m3", finite(d) && d >= 0.0, f(d), ">= 0");
+        }
+        match checks.into_iter().find(|c| !c.1) {
+            Some((key, _, value, range)) => Err(format!("{key} must be {range}, got {value}")),
+            None => Ok(()),
+        }
+    }
+
     /// The layout in effect: the one set, else the paper's grid for the release and `auto` for
     /// the congruence method.
     pub fn layout(&self) -> Layout {
