@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::args::{BatchArgs, Given};
-use super::commands::{create_dir, resolve_options, write_outputs};
+use super::commands::{create_dir, refuse_overwriting_input, resolve_options, write_outputs};
 use super::progress::JobBar;
 use super::CliError;
 use crate::io::export::atomic::write_atomic;
@@ -146,6 +146,9 @@ fn run_one(
         max_deviation_mm: 0.0,
         seconds: t.elapsed().as_secs_f64(),
     };
+    if let Err(e) = refuse_overwriting_input(path, dir) {
+        return vec![failed(options.surface_index, dir, e.to_string(), t)];
+    }
     let first = match load_design(path, options.units, options.surface_index) {
         Ok(d) => d,
         Err(e) => return vec![failed(options.surface_index, dir, e.to_string(), t)],

@@ -83,8 +83,38 @@ fn stage_options(stages: &StageArgs, given: &Given) -> Result<PanelizeOptions, C
     }
 }
 
+/// Whether `a` and `b` are the same existing file (also through a link).
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+        false
+    }
+    #[cfg(not(unix))]
+    {
+        matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+    }
+}
+
+/// Refuses a run whose output folder would replace its input: the input lies in `output` under
+/// a name the run writes.
+pub(crate) fn refuse_overwriting_input(input: &Path, output: &Path) -> Result<(), CliError> {
+    let Some(name) = input.file_name().and_then(|n| n.to_str()) else { return Ok(()) };
+    if crate::io::export::set::is_output_name(name) && same_file(input, &output.join(name)) {
+        return Err(CliError::Usage(format!(
+            "{}: the run would write {name} over its own input; choose another output folder",
+            input.display()
+        )));
+    }
+    Ok(())
+}
+
 /// `tessera panelize`.
 pub fn panelize_command(args: &PanelizeArgs, given: &Given) -> Result<(), CliError> {
+    refuse_overwriting_input(&args.input, &args.output)?;
     if args.stages.max_deviation.len() > 1 {
         return Err(CliError::Usage("panelize takes one --max-deviation (tessera sweep takes several)".into()));
     }
@@ -281,6 +311,7 @@ fn human_size(bytes: u64) -> String {
 
 /// `tessera sweep`.
 pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
+    refuse_overwriting_input(&args.input, &args.output)?;
     let options = stage_options(&args.stages, given)?;
     if options.method == crate::pipeline::Method::Congruence {
         return congruence_sweep_command(args, &options);
@@ -557,6 +588,12 @@ pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
 
 /// `tessera convert`.
 pub fn convert_command(args: &ConvertArgs) -> Result<(), CliError> {
+    if same_file(&args.input, &args.output) {
+        return Err(CliError::Usage(format!(
+            "{}: the output is the input itself; write the conversion to another file",
+            args.input.display()
+        )));
+    }
     let options = args.options()?;
     let s = convert(&args.input, &args.output, &options, args.output_units.unwrap_or(args.units))?;
     let what = match s.kind {

@@ -409,3 +409,34 @@ fn config_files_hold_the_options_and_the_command_line_overrides_them() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("bad.toml: line 3, column 1: unknown field `tolerence_mm`"), "{}", stderr(&o));
 }
+
+/// Issue 17, item 11: an output that would replace the input is refused (exit 2) and the input
+/// is left as it was: `convert a.obj a.obj`, the same through a link, and `panelize p/panels.obj
+/// -o p`.
+#[test]
+fn an_output_that_would_replace_the_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("a.obj");
+    let text = "v 0 0 0\nv 1000 0 0\nv 0 1000 0\nv 1000 1000 100\nf 1 2 4\nf 1 4 3\n";
+    std::fs::write(&obj, text).unwrap();
+    let o = tessera(&["convert", obj.to_str().unwrap(), obj.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the output is the input itself"), "{}", stderr(&o));
+    #[cfg(unix)]
+    {
+        let link = dir.path().join("b.obj");
+        std::os::unix::fs::symlink(&obj, &link).unwrap();
+        let o = tessera(&["convert", obj.to_str().unwrap(), link.to_str().unwrap()], None);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    }
+    let own = dir.path().join("panels.obj");
+    std::fs::write(&own, text).unwrap();
+    let o = tessera(&["panelize", own.to_str().unwrap(), "-o", dir.path().to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("over its own input"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&obj).unwrap(), text);
+    assert_eq!(std::fs::read_to_string(&own).unwrap(), text);
+    // an input beside the outputs under another name is fine
+    let o = tessera(&["convert", obj.to_str().unwrap(), dir.path().join("c.obj").to_str().unwrap()], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -93,6 +93,30 @@ pub fn heat_groups(values: &[f64], scale: &HeatScale, quantity: &str, unit: &str
 /// One output file (or a few that belong together): writes them and returns their paths.
 type Job<'a> = Box<dyn Fn() -> Result<Vec<PathBuf>, WriteError> + Sync + 'a>;
 
+/// Whether a run (panelize, sweep, batch) may write a file of this name into its output folder:
+/// an input of that name there would be replaced.
+pub fn is_output_name(name: &str) -> bool {
+    const EXACT: [&str; 14] = [
+        "report.json",
+        "panels.glb",
+        "panels.gltf",
+        "panels.bin",
+        "panels.obj",
+        "panels.mtl",
+        "panels.csv",
+        "panels.ply",
+        "types.csv",
+        "kink.glb",
+        "deviation.glb",
+        "stress.glb",
+        "summary.csv",
+        "summary.json",
+    ];
+    EXACT.contains(&name)
+        || (name.starts_with("schedule") || name.starts_with("chart_")) && name.ends_with(".png")
+        || name.starts_with("sweep") && name.ends_with(".csv")
+}
+
 /// Writes the selected files into `dir`, several at once, and returns their paths (in a fixed
 /// order).
 ///
