@@ -58,6 +58,9 @@ pub struct LayoutCandidate {
 /// The layout is checked whole and sound ([`soundness`]): a layout asked for by name that is
 /// not is an error ([`PipelineError::Unsound`]); `auto` refuses it and keeps the best of the others.
 pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, PipelineError> {
+    if let Some(surface) = design.nurbs() {
+        refuse_collapsed_edges(surface)?;
+    }
     let t = match options.layout() {
         Layout::Auto => return auto(design, options),
         Layout::Symmetric => {
@@ -71,6 +74,39 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
         return Err(PipelineError::of_defects(format!("the {} layout", t.report.method), &defects));
     }
     Ok(t)
+}
+
+/// Refuses a patch with an edge of its domain collapsed to a point (a pole, as a sphere patch
+/// up to 90° latitude has): every layout of its (u, v) domain squashes the panels there to
+/// slivers or to nothing.
+fn refuse_collapsed_edges(surface: &dyn ReferenceSurface) -> Result<(), PipelineError> {
+    let d = surface.domain();
+    let corners = [d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
+    let names = ["v = min", "u = max", "v = max", "u = min"];
+    let samples = |a: DVec2, b: DVec2| -> Vec<glam::DVec3> {
+        (0..=16).map(|k| surface.point(a.lerp(b, k as f64 / 16.0))).collect()
+    };
+    let all: Vec<glam::DVec3> = (0..4).flat_map(|k| samples(corners[k], corners[(k + 1) % 4])).collect();
+    let (lo, hi) = all.iter().fold((all[0], all[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let size = (hi - lo).length();
+    if !(size.is_finite() && size > 0.0) {
+        return Err(PipelineError::Options(
+            "the surface's boundary is a single point (or not finite): nothing to panel".into(),
+        ));
+    }
+    for k in 0..4 {
+        let edge = samples(corners[k], corners[(k + 1) % 4]);
+        let spread = edge.iter().map(|p| p.distance(edge[0])).fold(0.0, f64::max);
+        if spread <= 1e-9 * size {
+            let p = edge[0];
+            return Err(PipelineError::Options(format!(
+                "the surface's edge {} collapses to a point (a pole) at ({:.1}, {:.1}, {:.1}) mm: no layout of its \
+                 (u, v) domain gives sound panels there; trim the patch short of the pole, or split it there",
+                names[k], p.x, p.y, p.z
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The panel shape limits of `options` for a tessellation: none for a designer's own triangles

@@ -440,3 +440,22 @@ fn an_output_that_would_replace_the_input_is_refused() {
     let o = tessera(&["convert", obj.to_str().unwrap(), dir.path().join("c.obj").to_str().unwrap()], None);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// Issue 17, item 12: a sphere patch up to its pole (a row of control points collapsed to one
+/// point) was an internal failure (`face N has zero area`, exit 1) after seconds; it is refused
+/// at once with the edge and the point named (exit 2), and `info` still reads it.
+#[test]
+fn a_patch_with_a_pole_is_refused_with_the_edge_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("pole.json");
+    let patch = tessera::geometry::shapes::sphere_patch(10_000.0, 0.0, 90.0, 0.0, 90.0);
+    tessera::io::export::nurbs_json::write_native_json(&patch, "pole", &file).unwrap();
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("out").to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("edge v = max collapses to a point (a pole) at (0.0, 0.0, 10000.0) mm"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(tessera(&["info", file.to_str().unwrap()], None).status.success());
+}
