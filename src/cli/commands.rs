@@ -27,6 +27,24 @@ use crate::pipeline::{
 use crate::tessellation::grid::iso_curve_lengths;
 
 pub(crate) fn create_dir(dir: &Path) -> Result<(), CliError> {
+    check_output_dir(dir)?;
+    std::fs::create_dir_all(dir).map_err(|e| CliError::Output(format!("{}: cannot create folder: {e}", dir.display())))
+}
+
+/// Refuses an output folder that cannot be one: a link to nothing, or a file (checked before a
+/// run, so that it fails at once).
+pub(crate) fn check_output_dir(dir: &Path) -> Result<(), CliError> {
+    if let Ok(meta) = std::fs::symlink_metadata(dir) {
+        if meta.file_type().is_symlink() && std::fs::metadata(dir).is_err() {
+            return Err(CliError::Usage(format!(
+                "{}: the output folder is a link to something that does not exist; remove the link or name another folder",
+                dir.display()
+            )));
+        }
+        if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+            return Err(CliError::Usage(format!("{}: the output folder is a file; name a folder", dir.display())));
+        }
+    }
     std::fs::create_dir_all(dir).map_err(|e| CliError::Output(format!("{}: cannot create folder: {e}", dir.display())))
 }
 
@@ -114,6 +132,7 @@ pub(crate) fn refuse_overwriting_input(input: &Path, output: &Path) -> Result<()
 
 /// `tessera panelize`.
 pub fn panelize_command(args: &PanelizeArgs, given: &Given) -> Result<(), CliError> {
+    check_output_dir(&args.output)?;
     refuse_overwriting_input(&args.input, &args.output)?;
     if args.stages.max_deviation.len() > 1 {
         return Err(CliError::Usage("panelize takes one --max-deviation (tessera sweep takes several)".into()));
@@ -311,6 +330,7 @@ fn human_size(bytes: u64) -> String {
 
 /// `tessera sweep`.
 pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
+    check_output_dir(&args.output)?;
     refuse_overwriting_input(&args.input, &args.output)?;
     let options = stage_options(&args.stages, given)?;
     if options.method == crate::pipeline::Method::Congruence {

@@ -44,6 +44,15 @@ pub struct DelaunayReport {
     pub holes: usize,
 }
 
+/// An estimated vertex count in words: the number, or what it is when it is no number.
+fn count_words(estimate: f64) -> String {
+    if estimate.is_finite() {
+        format!("about {estimate:.3e} vertices")
+    } else {
+        "an unbounded number of vertices (the design's size or the edge length is out of range)".into()
+    }
+}
+
 /// Why a region could not be triangulated.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum DelaunayError {
@@ -51,8 +60,8 @@ pub enum DelaunayError {
     BadEdgeLength(f64),
     #[error("the surface's metric is degenerate over its domain (zero or non-finite derivatives)")]
     DegenerateMetric,
-    #[error("{0} vertices at this edge length is more than tessera handles in one run; raise --edge-length")]
-    TooMany(usize),
+    #[error("{} at this edge length is more than the {max} vertices tessera handles in one run; raise --edge-length", count_words(*.estimate))]
+    TooMany { estimate: f64, max: usize },
     #[error("the boundary resampled at this edge length crosses itself ({0}); lower --edge-length")]
     Boundary(RegionError),
     #[error("spade could not triangulate: {0}")]
@@ -137,7 +146,7 @@ fn triangulate_with(
     let metric = Flattening::of(surface, region)?;
     let estimate = region.area() * metric.area_scale / (0.433 * h * h);
     if estimate.is_nan() || estimate >= MAX_VERTICES as f64 {
-        return Err(DelaunayError::TooMany(estimate as usize));
+        return Err(DelaunayError::TooMany { estimate, max: MAX_VERTICES });
     }
     // points closer to the cut line than this (in (u, v)) are on it
     let on_line_eps = 1e-9 * region.bounds().size().max_element();

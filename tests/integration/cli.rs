@@ -459,3 +459,30 @@ fn a_patch_with_a_pole_is_refused_with_the_edge_named() {
     );
     assert!(tessera(&["info", file.to_str().unwrap()], None).status.success());
 }
+
+/// Issue 17, item 13: messages a user can act on, exit 2 — an edge length that makes the vertex
+/// count unbounded (was "18446744073709551615 vertices"), and an output folder that is a dangling
+/// link (was exit 1, "cannot create folder: File exists") or a file.
+#[test]
+fn out_of_range_sizes_and_blocked_output_folders_get_plain_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    let roof = fixture("roof.obj");
+    let out = dir.path().join("out");
+    let o =
+        tessera(&["panelize", roof.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "1e-300"], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("an unbounded number of vertices") && !stderr(&o).contains("18446744073709551615"));
+    #[cfg(unix)]
+    {
+        let link = dir.path().join("dangling");
+        std::os::unix::fs::symlink(dir.path().join("nowhere"), &link).unwrap();
+        let o = tessera(&["panelize", roof.to_str().unwrap(), "-o", link.to_str().unwrap()], None);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("a link to something that does not exist"), "{}", stderr(&o));
+    }
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let o = tessera(&["panelize", roof.to_str().unwrap(), "-o", file.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the output folder is a file"), "{}", stderr(&o));
+}
