@@ -23,7 +23,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 use serde_json::json;
 use tessera::geometry::shapes::{self, Plan};
 use tessera::geometry::{Mesh, UvRegion};
@@ -100,24 +100,10 @@ fn court_mesh(edge_mm: f64, jitter_mm: f64) -> anyhow::Result<Mesh> {
     Ok(mesh)
 }
 
-/// Moves the interior vertices of a plan mesh by up to `amount_mm` in x and y (a fixed hash),
-/// refusing a jitter that turns a triangle over.
+/// Moves the interior vertices of a plan mesh by up to `amount_mm` (see
+/// [`shapes::jitter_in_plan`]), refusing a jitter that turns a triangle over.
 fn jitter(mesh: &mut Mesh, amount_mm: f64) -> anyhow::Result<()> {
-    let boundary = mesh.topology().is_boundary_vertex;
-    for (v, p) in mesh.positions.iter_mut().enumerate() {
-        if !boundary[v] {
-            let h = |k: u64| {
-                ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0
-            };
-            p.x += 2.0 * amount_mm * (h(1) - 0.5);
-            p.y += 2.0 * amount_mm * (h(2) - 0.5);
-        }
-    }
-    let up = |f: &[u32; 3], pos: &[DVec3]| {
-        let [a, b, c] = f.map(|i| pos[i as usize].truncate());
-        (b - a).perp_dot(c - a) > 0.0
-    };
-    anyhow::ensure!(mesh.faces.iter().all(|f| up(f, &mesh.positions)), "the jitter turned a triangle over");
+    anyhow::ensure!(shapes::jitter_in_plan(mesh, amount_mm), "the jitter turned a triangle over");
     Ok(())
 }
 

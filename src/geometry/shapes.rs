@@ -7,6 +7,7 @@
 
 use glam::{DVec2, DVec3};
 
+use super::mesh::Mesh;
 use super::nurbs::{ClosestPoint, NurbsSurface};
 use super::surface::{ReferenceSurface, UvRect};
 
@@ -113,4 +114,31 @@ pub fn cylinder_patch(radius: f64, length: f64, angle_deg: f64) -> NurbsSurface 
 /// longitudes 0°–90°.
 pub fn dome() -> NurbsSurface {
     sphere_patch(25_000.0, 15.0, 60.0, 0.0, 90.0)
+}
+
+/// Moves the interior vertices of a mesh laid out in plan (z = 0 up) by up to `amount_mm` in x
+/// and y, by a fixed hash of their index (so the result is reproducible), as a designer's
+/// irregular mesh would have them; false, with the mesh as it was, when that would turn a
+/// triangle over.
+pub fn jitter_in_plan(mesh: &mut Mesh, amount_mm: f64) -> bool {
+    let boundary = mesh.topology().is_boundary_vertex;
+    let before = mesh.positions.clone();
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        if !boundary[v] {
+            let h = |k: u64| {
+                ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0
+            };
+            p.x += 2.0 * amount_mm * (h(1) - 0.5);
+            p.y += 2.0 * amount_mm * (h(2) - 0.5);
+        }
+    }
+    let up = |f: &[u32; 3]| {
+        let [a, b, c] = f.map(|i| mesh.positions[i as usize].truncate());
+        (b - a).perp_dot(c - a) > 0.0
+    };
+    let ok = mesh.faces.iter().all(up);
+    if !ok {
+        mesh.positions = before;
+    }
+    ok
 }

@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::Path;
 
 use glam::{DVec2, DVec3};
-use tessera::geometry::shapes::Plan;
+use tessera::geometry::shapes::{self, Plan};
 use tessera::geometry::{Mesh, UvRegion};
 use tessera::tessellation::{delaunay, DelaunayOptions};
 
@@ -28,24 +28,8 @@ fn plan_mesh(loops: Vec<Vec<DVec2>>, edge_mm: f64, jitter_mm: f64) -> Mesh {
     let region = UvRegion::new(loops).expect("a valid plan region");
     let options = DelaunayOptions { edge_length_mm: edge_mm, ..Default::default() };
     let (mut mesh, _) = delaunay(&Plan, &region, &options).expect("the plan triangulates");
-    let boundary = mesh.topology().is_boundary_vertex;
-    let before = mesh.positions.clone();
-    for (v, p) in mesh.positions.iter_mut().enumerate() {
-        if !boundary[v] {
-            let h = |k: u64| {
-                ((v as u64 * 2_654_435_761 + k * 40_503).wrapping_mul(2_246_822_519) % 10_007) as f64 / 10_007.0
-            };
-            p.x += 2.0 * jitter_mm * (h(1) - 0.5);
-            p.y += 2.0 * jitter_mm * (h(2) - 0.5);
-        }
-    }
-    let up = |f: &[u32; 3], pos: &[DVec3]| {
-        let [a, b, c] = f.map(|i| pos[i as usize].truncate());
-        (b - a).perp_dot(c - a) > 0.0
-    };
-    if !mesh.faces.iter().all(|f| up(f, &mesh.positions)) {
-        mesh.positions = before;
-    }
+    // (left regular where the jitter would turn a triangle over)
+    shapes::jitter_in_plan(&mut mesh, jitter_mm);
     mesh.uvs = None;
     mesh
 }
