@@ -511,6 +511,21 @@ fn read_meshes(
         if depth > 256 {
             return Err(ImportError::unsupported(path, "the node hierarchy is deeper than 256 levels (a cycle?)"));
         }
+        // a node's matrix must be an affine transform (glTF: decomposable into translation,
+        // rotation and scale), so its last row is (0, 0, 0, 1)
+        if let gltf::scene::Transform::Matrix { matrix } = node.transform() {
+            let last_row = [matrix[0][3], matrix[1][3], matrix[2][3], matrix[3][3]];
+            if last_row != [0.0, 0.0, 0.0, 1.0] || matrix.iter().flatten().any(|x| !x.is_finite()) {
+                return Err(ImportError::Invalid {
+                    file: path.to_path_buf(),
+                    path: format!("nodes[{}].matrix", node.index()),
+                    rule: format!(
+                        "the matrix's last row is {last_row:?} (or a value is not finite): a node's matrix must be \
+                         an affine transform with last row (0, 0, 0, 1)"
+                    ),
+                });
+            }
+        }
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
         if let Some(mesh) = node.mesh() {
@@ -1120,6 +1135,23 @@ mod tests {
         std::fs::write(&file, serde_json::to_vec(&doc(small, strided)).unwrap()).unwrap();
         let e = read_gltf_file(&file, 1e-3).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("stride.gltf") && e.contains("byteStride of 4 bytes"), "{e}");
+    }
+
+    /// Issue 17, item 13: a node matrix that is not affine (its last row not (0, 0, 0, 1)) is
+    /// refused with its JSON path, not applied as a projection.
+    #[test]
+    fn a_node_matrix_that_is_not_affine_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let projective = serde_json::json!([{"mesh": 0, "matrix": [1.0, 0.0, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0,
+                                                                   0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]}]);
+        let e = two_primitive_quad(&dir.path().join("m.gltf"), &[0, 1, 2], &[0, 2, 3], projective)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("m.gltf") && e.contains("nodes[0].matrix") && e.contains("last row"), "{e}");
+        let affine = serde_json::json!([{"mesh": 0, "matrix": [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+                                                               0.0, 0.0, 1.0, 0.0, 3.0, 0.0, 0.0, 1.0]}]);
+        assert!(two_primitive_quad(&dir.path().join("a.gltf"), &[0, 1, 2], &[0, 2, 3], affine).is_ok());
     }
 
     /// Issue 17, item 7: an external buffer is read only as far as its byteLength (a 72-byte
