@@ -89,10 +89,15 @@ fn refuse_collapsed_edges(surface: &dyn ReferenceSurface) -> Result<(), Pipeline
     let all: Vec<glam::DVec3> = (0..4).flat_map(|k| samples(corners[k], corners[(k + 1) % 4])).collect();
     let (lo, hi) = all.iter().fold((all[0], all[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     let size = (hi - lo).length();
-    if !(size.is_finite() && size > 0.0) {
-        return Err(PipelineError::Options(
-            "the surface's boundary is a single point (or not finite): nothing to panel".into(),
-        ));
+    if !size.is_finite() {
+        return Err(PipelineError::Options(format!(
+            "the surface's extent is not a finite number of mm (its boundary reaches ({:e}, {:e}, {:e})): the \
+             control points are too large; scale the design (--units) or fix them",
+            hi.x, hi.y, hi.z
+        )));
+    }
+    if size == 0.0 {
+        return Err(PipelineError::Options("the surface's boundary is a single point: nothing to panel".into()));
     }
     for k in 0..4 {
         let edge = samples(corners[k], corners[(k + 1) % 4]);

@@ -486,3 +486,27 @@ fn out_of_range_sizes_and_blocked_output_folders_get_plain_messages() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("the output folder is a file"), "{}", stderr(&o));
 }
+
+/// Issue 17, item 4: control points of 1e300 and 1e308 mm (finite, but their distances are not)
+/// once reached the grid and the span search as NaN; they are refused by name (exit 2) with every
+/// layout.
+#[test]
+fn control_points_whose_extent_overflows_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for scale in [1e300, 1e308] {
+        let points: Vec<Vec<[f64; 3]>> = (0..3)
+            .map(|i| (0..3).map(|j| [scale * (i as f64 - 1.0), scale * (j as f64 - 1.0), 0.0]).collect())
+            .collect();
+        let doc = serde_json::json!({"type": "nurbs_surface", "degree_u": 2, "degree_v": 2,
+            "knots_u": [0, 0, 0, 1, 1, 1], "knots_v": [0, 0, 0, 1, 1, 1], "control_points": points});
+        let file = dir.path().join(format!("huge-{scale:e}.json"));
+        std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+        for layout in ["grid", "lattice", "delaunay", "chebyshev", "auto"] {
+            let out = dir.path().join("out");
+            let o =
+                tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--layout", layout], None);
+            assert_eq!(o.status.code(), Some(2), "{scale:e} {layout}: {}", stderr(&o));
+            assert!(stderr(&o).contains("the surface's extent is not a finite number of mm"), "{}", stderr(&o));
+        }
+    }
+}
