@@ -83,10 +83,11 @@ fn refuse_collapsed_edges(surface: &dyn ReferenceSurface) -> Result<(), Pipeline
     let d = surface.domain();
     let corners = [d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
     let names = ["v = min", "u = max", "v = max", "u = min"];
-    let samples = |a: DVec2, b: DVec2| -> Vec<glam::DVec3> {
-        (0..=16).map(|k| surface.point(a.lerp(b, k as f64 / 16.0))).collect()
-    };
-    let all: Vec<glam::DVec3> = (0..4).flat_map(|k| samples(corners[k], corners[(k + 1) % 4])).collect();
+    // each edge of the domain sampled once, for the extent and for the collapse test
+    let edges: Vec<Vec<glam::DVec3>> = (0..4)
+        .map(|k| (0..=16).map(|i| surface.point(corners[k].lerp(corners[(k + 1) % 4], i as f64 / 16.0))).collect())
+        .collect();
+    let all: Vec<glam::DVec3> = edges.iter().flatten().copied().collect();
     let (lo, hi) = all.iter().fold((all[0], all[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     let size = (hi - lo).length();
     if !size.is_finite() {
@@ -99,8 +100,7 @@ fn refuse_collapsed_edges(surface: &dyn ReferenceSurface) -> Result<(), Pipeline
     if size == 0.0 {
         return Err(PipelineError::Options("the surface's boundary is a single point: nothing to panel".into()));
     }
-    for k in 0..4 {
-        let edge = samples(corners[k], corners[(k + 1) % 4]);
+    for (k, edge) in edges.iter().enumerate() {
         let spread = edge.iter().map(|p| p.distance(edge[0])).fold(0.0, f64::max);
         if spread <= 1e-9 * size {
             let p = edge[0];
