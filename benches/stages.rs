@@ -1,7 +1,7 @@
 //! Per-stage benchmarks on the saddle fixture at four sizes: the default density (~1.5k
 //! triangles), ~10k, ~100k and ~1M triangles; the export (GLB and OBJ of the panel layout, in
 //! memory) at each; and the mesh-input stages (OBJ read, flattening, Delaunay retriangulation)
-//! on the grid written as an OBJ, at ~10k and ~100k triangles.
+//! on the grid written as an OBJ, at ~10k and ~100k triangles (and closest-point queries on it).
 //!
 //! ```text
 //! cargo bench --bench stages
@@ -89,6 +89,23 @@ fn stages(c: &mut Criterion) {
             let edge = (2.0 * region.area() / (3f64.sqrt() * source.faces.len() as f64 / 2.0)).sqrt();
             let o = DelaunayOptions { edge_length_mm: edge, ..Default::default() };
             g.bench_function("mesh_retriangulate", |b| b.iter(|| black_box(delaunay(&surface, &region, &o).unwrap())));
+            // closest points of 1,000 points 5 mm off the surface (the solvers' budget checks)
+            let step = (source.positions.len() / 1000).max(1);
+            let queries: Vec<_> = (0..source.positions.len())
+                .step_by(step)
+                .map(|i| {
+                    let uv = surface.source_uvs()[i];
+                    let (p, du, dv) = surface.jacobian(uv);
+                    (p + 5.0 * du.cross(dv).normalize(), uv)
+                })
+                .collect();
+            g.bench_function("mesh_closest_point_1000", |b| {
+                b.iter(|| {
+                    for (p, uv) in &queries {
+                        black_box(surface.closest_point(*p, Some(*uv)));
+                    }
+                })
+            });
         }
         g.finish();
     }
@@ -109,7 +126,7 @@ fn frame(c: &mut Criterion) {
 
 /// The congruence method's two solves at 1.5k, 10k and 100k triangles, one start and one cover
 /// trial each: the local–global solve (factorisation + 5 steps, no matching) and 5 matching steps
-/// after one local–global step (each matching step: up to 200 conjugate-gradient iterations).
+/// after one local–global step (each matching step: up to 50 conjugate-gradient iterations).
 fn congruence_stages(c: &mut Criterion) {
     let s = shapes::saddle();
     for (name, opts) in sizes().into_iter().take(3) {

@@ -37,8 +37,13 @@ const DRIFT_WEIGHT: f64 = 1e-4;
 /// Weight of the penalty on distances beyond the budget.
 const BUDGET_WEIGHT: f64 = 100.0;
 
-/// Conjugate-gradient iterations per Levenberg–Marquardt trial, at most.
-const CG_ITERATIONS: usize = 200;
+/// Conjugate-gradient iterations per Levenberg–Marquardt trial, at most. A truncated step: the
+/// iterations left after the first few dozen go into the soft modes (moves that keep the matched
+/// lengths, resisted only by the drift term), which the next steps take up anyway. Measured on
+/// the roof fixture (3.7k, 14.8k and 47k panels): 50 gives the types of 200 or fewer (529–520
+/// against 530, 908 against 905, 1,272 against 1,318) in half the time at 14.8k panels; 25–30
+/// cost 1–4% more types.
+const CG_ITERATIONS: usize = 50;
 
 /// The conjugate gradients stop when the preconditioned residual has fallen by this factor.
 const CG_REDUCTION: f64 = 1e-6;
@@ -104,6 +109,10 @@ struct System<'s> {
     nodes: Vec<(DVec3, DMat3, DMat3)>,
     /// Per target: gradient and the Hessian's diagonal (the class size).
     targets: Vec<(f64, f64)>,
+    /// Per target, its entries in `target_edges` (`target_start[t]..target_start[t + 1]`).
+    target_start: Vec<u32>,
+    /// The edges of each target's rank over its class's members, at this step's ranks.
+    target_edges: Vec<u32>,
     /// Per free node, its entries in `adj` (`adj_start[v]..adj_start[v + 1]`).
     adj_start: Vec<u32>,
     /// The edges that carry residuals at each free node, with the sign of the node in `x_a − x_b`.
@@ -138,10 +147,10 @@ impl Matching<'_> {
             // the targets start at the class means, where the variance's gradient in them is zero
             let targets = self.class_means(x, &res, &size);
             let e_cur = self.energy(x, &targets, &anchor, &res, &feet);
-            let system = self.system(x, &targets, &anchor, &res, &feet, &size);
+            let system = self.system(x, &targets, &anchor, &res, &feet, &size, (&start, &members));
             let mut improved = false;
             for _ in 0..LM_TRIALS {
-                let step = self.cg(&system, &start, &members, lambda);
+                let step = self.cg(&system, lambda);
                 let mut cand = x.clone();
                 cand.par_iter_mut().with_min_len(MIN_LEN).zip(&step.nodes).for_each(|(p, d)| *p += *d);
                 let cand_targets: Vec<f64> = targets.iter().zip(&step.targets).map(|(t, d)| t + d).collect();
@@ -237,6 +246,7 @@ impl Matching<'_> {
         res: &'s Residuals,
         feet: &[Foot],
         size: &[usize],
+        (start, members): (&[usize], &[u32]),
     ) -> System<'s> {
         let topo = self.topo;
         let dir: Vec<DVec3> = topo
@@ -304,7 +314,17 @@ impl Matching<'_> {
             }
             adj_start.push(adj.len() as u32);
         }
-        System { res, dir, nodes, targets, adj_start, adj }
+        let mut target_start = Vec::with_capacity(3 * self.classes + 1);
+        let mut target_edges = Vec::with_capacity(3 * self.class_of.len());
+        target_start.push(0);
+        for c in 0..self.classes {
+            for k in 0..3 {
+                let ranked = members[start[c]..start[c + 1]].iter().filter_map(|f| res.ranked[*f as usize]);
+                target_edges.extend(ranked.map(|r| r[k]));
+                target_start.push(target_edges.len() as u32);
+            }
+        }
+        System { res, dir, nodes, targets, target_start, target_edges, adj_start, adj }
     }
 
     /// The energy at `x` with the step's ranks and `targets`.
@@ -331,10 +351,9 @@ impl Matching<'_> {
 
     /// The damped Gauss–Newton step: `(H + λ diag H) δ = −g` over the nodes and the class targets,
     /// by conjugate gradients preconditioned with the 3 × 3 node blocks and the targets' diagonal.
-    /// `start` and `members` list each class's faces. Each iteration is five passes over fixed
-    /// chunks (edges; nodes; targets; the update; the new direction), each summing its part of
-    /// an inner product in chunk order.
-    fn cg(&self, sys: &System<'_>, start: &[usize], members: &[u32], lambda: f64) -> Step {
+    /// Each iteration is five passes over fixed chunks (edges; nodes; targets; the update; the
+    /// new direction), each summing its part of an inner product in chunk order.
+    fn cg(&self, sys: &System<'_>, lambda: f64) -> Step {
         let topo = self.topo;
         let res = sys.res;
         let (n, nt, ne) = (sys.nodes.len(), sys.targets.len(), topo.edges.len());
@@ -353,6 +372,14 @@ impl Matching<'_> {
             .zip(self.free)
             .map(|((node, d), free)| if *free { (node.2 + DMat3::from_diagonal(*d)).inverse() } else { DMat3::ZERO })
             .collect();
+        // the node terms with the damping, one compact matrix per node
+        let node_terms: Vec<DMat3> = sys
+            .nodes
+            .par_iter()
+            .with_min_len(MIN_LEN)
+            .zip(&damp)
+            .map(|(node, d)| node.1 + DMat3::from_diagonal(*d))
+            .collect();
         let tprecond: Vec<f64> =
             sys.targets.iter().zip(&tdiag).map(|((_, size), d)| if *size < 2.0 { 0.0 } else { 1.0 / d }).collect();
         let mut delta = Step { nodes: vec![DVec3::ZERO; n], targets: vec![0.0; nt] };
@@ -367,7 +394,8 @@ impl Matching<'_> {
         let mut p = Step { nodes: z.nodes.clone(), targets: z.targets.clone() };
         let mut q = Step { nodes: vec![DVec3::ZERO; n], targets: vec![0.0; nt] };
         let mut along = vec![0.0; ne];
-        let mut jp = vec![0.0; ne];
+        // per edge, the sum of J p over its residuals times its direction
+        let mut jp = vec![DVec3::ZERO; ne];
         let dot = |a: &Step, b: &Step| {
             chunked_sum(a.nodes.len(), |i| a.nodes[i].dot(b.nodes[i]))
                 + chunked_sum(a.targets.len(), |i| a.targets[i] * b.targets[i])
@@ -389,8 +417,9 @@ impl Matching<'_> {
                     let v = sys.dir[e].dot(p.nodes[a as usize] - p.nodes[b as usize]);
                     al[i] = v;
                     let t = res.edge_targets[e];
-                    j[i] = res.count[e] * v
+                    let sum = res.count[e] * v
                         - t.iter().filter(|t| **t != NONE).map(|t| p.targets[*t as usize]).sum::<f64>();
+                    j[i] = sum * sys.dir[e];
                 }
             });
             // nodes: the node terms and Jᵀ of the edges' sums
@@ -403,9 +432,9 @@ impl Matching<'_> {
                     for (i, qv) in qs.iter_mut().enumerate() {
                         let v = c * SUM_CHUNK + i;
                         let pv = p.nodes[v];
-                        let mut y = sys.nodes[v].1 * pv + damp[v] * pv;
+                        let mut y = node_terms[v] * pv;
                         for &(e, sign) in &sys.adj[sys.adj_start[v] as usize..sys.adj_start[v + 1] as usize] {
-                            y += sign * jp[e as usize] * sys.dir[e as usize];
+                            y += sign * jp[e as usize];
                         }
                         *qv = y;
                         part += pv.dot(y);
@@ -426,11 +455,8 @@ impl Matching<'_> {
                             *qt = 0.0;
                             continue;
                         }
-                        let (class, k) = (i / 3, i % 3);
-                        let along_sum: f64 = members[start[class]..start[class + 1]]
-                            .iter()
-                            .map(|&f| res.ranked[f as usize].map_or(0.0, |r| along[r[k] as usize]))
-                            .sum();
+                        let edges = &sys.target_edges[sys.target_start[i] as usize..sys.target_start[i + 1] as usize];
+                        let along_sum: f64 = edges.iter().map(|e| along[*e as usize]).sum();
                         *qt = tdiag[i] * p.targets[i] - along_sum;
                         part += p.targets[i] * *qt;
                     }
