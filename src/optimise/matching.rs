@@ -94,6 +94,34 @@ struct Residuals {
     count: Vec<f64>,
 }
 
+/// The faces of every class.
+struct Members {
+    /// Faces per class.
+    size: Vec<usize>,
+    /// Per class, its entries in `members` (`start[c]..start[c + 1]`).
+    start: Vec<usize>,
+    /// The faces of every class in turn, each class's in face order (the targets' rows).
+    members: Vec<u32>,
+}
+
+impl Members {
+    fn of(class_of: &[u32], classes: usize) -> Self {
+        let mut size = vec![0usize; classes];
+        class_of.iter().for_each(|c| size[*c as usize] += 1);
+        let mut start = vec![0usize; classes + 1];
+        for (c, n) in size.iter().enumerate() {
+            start[c + 1] = start[c] + n;
+        }
+        let mut members = vec![0u32; class_of.len()];
+        let mut fill = start.clone();
+        for (f, &c) in class_of.iter().enumerate() {
+            members[fill[c as usize]] = f as u32;
+            fill[c as usize] += 1;
+        }
+        Self { size, start, members }
+    }
+}
+
 /// The unknowns of a step: a move per node and a change per class target.
 struct Step {
     nodes: Vec<DVec3>,
@@ -126,28 +154,16 @@ impl Matching<'_> {
         let mut feet = self.feet(x, uvs);
         let folded_before = self.guard.bad(x);
         let mut lambda = 1e-3;
-        let mut size = vec![0usize; self.classes];
-        self.class_of.iter().for_each(|c| size[*c as usize] += 1);
-        // members of every class, in face order (the targets' rows)
-        let mut start = vec![0usize; self.classes + 1];
-        for (c, n) in size.iter().enumerate() {
-            start[c + 1] = start[c] + n;
-        }
-        let mut members = vec![0u32; self.class_of.len()];
-        let mut fill = start.clone();
-        for (f, &c) in self.class_of.iter().enumerate() {
-            members[fill[c as usize]] = f as u32;
-            fill[c as usize] += 1;
-        }
+        let classes = Members::of(self.class_of, self.classes);
         for _ in 0..iterations {
             if self.deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
-            let res = self.residuals(x, &size);
+            let res = self.residuals(x, &classes.size);
             // the targets start at the class means, where the variance's gradient in them is zero
-            let targets = self.class_means(x, &res, &size);
+            let targets = self.class_means(x, &res, &classes.size);
             let e_cur = self.energy(x, &targets, &anchor, &res, &feet);
-            let system = self.system(x, &targets, &anchor, &res, &feet, &size, (&start, &members));
+            let system = self.system(x, &targets, &anchor, &res, &feet, &classes);
             let mut improved = false;
             for _ in 0..LM_TRIALS {
                 let step = self.cg(&system, lambda);
@@ -245,9 +261,9 @@ impl Matching<'_> {
         anchor: &[DVec3],
         res: &'s Residuals,
         feet: &[Foot],
-        size: &[usize],
-        (start, members): (&[usize], &[u32]),
+        classes: &Members,
     ) -> System<'s> {
+        let Members { size, start, members } = classes;
         let topo = self.topo;
         let dir: Vec<DVec3> = topo
             .edges
