@@ -15,6 +15,7 @@ use super::commands::{create_dir, refuse_overwriting_input, resolve_options, wri
 use super::progress::JobBar;
 use super::CliError;
 use crate::io::export::atomic::write_atomic;
+use crate::io::export::staged::prepare as prepare_output;
 use crate::pipeline::input::extension;
 use crate::pipeline::{load_design, panelize, InputInfo, PanelizeOptions, Progress};
 
@@ -181,10 +182,9 @@ fn run_one(
             surface: design.name().to_string(),
             units: "mm".into(),
         };
-        let result = panelize(&design, &info, options, progress).map_err(|e| e.to_string()).and_then(|r| {
-            create_dir(&out).map_err(|e| e.to_string())?;
-            write_outputs(r, &out, &args.outputs).map_err(|e| e.to_string())
-        });
+        let result = prepare_output(&out)
+            .and_then(|()| panelize(&design, &info, options, progress).map_err(|e| e.to_string()))
+            .and_then(|r| write_outputs(r, &out, &args.outputs).map_err(|e| e.to_string()));
         rows.push(match result {
             Ok(report) => SummaryRow {
                 input: path.display().to_string(),

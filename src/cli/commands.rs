@@ -17,6 +17,7 @@ use crate::io::export::charts::{write_congruence_sweep_chart, write_sweep_charts
 use crate::io::export::csv::{write_congruence_sweep_csv, write_sweep_file};
 use crate::io::export::report::write_report;
 use crate::io::export::set::{write_set, Outputs};
+use crate::io::export::staged::{prepare as prepare_output, StagedDir};
 use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
 use crate::pipeline::input::extension;
@@ -141,7 +142,11 @@ pub fn panelize_command(args: &PanelizeArgs, given: &Given) -> Result<(), CliErr
     let design = load_design(&args.input, options.units, options.surface_index)?;
     let count = design.surface_count();
     if args.stages.surface.is_some() || count == 1 {
+        prepare_output(&args.output).map_err(CliError::Usage)?;
         return panelize_one(args, &design, &options, &args.output);
+    }
+    for k in 0..count {
+        prepare_output(&args.output.join(format!("surface-{k}"))).map_err(CliError::Usage)?;
     }
     // every surface of a multi-surface file, each into its own folder
     eprintln!(
@@ -166,7 +171,6 @@ fn panelize_one(
     let info = input_info(&args.input, design);
     let mut bars = Bars::default();
     let result = panelize(design, &info, options, &mut bars)?;
-    create_dir(output)?;
     let (report, written) = write_outputs_listed(result, output, &args.outputs)?;
     summarise(&report, &written);
     if args.json {
@@ -175,10 +179,11 @@ fn panelize_one(
     Ok(())
 }
 
-/// Writes the fabrication set and report.json of `result` into `output`; returns the report.
+/// Writes the fabrication set and report.json of `result` into `output`, replacing what was there
+/// as a whole ([`StagedDir`]); returns the report.
 ///
 /// # Errors
-/// [`CliError`] when a file cannot be written.
+/// [`CliError`] when a file cannot be written (`output` is then as it was).
 pub(crate) fn write_outputs(result: RunResult, output: &Path, flags: &OutputArgs) -> Result<Report, CliError> {
     Ok(write_outputs_listed(result, output, flags)?.0)
 }
@@ -199,12 +204,17 @@ fn write_outputs_listed(
         schedule: !flags.no_schedule,
         charts: !flags.no_charts,
     };
-    let mut written = write_set(&result, output, outputs).map_err(crate::pipeline::PipelineError::from)?;
+    let out = |e| CliError::Pipeline(crate::pipeline::PipelineError::from(e));
+    let set = StagedDir::begin(output).map_err(out)?;
+    let mut written = write_set(&result, set.path(), outputs).map_err(out)?;
     let mut report = result.report;
     report.timings_s.export = t.elapsed().as_secs_f64();
-    let report_path = output.join("report.json");
-    write_report(&report, &report_path).map_err(crate::pipeline::PipelineError::from)?;
+    let report_path = set.path().join("report.json");
+    write_report(&report, &report_path).map_err(out)?;
     written.insert(0, report_path);
+    set.commit().map_err(out)?;
+    // the paths as they are now
+    let written = written.iter().map(|p| output.join(p.file_name().unwrap_or_default())).collect();
     Ok((report, written))
 }
 
@@ -331,6 +341,7 @@ fn human_size(bytes: u64) -> String {
 /// `tessera sweep`.
 pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
     check_output_dir(&args.output)?;
+    prepare_output(&args.output).map_err(CliError::Usage)?;
     refuse_overwriting_input(&args.input, &args.output)?;
     let options = stage_options(&args.stages, given)?;
     if options.method == crate::pipeline::Method::Congruence {
@@ -353,10 +364,13 @@ pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
         args.input.display()
     );
     let rows = sweep(&design, &options, &args.variations, &args.tolerances)?;
-    create_dir(&args.output)?;
+    let out = |e| CliError::Pipeline(crate::pipeline::PipelineError::from(e));
+    let set = StagedDir::begin(&args.output).map_err(out)?;
+    write_sweep_file(&rows, &set.path().join("sweep.csv")).map_err(out)?;
+    let charts = write_sweep_charts(&rows, set.path()).map_err(out)?;
+    set.commit().map_err(out)?;
     let path = args.output.join("sweep.csv");
-    write_sweep_file(&rows, &path).map_err(crate::pipeline::PipelineError::from)?;
-    let charts = write_sweep_charts(&rows, &args.output).map_err(crate::pipeline::PipelineError::from)?;
+    let charts: Vec<_> = charts.iter().map(|c| args.output.join(c.file_name().unwrap_or_default())).collect();
     eprintln!("  {:>10} {:>12} {:>8} {:>8} {:>10}", "variations", "tolerance_mm", "before", "after", "dev_max_mm");
     for r in &rows {
         eprintln!(
@@ -392,10 +406,13 @@ fn congruence_sweep_command(args: &SweepArgs, options: &PanelizeOptions) -> Resu
         args.input.display()
     );
     let rows = congruence_sweep(&design, options, budgets, &args.tolerances)?;
-    create_dir(&args.output)?;
+    let out = |e| CliError::Pipeline(crate::pipeline::PipelineError::from(e));
+    let set = StagedDir::begin(&args.output).map_err(out)?;
+    write_atomic(&set.path().join("sweep_congruence.csv"), |w| write_congruence_sweep_csv(&rows, w)).map_err(out)?;
+    let chart = write_congruence_sweep_chart(&rows, set.path()).map_err(out)?;
+    set.commit().map_err(out)?;
     let path = args.output.join("sweep_congruence.csv");
-    write_atomic(&path, |w| write_congruence_sweep_csv(&rows, w)).map_err(crate::pipeline::PipelineError::from)?;
-    let chart = write_congruence_sweep_chart(&rows, &args.output).map_err(crate::pipeline::PipelineError::from)?;
+    let chart = args.output.join(chart.file_name().unwrap_or_default());
     eprintln!(
         "  {:>12} {:>10} {:>8} {:>8} {:>9} {:>10} {:>7}",
         "tolerance_mm", "budget_mm", "before", "after", "gap_mm", "dev_max_mm", "s"

@@ -3,7 +3,8 @@
 //!
 //! Exit codes: 0 success; 1 internal failure (a solver failed, an output could not be written);
 //! 2 bad input or arguments (unreadable or invalid input file, option out of range); 3 a batch in
-//! which some inputs failed (the others were done).
+//! which some inputs failed (the others were done); 130 interrupted (Ctrl-C: the output folders
+//! keep their previous sets).
 
 pub mod args;
 pub mod batch;
@@ -19,6 +20,8 @@ use crate::pipeline::PipelineError;
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code: internal failure.
 pub const EXIT_INTERNAL: u8 = 1;
+/// Exit code: interrupted by Ctrl-C (128 + SIGINT, as shells report it).
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// A failed command.
 #[derive(Debug, thiserror::Error)]
@@ -67,6 +70,12 @@ pub fn main() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { EXIT_BAD_INPUT } else { 0 });
         }
     };
+    // Ctrl-C: the sets being written are dropped, every output folder keeps its previous set
+    let _ = ctrlc::set_handler(|| {
+        crate::io::export::staged::remove_live();
+        eprintln!("\ntessera: interrupted; the output folders keep their previous sets");
+        std::process::exit(EXIT_INTERRUPTED.into());
+    });
     // with a config file, only the flags given on the command line override it
     let explicit = |with_config: bool| -> args::Given {
         let Some((_, sub)) = matches.subcommand() else { return args::Given::all() };

@@ -7,6 +7,7 @@ mod fabrication;
 mod geomdl_oracle;
 mod mesh_input;
 mod nurbs_import;
+mod output_set;
 mod shells;
 mod structure;
 mod trimmed;

@@ -1,4 +1,5 @@
-//! Exporters: every file is written atomically ([`atomic`]).
+//! Exporters: every file is written atomically ([`atomic`]), and a run's whole set is swapped
+//! into its output folder at once ([`staged`]).
 
 pub mod atomic;
 pub mod charts;
@@ -12,5 +13,6 @@ pub mod png;
 pub mod report;
 pub mod schedule;
 pub mod set;
+pub mod staged;
 
 pub use atomic::{write_atomic, WriteError};
