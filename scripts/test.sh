@@ -22,7 +22,9 @@ cargo fmt --all -- --check
 cargo clippy --all-targets --locked -- -D warnings
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
-cargo test --locked 2>&1 | tee "$log"
-cargo build --benches --locked
-# one closing line for the whole suite
+status=0
+cargo test --locked --no-fail-fast 2>&1 | tee "$log" || status=$?
+cargo build --benches --locked || status=$?
+# one closing line for the whole suite, printed when a test failed too
 awk '/^test result:/ {p += $4; f += $6} END {print "tests: " p " passed, " f " failed"}' "$log"
+exit "$status"

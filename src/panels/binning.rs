@@ -1,12 +1,19 @@
 //! Panel binning by sorted edge lengths (the method's fourth stage).
 //!
-//! Each triangle's three edge lengths, sorted (short, medium, long), are its key. Panels are
-//! visited in order; a panel joins the first existing type whose reference key differs from its
-//! own by at most the tolerance in every sorted edge, otherwise it founds a new type with its own
-//! key as reference (the paper's first-fit rule). A spatial hash over reference keys, with cells as
-//! wide as the tolerance, finds the candidate types in O(1), so binning is O(n) expected instead of
-//! a scan over all types per panel. Mirror images share a key, so they share a type (flat panels
-//! can be flipped).
+//! Each triangle's three edge lengths, sorted (short, medium, long), are its key. Every type is
+//! judged against its mother — its least-area member (the lowest panel on a tie), the one size
+//! cut for all its slots — and the promise is: every member's sorted edges are within the
+//! tolerance of the mother's. Panels are visited in order; a panel joins the first existing type
+//! (the paper's first-fit rule) that it can join keeping that promise:
+//!
+//! - it is within the tolerance of the type's mother in every sorted edge, and
+//! - if it is smaller than the mother (it becomes the mother), every member is within the
+//!   tolerance of it (checked on the members' per-edge range, O(1)),
+//!
+//! otherwise it founds a new type. A spatial hash over the mothers' keys, with cells two
+//! tolerances wide, finds the candidate types in O(1) (a type moves cell when its mother
+//! changes), so binning is O(n) expected instead of a scan over all types per panel. Mirror
+//! images share a key, so they share a type (flat panels can be flipped).
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -30,8 +37,11 @@ pub fn panel_key(t: [DVec3; 3]) -> PanelKey {
 pub struct Binning {
     /// Type index of every panel (0-based, in order of foundation).
     pub type_of: Vec<u32>,
-    /// Reference key of every type: the key of its founding panel.
-    pub references: Vec<PanelKey>,
+    /// The mother of every type: its least-area member (by the area of its key; the lowest panel
+    /// on a tie). Every member is within the tolerance of its mother's key.
+    pub mothers: Vec<u32>,
+    /// The key of every type's mother.
+    pub mother_keys: Vec<PanelKey>,
     /// Number of panels of every type.
     pub counts: Vec<usize>,
 }
@@ -39,7 +49,33 @@ pub struct Binning {
 impl Binning {
     /// Number of types.
     pub fn type_count(&self) -> usize {
-        self.references.len()
+        self.mothers.len()
+    }
+}
+
+/// Area of a triangle from its sorted edge lengths, mm² (Heron, in the stable ordering; 0 for
+/// keys that are not a triangle).
+pub fn area_from_edges(k: &PanelKey) -> f64 {
+    let [c, b, a] = *k; // a ≥ b ≥ c
+    let s = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
+    0.25 * s.max(0.0).sqrt()
+}
+
+/// What binning keeps of a type besides its mother: the mother's area and the members' range
+/// in each sorted edge.
+#[derive(Debug, Clone, Copy)]
+struct Span {
+    area: f64,
+    lo: PanelKey,
+    hi: PanelKey,
+}
+
+impl Span {
+    /// Whether a panel of `key` and `area` may join: within the tolerance of the mother, and, if
+    /// it would become the mother, every member within the tolerance of it.
+    fn admits(&self, mother: &PanelKey, key: &PanelKey, area: f64, tol: f64) -> bool {
+        within(key, mother, tol)
+            && (area >= self.area || (0..3).all(|i| self.hi[i] - key[i] <= tol && key[i] - self.lo[i] <= tol))
     }
 }
 
@@ -76,7 +112,16 @@ pub fn bin(keys: &[PanelKey], tolerance_mm: f64) -> Result<Binning, BinError> {
     // first type of every cell, and each type's successor in its cell
     let mut first: HashMap<[i64; 3], u32, BuildHasherDefault<CellHasher>> = HashMap::default();
     let mut next: Vec<u32> = Vec::new();
-    let mut out = Binning { type_of: Vec::with_capacity(keys.len()), references: Vec::new(), counts: Vec::new() };
+    // the cell each type is listed in (its mother's)
+    let mut cell_of: Vec<[i64; 3]> = Vec::new();
+    let mut spans: Vec<Span> = Vec::new();
+    let mut out = Binning {
+        type_of: Vec::with_capacity(keys.len()),
+        mothers: Vec::new(),
+        mother_keys: Vec::new(),
+        counts: Vec::new(),
+    };
+    let cell_index = |key: &PanelKey| key.map(|x| (x / cell).floor() as i64);
     for (panel, key) in keys.iter().enumerate() {
         if key.iter().any(|x| !x.is_finite()) {
             return Err(BinError::NonFinite { panel });
@@ -91,30 +136,56 @@ pub fn bin(keys: &[PanelKey], tolerance_mm: f64) -> Result<Binning, BinError> {
         };
         let c = c.map(|x| x as i64);
         let (rx, ry, rz) = (reach(0), reach(1), reach(2));
+        let area = area_from_edges(key);
         let mut best: Option<u32> = None;
         for dx in rx.0..=rx.1 {
             for dy in ry.0..=ry.1 {
                 for dz in rz.0..=rz.1 {
                     let mut ty = first.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).copied().unwrap_or(NONE);
                     while ty != NONE {
-                        if best.is_none_or(|b| ty < b) && within(key, &out.references[ty as usize], tolerance_mm) {
+                        let t = ty as usize;
+                        if best.is_none_or(|b| ty < b) && spans[t].admits(&out.mother_keys[t], key, area, tolerance_mm)
+                        {
                             best = Some(ty);
                         }
-                        ty = next[ty as usize];
+                        ty = next[t];
                     }
                 }
             }
         }
         let ty = match best {
-            Some(ty) => ty,
+            Some(ty) => {
+                let t = ty as usize;
+                let span = &mut spans[t];
+                for i in 0..3 {
+                    span.lo[i] = span.lo[i].min(key[i]);
+                    span.hi[i] = span.hi[i].max(key[i]);
+                }
+                if area < span.area {
+                    // the new mother: the type moves to her cell
+                    span.area = area;
+                    out.mothers[t] = panel as u32;
+                    out.mother_keys[t] = *key;
+                    if cell_of[t] != c {
+                        unlink(&mut first, &mut next, cell_of[t], ty);
+                        next[t] = first.insert(c, ty).unwrap_or(NONE);
+                        cell_of[t] = c;
+                    }
+                }
+                ty
+            }
             None => {
-                let ty = out.references.len() as u32;
-                out.references.push(*key);
+                let ty = out.mothers.len() as u32;
+                out.mothers.push(panel as u32);
+                out.mother_keys.push(*key);
                 out.counts.push(0);
+                spans.push(Span { area, lo: *key, hi: *key });
                 next.push(first.insert(c, ty).unwrap_or(NONE));
+                cell_of.push(c);
                 ty
             }
         };
+        debug_assert_eq!(cell_of[ty as usize], cell_index(&out.mother_keys[ty as usize]));
         out.counts[ty as usize] += 1;
         out.type_of.push(ty);
     }
@@ -123,6 +194,32 @@ pub fn bin(keys: &[PanelKey], tolerance_mm: f64) -> Result<Binning, BinError> {
 
 /// The end of a cell's chain of types.
 const NONE: u32 = u32::MAX;
+
+/// Takes type `ty` out of the chain of `cell`.
+fn unlink(
+    first: &mut HashMap<[i64; 3], u32, BuildHasherDefault<CellHasher>>,
+    next: &mut [u32],
+    cell: [i64; 3],
+    ty: u32,
+) {
+    let head = first.get(&cell).copied().unwrap_or(NONE);
+    if head == ty {
+        if next[ty as usize] == NONE {
+            first.remove(&cell);
+        } else {
+            first.insert(cell, next[ty as usize]);
+        }
+        return;
+    }
+    let mut at = head;
+    while at != NONE {
+        if next[at as usize] == ty {
+            next[at as usize] = next[ty as usize];
+            return;
+        }
+        at = next[at as usize];
+    }
+}
 
 /// How close to a cell's middle (in cell widths) a key counts as in both halves.
 const MIDDLE_SLACK: f64 = 1e-9;
@@ -154,18 +251,31 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// The paper's first-fit rule, literally: scan every existing type.
+    /// The rule, literally: scan every existing type, check the panel against its mother and,
+    /// when it would become the mother, every member against it.
     fn brute_force(keys: &[PanelKey], tol: f64) -> Binning {
-        let mut out = Binning { type_of: Vec::new(), references: Vec::new(), counts: Vec::new() };
-        for key in keys {
-            match out.references.iter().position(|r| within(key, r, tol)) {
+        let mut out = Binning { type_of: Vec::new(), mothers: Vec::new(), mother_keys: Vec::new(), counts: Vec::new() };
+        for (p, key) in keys.iter().enumerate() {
+            let area = area_from_edges(key);
+            let fits = |t: usize, out: &Binning| {
+                let mother = out.mothers[t] as usize;
+                within(key, &keys[mother], tol)
+                    && (area >= area_from_edges(&keys[mother])
+                        || (0..p).filter(|q| out.type_of[*q] as usize == t).all(|q| within(&keys[q], key, tol)))
+            };
+            match (0..out.mothers.len()).find(|t| fits(*t, &out)) {
                 Some(t) => {
                     out.counts[t] += 1;
                     out.type_of.push(t as u32);
+                    if area < area_from_edges(&out.mother_keys[t]) {
+                        out.mothers[t] = p as u32;
+                        out.mother_keys[t] = *key;
+                    }
                 }
                 None => {
-                    out.type_of.push(out.references.len() as u32);
-                    out.references.push(*key);
+                    out.type_of.push(out.mothers.len() as u32);
+                    out.mothers.push(p as u32);
+                    out.mother_keys.push(*key);
                     out.counts.push(1);
                 }
             }
@@ -193,7 +303,9 @@ mod tests {
             let slow = brute_force(&keys, tol);
             prop_assert_eq!(&fast, &slow);
             for (p, t) in fast.type_of.iter().enumerate() {
-                prop_assert!(within(&keys[p], &fast.references[*t as usize], tol));
+                prop_assert!(within(&keys[p], &fast.mother_keys[*t as usize], tol));
+                prop_assert!(within(&keys[p], &keys[fast.mothers[*t as usize] as usize], tol));
+                prop_assert_eq!(fast.type_of[fast.mothers[*t as usize] as usize], *t);
             }
             prop_assert_eq!(fast.counts.iter().sum::<usize>(), keys.len());
         }

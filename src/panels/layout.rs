@@ -14,9 +14,9 @@ use crate::geometry::Mesh;
 pub struct PanelType {
     /// Label, `T001`, `T002`, … in order of foundation.
     pub label: String,
-    /// The reference key panels were compared against, mm.
-    pub reference_mm: PanelKey,
     pub count: usize,
+    /// The panel cut for every slot of the type: each member's sorted edges are within the
+    /// tolerance of its edges.
     pub mother: MotherPanel,
 }
 
@@ -41,7 +41,7 @@ pub enum LayoutDefect {
     MissingType { panel: usize, ty: u32, count: usize },
     #[error("type {ty} says {claimed} panels, {actual} have it")]
     CountMismatch { ty: usize, claimed: usize, actual: usize },
-    #[error("panel {panel} is further than the tolerance from its type's reference")]
+    #[error("panel {panel} is further than the tolerance from its type's mother")]
     OutsideTolerance { panel: usize },
     #[error("mother of type {ty} (panel {panel}) is not a member of the type")]
     MotherNotMember { ty: usize, panel: u32 },
@@ -64,13 +64,12 @@ impl PanelLayout {
         let mothers = mother_panels(&binning, &triangles);
         let placements =
             triangles.iter().zip(&binning.type_of).map(|(t, ty)| place(&mothers[*ty as usize], *t)).collect();
-        let Binning { type_of, references, counts } = binning;
-        let types = references
+        let Binning { type_of, counts, .. } = binning;
+        let types = counts
             .into_iter()
-            .zip(counts)
             .zip(mothers)
             .enumerate()
-            .map(|(i, ((reference_mm, count), mother))| PanelType { label: type_label(i), reference_mm, count, mother })
+            .map(|(i, (count, mother))| PanelType { label: type_label(i), count, mother })
             .collect();
         Ok(Self { mesh, tolerance_mm, panel_type: type_of, types, placements })
     }
@@ -93,7 +92,7 @@ impl PanelLayout {
                 Some(ty) => {
                     counts[t as usize] += 1;
                     let key = panel_key(self.mesh.triangle(p));
-                    if !within(&key, &ty.reference_mm, self.tolerance_mm * (1.0 + 1e-12) + 1e-9) {
+                    if !within(&key, &ty.mother.edges_mm, self.tolerance_mm * (1.0 + 1e-12) + 1e-9) {
                         d.push(LayoutDefect::OutsideTolerance { panel: p });
                     }
                 }
@@ -115,13 +114,13 @@ impl PanelLayout {
         self.mesh.faces.len()
     }
 
-    /// Largest difference between a panel's sorted edges and its type's reference edges, mm (at
-    /// most the tolerance, by the binning rule).
+    /// Largest difference between a panel's sorted edges and its mother's, mm (at most the
+    /// tolerance, by the binning rule).
     pub fn worst_gap_mm(&self) -> f64 {
         (0..self.mesh.faces.len())
             .map(|p| {
                 let key = panel_key(self.mesh.triangle(p));
-                let r = self.types[self.panel_type[p] as usize].reference_mm;
+                let r = self.types[self.panel_type[p] as usize].mother.edges_mm;
                 (0..3).map(|k| (key[k] - r[k]).abs()).fold(0.0, f64::max)
             })
             .fold(0.0, f64::max)

@@ -1,9 +1,11 @@
 //! Mother panels (the method's fifth stage): in every panel type, the member of least area is the
-//! one size fabricated for all of the type's slots.
+//! one size fabricated for all of the type's slots. The binning chooses it (and keeps every member
+//! within the tolerance of it); this module describes it for the exporters.
 
 use glam::{DVec2, DVec3};
 use serde::Serialize;
 
+pub use super::binning::area_from_edges;
 use super::binning::{Binning, PanelKey};
 
 /// The fabricated panel of one type.
@@ -20,13 +22,6 @@ pub struct MotherPanel {
     pub outline: [DVec2; 3],
 }
 
-/// Area of a triangle from its three edge lengths (Heron, in the stable ordering).
-pub fn area_from_edges(k: &PanelKey) -> f64 {
-    let [c, b, a] = *k; // a ≥ b ≥ c
-    let s = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
-    0.25 * s.max(0.0).sqrt()
-}
-
 /// The planar outline of a triangle with sorted edges `k` (see [`MotherPanel::outline`]).
 pub fn outline(k: &PanelKey) -> [DVec2; 3] {
     let [s, m, l] = *k;
@@ -37,25 +32,20 @@ pub fn outline(k: &PanelKey) -> [DVec2; 3] {
     [DVec2::ZERO, DVec2::new(l, 0.0), DVec2::new(x, y)]
 }
 
-/// The mother panel of every type: the least-area member (the lowest panel index on a tie).
+/// The mother panel of every type, as the binning chose it: the least-area member (the lowest
+/// panel index on a tie).
 ///
 /// # Complexity
-/// O(n).
+/// O(types).
 pub fn mother_panels(binning: &Binning, triangles: &[[DVec3; 3]]) -> Vec<MotherPanel> {
-    let mut best: Vec<Option<(f64, u32)>> = vec![None; binning.type_count()];
-    for (p, t) in binning.type_of.iter().enumerate() {
-        let [a, b, c] = triangles[p];
-        let area = 0.5 * (b - a).cross(c - a).length();
-        let slot = &mut best[*t as usize];
-        if slot.is_none_or(|(ba, _)| area < ba) {
-            *slot = Some((area, p as u32));
-        }
-    }
-    best.into_iter()
-        .map(|b| {
-            let (area, panel) = b.expect("every type has a member");
-            let edges = super::binning::panel_key(triangles[panel as usize]);
-            MotherPanel { panel, edges_mm: edges, area_mm2: area, outline: outline(&edges) }
+    binning
+        .mothers
+        .iter()
+        .zip(&binning.mother_keys)
+        .map(|(&panel, edges)| {
+            let [a, b, c] = triangles[panel as usize];
+            let area = 0.5 * (b - a).cross(c - a).length();
+            MotherPanel { panel, edges_mm: *edges, area_mm2: area, outline: outline(edges) }
         })
         .collect()
 }
@@ -81,10 +71,13 @@ mod tests {
         let triangles = vec![tri(1.0), tri(0.9995), tri(1.0004), tri(2.0)];
         let keys: Vec<_> = triangles.iter().map(|t| panel_key(*t)).collect();
         let b = bin(&keys, 1.0).unwrap();
-        assert_eq!(b.type_count(), 2);
+        // the smaller second panel becomes the first type's mother; the third is within 1 mm of
+        // the first panel but 1.15 mm from that mother in its long edge, so it founds a type
+        assert_eq!(b.type_of, [0, 0, 1, 2]);
         let m = mother_panels(&b, &triangles);
         assert_eq!(m[0].panel, 1);
-        assert_eq!(m[1].panel, 3);
+        assert_eq!(m[1].panel, 2);
+        assert_eq!(m[2].panel, 3);
         assert!((m[0].area_mm2 - area_from_edges(&m[0].edges_mm)).abs() < 1e-6);
     }
 }

@@ -53,20 +53,24 @@ pub fn read_obj(path: &Path) -> (Vec<DVec3>, Vec<(String, [usize; 3])>) {
     (v, faces)
 }
 
-/// The panel types recounted from an OBJ's groups: every panel of a group must lie within
-/// 2 × `tol` of every other (each is within the tolerance of the group's reference); returns the
-/// number of groups.
+/// The panel types recounted from an OBJ's groups: every panel of a group must lie within `tol`
+/// of the group's least-area member (its mother, the panel that is cut); returns the number of
+/// groups.
 pub fn recount_types(positions: &[DVec3], faces: &[(String, [usize; 3])], tol: f64) -> usize {
     let mut groups: HashMap<&str, Vec<[f64; 3]>> = HashMap::new();
     for (g, f) in faces {
         groups.entry(g.as_str()).or_default().push(sorted_edges(f.map(|i| positions[i])));
     }
+    // every member within the tolerance of the group's least-area member (the mother that is cut)
+    let area = |k: &[f64; 3]| {
+        let s = 0.5 * (k[0] + k[1] + k[2]);
+        (s * (s - k[0]) * (s - k[1]) * (s - k[2])).max(0.0).sqrt()
+    };
     for (g, keys) in &groups {
+        let mother = keys.iter().min_by(|a, b| area(a).total_cmp(&area(b))).expect("a group has members");
         for k in keys {
-            for j in keys {
-                let gap = (0..3).map(|i| (k[i] - j[i]).abs()).fold(0.0, f64::max);
-                assert!(gap <= 2.0 * tol + 1e-6, "{g}: two members differ by {gap} mm");
-            }
+            let gap = (0..3).map(|i| (k[i] - mother[i]).abs()).fold(0.0, f64::max);
+            assert!(gap <= tol + 1e-6, "{g}: a member is {gap} mm from the least-area member");
         }
     }
     groups.len()

@@ -238,11 +238,14 @@ fn retriangulation_keeps_the_hole_lies_on_the_source_and_meets_the_edge_length()
     let design = roof("roof.obj");
     let Design::Mesh { surface, .. } = &design else { unreachable!() };
     for target in [1_000.0, 1_500.0] {
+        // the Delaunay retriangulation itself (`auto` may keep a Chebyshev net, whose strip along
+        // the boundary does not aim at the edge length)
         let options = PanelizeOptions {
             grid: tessera::tessellation::GridOptions {
                 density: Density::EdgeLength { mm: target },
                 ..Default::default()
             },
+            layout: Some(tessera::pipeline::Layout::Delaunay),
             ..Default::default()
         };
         let tessera::pipeline::Tessellation { mesh, report, .. } =

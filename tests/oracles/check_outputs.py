@@ -42,6 +42,17 @@ def sorted_edges(p):
     return sorted([d(a, b), d(b, c), d(c, a)])
 
 
+def heron(k):
+    """Area of a triangle from its sorted edges (Kahan's stable form)."""
+    c, b, a = k
+    s = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
+    return 0.25 * math.sqrt(max(s, 0.0))
+
+
+def close(a, b, tol):
+    return all(abs(a[k] - b[k]) <= tol for k in range(3))
+
+
 def hex_rgb(h):
     return [int(h[1:3], 16), int(h[3:5], 16), int(h[5:7], 16)]
 
@@ -58,34 +69,49 @@ def main():
     for t, faces in groups.items():
         assert len(faces) == int(types[t]["count"]), f"{t}: {len(faces)} faces in OBJ, types.csv says {types[t]['count']}"
 
-    # --- independent binning: the paper's first-fit rule, recomputed from the OBJ's vertices
-    # panels in the mesh's face order, as panels.csv lists them
+    # --- independent binning, recomputed from the OBJ's vertices: a panel joins the first type
+    # it can join while every member stays within the tolerance of the type's mother (its
+    # least-area member, the earliest on a tie); panels in the mesh's face order, as panels.csv
+    # lists them
     rows = list(csv.DictReader(open(out / "panels.csv")))
     assert len(rows) == n_faces
-    refs, assign = [], []
-    worst_ref, worst_mother = 0.0, 0.0
+    members, mothers, assign = [], [], []
+    worst_mother = 0.0
     for r in rows:
         tri = [verts[int(r[k])] for k in ("v0", "v1", "v2")]
         key = sorted_edges(tri)
+        area = heron(key)
         found = None
-        for i, ref in enumerate(refs):
-            if all(abs(key[k] - ref[k]) <= tol for k in range(3)):
-                found = i
-                break
+        for i, (m_key, m_area) in enumerate(mothers):
+            if not close(key, m_key, tol):
+                continue
+            if area < m_area and not all(close(k, key, tol) for k in members[i]):
+                continue
+            found = i
+            break
         if found is None:
-            refs.append(key)
-            found = len(refs) - 1
+            members.append([])
+            mothers.append((key, area))
+            found = len(mothers) - 1
+        members[found].append(key)
+        if area < mothers[found][1]:
+            mothers[found] = (key, area)
         assign.append(found)
-        mother = [float(types[r["type"]][k]) for k in ("edge_short_mm", "edge_medium_mm", "edge_long_mm")]
-        worst_mother = max(worst_mother, max(abs(key[k] - mother[k]) for k in range(3)))
     # our type labels in order of foundation must be the same partition as the recomputed one
     label_of = {}
     for r, a in zip(rows, assign):
         label_of.setdefault(a, r["type"])
         assert label_of[a] == r["type"], f"panel {r['panel']}: recomputed type differs from {r['type']}"
-    assert len(refs) == len(types), f"recomputed {len(refs)} types, tessera wrote {len(types)}"
-    # members are within the tolerance of their reference, hence within twice of the mother
-    assert worst_mother <= 2 * tol + 1e-6, f"a panel is {worst_mother} mm from its mother"
+    assert len(mothers) == len(types), f"recomputed {len(mothers)} types, tessera wrote {len(types)}"
+    # the promise: every panel within the tolerance of the mother that types.csv says is cut
+    # (written to 0.1 µm)
+    for r in rows:
+        key = sorted_edges([verts[int(r[k])] for k in ("v0", "v1", "v2")])
+        mother = [float(types[r["type"]][k]) for k in ("edge_short_mm", "edge_medium_mm", "edge_long_mm")]
+        worst_mother = max(worst_mother, max(abs(key[k] - mother[k]) for k in range(3)))
+    assert worst_mother <= tol + 1e-4, f"a panel is {worst_mother} mm from its mother (tolerance {tol})"
+    gap = report["worst_gap_mm"]
+    assert abs(gap - worst_mother) <= 1e-3, f"report worst_gap_mm {gap}, measured against the mothers {worst_mother}"
 
     # --- trimesh: panels.glb
     scene = trimesh.load(out / "panels.glb", force="scene")

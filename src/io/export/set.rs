@@ -64,7 +64,6 @@ pub fn type_groups(result: &RunResult) -> Vec<Group> {
                 "type": t.label,
                 "count": t.count,
                 "edges_mm": t.mother.edges_mm,
-                "reference_edges_mm": t.reference_mm,
                 "mother_area_mm2": t.mother.area_mm2,
                 "mother_panel": t.mother.panel,
             }),
