@@ -22,9 +22,24 @@ cargo fmt --all -- --check
 cargo clippy --all-targets --locked -- -D warnings
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
+# The third-party test corpus (../shared/corpus, or TESSERA_CORPUS): its tests (every name holds
+# `corpus_`) run when it is there; a public clone has none, and TESSERA_REQUIRE_CORPUS (CI) makes
+# its absence a failure.
+corpus="${TESSERA_CORPUS:-$PWD/../shared/corpus}"
+skip=()
+if [ -f "$corpus/README.md" ]; then
+  echo "corpus: $corpus"
+elif [ -n "${TESSERA_REQUIRE_CORPUS:-}" ]; then
+  echo "error: the test corpus is required (TESSERA_REQUIRE_CORPUS) but not found at $corpus" >&2
+  exit 1
+else
+  echo "corpus: not found at $corpus; the tests that read it (names with corpus_) are not run (set TESSERA_CORPUS to run them)"
+  skip=(-- --skip corpus_)
+fi
 status=0
-cargo test --locked --no-fail-fast 2>&1 | tee "$log" || status=$?
+cargo test --locked --no-fail-fast "${skip[@]}" 2>&1 | tee "$log" || status=$?
 cargo build --benches --locked || status=$?
 # one closing line for the whole suite, printed when a test failed too
-awk '/^test result:/ {p += $4; f += $6} END {print "tests: " p " passed, " f " failed"}' "$log"
+awk -v nocorpus="${#skip[@]}" '/^test result:/ {p += $4; f += $6; s += $12}
+  END {print "tests: " p " passed, " f " failed" (nocorpus > 0 ? ", " s " not run (no corpus)" : "")}' "$log"
 exit "$status"

@@ -172,6 +172,11 @@ fn info_describes_the_input() {
         text.contains("tessera NURBS JSON") && text.contains("degree 3 x 3") && text.contains("rational"),
         "{text}"
     );
+}
+
+/// `info` on third-party files: geomdl's multi-patch JSON and a Rhino mesh.
+#[test]
+fn corpus_info_describes_multi_patch_json_and_a_rhino_mesh() {
     let o =
         tessera(&["info", "--json", corpus::file("geomdl-cli/examples/surface_multi.json").to_str().unwrap()], None);
     assert!(o.status.success());
@@ -190,8 +195,6 @@ fn info_describes_the_input() {
 fn bad_input_and_arguments_exit_2_with_a_clear_message() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().to_str().unwrap();
-    let zero =
-        corpus::file("kratos-examples/iga/use_cases/external_boundary_circle_with_nurbs/nurbs_files/circle_nurbs.json");
     let saddle = fixture("saddle.json");
     let roof = fixture("roof.obj");
     let closed = dir.path().join("tetrahedron.obj");
@@ -199,7 +202,6 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
         .unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["panelize", "no/such/file.json", "-o", out], "no/such/file.json"),
-        (vec!["panelize", zero.to_str().unwrap(), "-o", out], "Surfaces[0].Weights[0]"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--tolerance", "-1"], "--tolerance"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--grid", "0x3"], "at least 1 quad"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--variations", "0"], "--variations"),
@@ -246,6 +248,17 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
 
 /// `tessera convert` round trips: OBJ → GLB → OBJ keeps the triangles (to glTF's f32 metres);
 /// a NURBS surface meshes at a density; a mesh cannot become NURBS JSON.
+/// A third-party file with a zero weight: exit 2, the JSON path and the rule named.
+#[test]
+fn corpus_a_zero_weight_is_refused_with_its_json_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let zero =
+        corpus::file("kratos-examples/iga/use_cases/external_boundary_circle_with_nurbs/nurbs_files/circle_nurbs.json");
+    let o = tessera(&["panelize", zero.to_str().unwrap(), "-o", dir.path().to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("Surfaces[0].Weights[0]"), "{}", stderr(&o));
+}
+
 #[test]
 fn convert_round_trips_meshes_and_meshes_nurbs() {
     let dir = tempfile::tempdir().unwrap();
@@ -508,5 +521,25 @@ fn control_points_whose_extent_overflows_are_refused() {
             assert_eq!(o.status.code(), Some(2), "{scale:e} {layout}: {}", stderr(&o));
             assert!(stderr(&o).contains("the surface's extent is not a finite number of mm"), "{}", stderr(&o));
         }
+    }
+}
+
+/// Issue 17, item 13: a mesh at 1e306 mm (once `Numeric(NonPositivePivot { index: 1 })` from the
+/// flattening) is refused by name, the vertex and the units hint given.
+#[test]
+fn a_mesh_too_far_from_the_origin_is_refused_with_the_vertex_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("far.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1e306 0 0\nv 0 1e306 0\nv 1e306 1e306 1\nf 1 2 3\nf 2 4 3\n").unwrap();
+    for command in ["panelize", "info"] {
+        let mut args = vec![command, obj.to_str().unwrap()];
+        if command == "panelize" {
+            args.extend(["-o", dir.path().to_str().unwrap()]);
+        }
+        let o = tessera(&args, None);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{command}: {err}");
+        assert!(err.contains("far.obj") && err.contains("vertex 2") && err.contains("--units"), "{command}: {err}");
+        assert!(!err.contains("Pivot"), "{err}");
     }
 }

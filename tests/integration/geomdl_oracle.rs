@@ -76,7 +76,7 @@ fn fixtures_evaluate_like_geomdl() {
 }
 
 #[test]
-fn geomdl_reader_agrees_with_geomdl_on_its_own_files() {
+fn corpus_geomdl_reader_agrees_with_geomdl_on_its_own_files() {
     for name in ["geomdl-cli/examples/surface.json", "geomdl-cli/examples/surface_multi.json"] {
         let file = corpus::file(name);
         let doc = read_nurbs_json_file(&file, LengthUnit::Mm).unwrap();

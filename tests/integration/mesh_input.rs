@@ -79,7 +79,7 @@ fn every_corpus_mesh_loads_or_is_refused_by_name_within_a_time_bound() {
 
 /// Every valid glTF of the sample sets reads as a mesh (whether or not it can be flattened).
 #[test]
-fn valid_gltf_samples_read_and_invalid_ones_say_why() {
+fn corpus_valid_gltf_samples_read_and_invalid_ones_say_why() {
     for (file, triangles) in [
         ("gltf-sample-assets/Models/TriangleWithoutIndices/glTF-Embedded/TriangleWithoutIndices.gltf", 1),
         ("gltf-sample-assets/Models/SimpleMeshes/glTF-Embedded/SimpleMeshes.gltf", 2),
@@ -104,7 +104,7 @@ fn valid_gltf_samples_read_and_invalid_ones_say_why() {
 
 /// The sparse sample: its sparse accessor moves some of the base grid's vertices up.
 #[test]
-fn sparse_accessors_are_applied() {
+fn corpus_sparse_accessors_are_applied() {
     let m = read_gltf_file(
         &corpus::file("gltf-sample-assets/Models/SimpleSparseAccessor/glTF-Embedded/SimpleSparseAccessor.gltf"),
         1e-3,
@@ -132,7 +132,7 @@ fn sorted_triangles(path: &Path) -> Vec<[[i64; 3]; 3]> {
 }
 
 #[test]
-fn the_three_box_containers_give_the_same_triangles() {
+fn corpus_the_three_box_containers_give_the_same_triangles() {
     let base = "gltf-transform/packages/core/test/in";
     let separate = sorted_triangles(&corpus::file(&format!("{base}/Box_glTF/Box.gltf")));
     let embedded = sorted_triangles(&corpus::file(&format!("{base}/Box_glTF-Embedded/Box.gltf")));

@@ -21,7 +21,7 @@ fn invalid(text: &str) -> (String, String) {
 }
 
 #[test]
-fn geomdl_cylinder_loads_with_v_fastest_order() {
+fn corpus_geomdl_cylinder_loads_with_v_fastest_order() {
     let doc = read_nurbs_json_file(&corpus::file("geomdl-cli/examples/surface.json"), LengthUnit::M).unwrap();
     assert_eq!(doc.format, NurbsFormat::Geomdl);
     assert_eq!(doc.surfaces.len(), 1);
@@ -39,13 +39,13 @@ fn geomdl_cylinder_loads_with_v_fastest_order() {
 }
 
 #[test]
-fn geomdl_multi_patch_file_loads_every_patch() {
+fn corpus_geomdl_multi_patch_file_loads_every_patch() {
     let doc = read_nurbs_json_file(&corpus::file("geomdl-cli/examples/surface_multi.json"), LengthUnit::Mm).unwrap();
     assert_eq!(doc.surfaces.len(), 3);
 }
 
 #[test]
-fn compas_nurbs_cylinder_loads_and_curve_is_refused() {
+fn corpus_compas_nurbs_cylinder_loads_and_curve_is_refused() {
     let doc =
         read_nurbs_json_file(&corpus::file("compas_nurbs/src/compas_nurbs/data/surface.json"), LengthUnit::Mm).unwrap();
     assert_eq!(doc.format, NurbsFormat::CompasNurbs);
@@ -58,7 +58,7 @@ fn compas_nurbs_cylinder_loads_and_curve_is_refused() {
 }
 
 #[test]
-fn kratos_all_zero_weights_are_refused_with_the_path() {
+fn corpus_kratos_all_zero_weights_are_refused_with_the_path() {
     let f =
         corpus::file("kratos-examples/iga/use_cases/external_boundary_circle_with_nurbs/nurbs_files/circle_nurbs.json");
     match read_nurbs_json_file(&f, LengthUnit::Mm) {
@@ -171,7 +171,7 @@ fn compas_distinct_knots_and_multiplicities() {
 }
 
 #[test]
-fn wrong_kinds_of_json_are_refused_with_what_they_are() {
+fn corpus_wrong_kinds_of_json_are_refused_with_what_they_are() {
     let cases = [
         ("[1, 2]", "expected a JSON object"),
         (r#"{"vertex": {}, "face": {}}"#, "COMPAS mesh"),

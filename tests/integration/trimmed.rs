@@ -58,7 +58,7 @@ fn every_corpus_brep_reads_its_faces_and_trim_loops() {
 }
 
 #[test]
-fn scordelis_lo_panelises_inside_its_trimmed_domain() {
+fn corpus_scordelis_lo_panelises_inside_its_trimmed_domain() {
     let file = corpus::file(
         "kratos-examples/iga/validation/geometric_linear_analysis_single_patch_scordelis_lo_roof/source/geometry.cad.json",
     );

@@ -667,6 +667,7 @@ fn read_meshes(
     let welded = weld(raw, weld_mm)
         .map_err(|NonFinite(i)| ImportError::unsupported(path, format!("vertex {i} has a non-finite coordinate")))?;
     let positions = &welded.positions;
+    super::limits::check_extent(positions).map_err(|m| ImportError::unsupported(path, m))?;
     // corners renumbered in place; faces that welding or the file made degenerate are dropped
     let read = triangles.len();
     // (a repeated corner makes the cross product zero too); the first primitive's triangles

@@ -19,6 +19,29 @@ pub const MAX_TRIANGLES: usize = 1 << 24;
 /// Largest input file (or external glTF buffer) tessera reads, bytes.
 pub const MAX_FILE_BYTES: u64 = 2 << 30;
 
+/// Largest distance of a mesh vertex from the origin, mm (10⁶ km): squares and products of such
+/// coordinates stay far inside f64, so the flattening and the solvers never overflow.
+pub const MAX_COORDINATE_MM: f64 = 1e12;
+
+/// Refuses a mesh with a vertex beyond [`MAX_COORDINATE_MM`] (the message names the vertex,
+/// 1-based, and its distance).
+///
+/// # Errors
+/// The message.
+pub fn check_extent(positions: &[glam::DVec3]) -> Result<(), String> {
+    let far = positions.iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
+    if far <= MAX_COORDINATE_MM {
+        return Ok(());
+    }
+    let i = positions.iter().position(|p| p.abs().max_element() > MAX_COORDINATE_MM).unwrap_or(0);
+    Err(format!(
+        "vertex {} lies {:.3e} mm from the origin, beyond the largest coordinate tessera reads ({MAX_COORDINATE_MM:e} mm); \
+         check the file's units (--units) and that its coordinates are a design's",
+        i + 1,
+        positions[i].abs().max_element()
+    ))
+}
+
 /// Why a file was not read by [`read_file`].
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
@@ -54,6 +77,14 @@ pub fn read_file(path: &Path, limit: Option<u64>) -> Result<Vec<u8>, FileError> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn coordinates_beyond_the_limit_are_refused_by_vertex() {
+        use glam::DVec3;
+        assert!(check_extent(&[DVec3::ZERO, DVec3::splat(-MAX_COORDINATE_MM)]).is_ok());
+        let e = check_extent(&[DVec3::ZERO, DVec3::new(0.0, 1e306, 0.0)]).unwrap_err();
+        assert!(e.contains("vertex 2") && e.contains("1.000e306 mm") && e.contains("--units"), "{e}");
+    }
 
     #[test]
     fn only_regular_files_and_only_the_bytes_asked_for_are_read() {

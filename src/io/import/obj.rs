@@ -165,6 +165,8 @@ fn read_obj_bytes(
         message: format!("vertex {} has a non-finite coordinate", i + 1),
     })?;
     let positions = &welded.positions;
+    super::limits::check_extent(positions)
+        .map_err(|message| ImportError::Unsupported { file: file.to_path_buf(), message })?;
     // triangles of every polygon, per chunk in parallel, faces made degenerate dropped
     let per_chunk: Vec<(Vec<[u32; 3]>, Vec<u32>, usize)> = (&chunks, &resolved, &chunk_groups)
         .into_par_iter()
