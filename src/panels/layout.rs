@@ -65,11 +65,12 @@ impl PanelLayout {
         let placements =
             triangles.iter().zip(&binning.type_of).map(|(t, ty)| place(&mothers[*ty as usize], *t)).collect();
         let Binning { type_of, counts, .. } = binning;
+        let n = counts.len();
         let types = counts
             .into_iter()
             .zip(mothers)
             .enumerate()
-            .map(|(i, (count, mother))| PanelType { label: type_label(i), count, mother })
+            .map(|(i, (count, mother))| PanelType { label: type_label(i, n), count, mother })
             .collect();
         Ok(Self { mesh, tolerance_mm, panel_type: type_of, types, placements })
     }
@@ -127,14 +128,27 @@ impl PanelLayout {
     }
 }
 
-/// `T001`, `T002`, … for type index 0, 1, …
-pub fn type_label(index: usize) -> String {
-    format!("T{:03}", index + 1)
+/// `T001`, `T002`, … for type index 0, 1, … of `count` types: three digits at least, and as many
+/// as the count has, so that the labels sort as numbers do (`T0999` before `T1000`).
+pub fn type_label(index: usize, count: usize) -> String {
+    let width = count.to_string().len().max(3);
+    format!("T{:0width$}", index + 1)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn type_labels_sort_as_their_numbers() {
+        assert_eq!(type_label(0, 5), "T001");
+        assert_eq!(type_label(998, 999), "T999");
+        assert_eq!(type_label(0, 1041), "T0001");
+        let mut labels: Vec<String> = (0..1041).map(|i| type_label(i, 1041)).collect();
+        labels.sort();
+        assert_eq!(labels[999], "T1000");
+        assert_eq!(labels[99], "T0100");
+    }
     use crate::geometry::shapes;
     use crate::tessellation::{grid, GridOptions};
 

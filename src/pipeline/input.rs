@@ -194,6 +194,11 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
             let format = if extension(path) == "obj" { "obj" } else { "gltf" };
             Ok(Design::Mesh { surface: Box::new(surface), format, name, input })
         }
+        _ if path.is_dir() => Err(ImportError::unsupported(
+            path,
+            "this is a folder: panelize, sweep and info read one file; `tessera batch FOLDER -o OUTDIR` panelizes \
+             every design in a folder",
+        )),
         _ => Err(ImportError::unsupported(
             path,
             "unknown file type: tessera reads NURBS surfaces as .json and meshes as .obj, .gltf or .glb",

@@ -136,6 +136,11 @@ pub struct HeatMapReport {
 /// Everything measured in one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// The tessera that wrote it (`CARGO_PKG_VERSION`).
+    pub tessera_version: String,
+    /// Every option of the run as it took effect (flags, config file and defaults resolved), in
+    /// the config file's keys.
+    pub options: super::PanelizeOptions,
     pub input: String,
     pub input_format: String,
     pub surface: String,

@@ -409,6 +409,8 @@ pub fn panelize(
         .map(|f| soundness::panel_shape(released.mesh.triangle(f)))
         .collect();
     let report = Report {
+        tessera_version: env!("CARGO_PKG_VERSION").into(),
+        options: options.clone(),
         input: input.path.clone(),
         input_format: input.format.clone(),
         surface: input.surface.clone(),

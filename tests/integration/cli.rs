@@ -543,3 +543,31 @@ fn a_mesh_too_far_from_the_origin_is_refused_with_the_vertex_named() {
         assert!(!err.contains("Pivot"), "{err}");
     }
 }
+
+/// Issue 20, item 9: a folder as input points to `batch`; a `.glb` of junk says it is not a GLB.
+#[test]
+fn a_folder_or_a_junk_glb_as_input_says_what_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = tessera(&["panelize", dir.path().to_str().unwrap(), "-o", out.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("this is a folder") && stderr(&o).contains("tessera batch"), "{}", stderr(&o));
+    let junk = dir.path().join("junk.glb");
+    std::fs::write(&junk, [0x89u8, 0x50, 0x4e, 0x47, 0, 1, 2, 3]).unwrap();
+    let o = tessera(&["info", junk.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a binary glTF (GLB)") && stderr(&o).contains("89 50 4e 47"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("JSON"), "{}", stderr(&o));
+}
+
+/// Issue 20, item 9: report.json says which tessera wrote it and with which options.
+#[test]
+fn the_report_records_the_version_and_the_options_in_effect() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = panelize(&fixture("saddle.json"), dir.path(), &["--tolerance", "2", "--max-deviation", "7"], None);
+    assert_eq!(report["tessera_version"], env!("CARGO_PKG_VERSION"));
+    let o = &report["options"];
+    assert_eq!(o["tolerance_mm"], 2.0, "{o}");
+    assert_eq!(o["congruence"]["max_deviation_mm"], 7.0, "{o}");
+    assert_eq!(o["method"], "congruence", "{o}");
+}

@@ -85,6 +85,12 @@ fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError>
             }
         }
         split_glb(&bytes).map_err(|e| unsupported(format!("not a valid GLB container: {e}")))?
+    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb")) && !looks_like_json(&bytes) {
+        let head: Vec<String> = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
+        return Err(unsupported(format!(
+            "not a binary glTF (GLB): the file begins with the bytes {} instead of 'glTF'",
+            head.join(" ")
+        )));
     } else {
         (0..bytes.len(), None)
     };
@@ -127,6 +133,13 @@ fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError>
     let buffers = load_buffers(path, &folder, &document, blob)?;
     check_accessors(path, &document, &buffers)?;
     read_meshes(path, &document, &buffers, weld_mm)
+}
+
+/// Whether `bytes` could be a glTF's JSON (its first non-blank byte opens an object; a BOM is
+/// allowed): a `.glb` that is neither GLB nor JSON is named as what it is not.
+fn looks_like_json(bytes: &[u8]) -> bool {
+    let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    text.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{')
 }
 
 /// Where the JSON and optional BIN chunks of a GLB container lie (header: magic, version, length;
