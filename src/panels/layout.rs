@@ -158,7 +158,9 @@ mod tests {
         let l = PanelLayout::build(m, 1.0).unwrap();
         assert!(l.validate().is_empty(), "{:?}", l.validate());
         assert!(l.types.len() <= l.panel_count());
-        assert_eq!(l.types[0].label, "T001");
+        // the paper's grid on the saddle has over a thousand types: four-digit ids
+        assert!(l.types.len() >= 1000, "{}", l.types.len());
+        assert_eq!(l.types[0].label, "T0001");
         for (p, pl) in l.placements.iter().enumerate() {
             // a member within 1 mm per edge of the mother sits within a few mm of it
             assert!(pl.max_gap_mm < 5.0, "panel {p}: {}", pl.max_gap_mm);
