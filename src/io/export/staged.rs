@@ -123,11 +123,6 @@ impl StagedDir {
         &self.staging
     }
 
-    /// The output folder (as a real path).
-    pub fn target(&self) -> &Path {
-        &self.target
-    }
-
     /// Carries the user's files over and swaps the new set in; the previous set is removed.
     ///
     /// # Errors
