@@ -230,6 +230,9 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     }
     let t = &r.tessellation;
     let how = match (t.quads_u, t.quads_v, &t.pattern, &t.delaunay) {
+        (Some(u), Some(v), Some(p), _) if !t.poles.is_empty() => {
+            format!("{} {u} x {v} quads ({p}), rows closing at the pole on {}", t.method, t.poles.join(" and "))
+        }
         (Some(u), Some(v), Some(p), _) => format!("{} {u} x {v} quads ({p})", t.method),
         (_, _, _, Some(d)) if t.method == "symmetric" => {
             format!("one half at {} mm (constrained Delaunay) and its mirror image", d.target_edge_mm)

@@ -21,7 +21,7 @@ pub use mesh_surface::MeshSurface;
 pub use nurbs::{ClosestPoint, NurbsError, NurbsSurface};
 pub use param::{ParametrisationError, ParametrisationMethod, ParametrisationReport};
 pub use region::{RegionError, UvRegion};
-pub use surface::{ReferenceSurface, UvRect};
+pub use surface::{DomainSides, ReferenceSurface, UvRect, SIDE_NAMES};
 pub use symmetry::{Symmetry, SymmetryReport, UvMirror};
 pub use trimmed::TrimmedSurface;
 pub use units::LengthUnit;

@@ -41,9 +41,19 @@ pub enum NurbsError {
     CoordinateNotFinite { i: usize, j: usize },
     #[error("weight of control point ({i}, {j}) is {value}: weights must be finite and > 0")]
     BadWeight { i: usize, j: usize, value: f64 },
+    #[error(
+        "weight of control point ({i}, {j}) is {value:e} and the smallest is {smallest:e}: more than a factor \
+         {MAX_WEIGHT_RATIO:e} apart, such a surface is pulled onto a few control points"
+    )]
+    WeightRatio { i: usize, j: usize, value: f64, smallest: f64 },
     #[error("{direction} direction: {source}")]
     Knots { direction: Direction, source: KnotError },
 }
+
+/// The largest ratio of two weights of one control net: a design's weights lie within a few
+/// orders of magnitude (a circular arc's are cos(θ/2)); beyond this the surface collapses onto
+/// the heaviest control points and its derivatives vanish in floating point elsewhere.
+pub const MAX_WEIGHT_RATIO: f64 = 1e8;
 
 /// A surface point with first and second partial derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,6 +132,16 @@ impl NurbsSurface {
                 }
                 control.push((*p * w).extend(w));
             }
+        }
+        let (lightest, heaviest) = control.iter().enumerate().fold((0, 0), |(lo, hi), (k, c)| {
+            (if c.w < control[lo].w { k } else { lo }, if c.w > control[hi].w { k } else { hi })
+        });
+        let ratio = control[heaviest].w / control[lightest].w;
+        if ratio > MAX_WEIGHT_RATIO {
+            // the weight farther from 1 is the odd one out, named beside the lightest
+            let k = if control[heaviest].w.ln().abs() >= control[lightest].w.ln().abs() { heaviest } else { lightest };
+            let (value, smallest) = (control[k].w, control[lightest].w);
+            return Err(NurbsError::WeightRatio { i: k / count_v, j: k % count_v, value, smallest });
         }
         let knots_u = KnotVector::new(knots_u, degree_u, count_u)
             .map_err(|source| NurbsError::Knots { direction: Direction::U, source })?;
@@ -521,6 +541,14 @@ mod tests {
             NurbsSurface::new(1, 1, k.clone(), k.clone(), &ragged, None),
             Err(NurbsError::Ragged { row: 1, expected: 2, found: 1 })
         ));
+        // weights more than MAX_WEIGHT_RATIO apart: the one farther from 1 is named
+        let w = vec![vec![1.0, 2.0], vec![1e-9, 1.0]];
+        assert_eq!(
+            NurbsSurface::new(1, 1, k.clone(), k.clone(), &pts, Some(&w)).unwrap_err(),
+            NurbsError::WeightRatio { i: 1, j: 0, value: 1e-9, smallest: 1e-9 }
+        );
+        let w = vec![vec![1.0, 1e7], vec![0.5, 1.0]];
+        assert!(NurbsSurface::new(1, 1, k.clone(), k.clone(), &pts, Some(&w)).is_ok());
         let nan = vec![vec![DVec3::ZERO, DVec3::X], vec![DVec3::new(f64::NAN, 0.0, 0.0), DVec3::ONE]];
         assert!(matches!(
             NurbsSurface::new(1, 1, k.clone(), k, &nan, None),

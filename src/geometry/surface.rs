@@ -34,6 +34,58 @@ impl UvRect {
     }
 }
 
+/// The four sides of a patch's (u, v) domain, in the order [`DomainSides`] lists them.
+pub const SIDE_NAMES: [&str; 4] = ["v = min", "u = max", "v = max", "u = min"];
+
+/// The sides of a patch's (u, v) domain as they lie in space: the boundary's extent, and which
+/// sides collapse to a point (a pole, as a sphere patch up to 90° latitude has).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DomainSides {
+    /// The low and high corners of the boundary's bounding box (mm).
+    pub lo: DVec3,
+    pub hi: DVec3,
+    /// Per side ([`SIDE_NAMES`]): the point it collapses to, if it does.
+    pub collapsed: [Option<DVec3>; 4],
+}
+
+/// Samples per side when looking for collapsed sides.
+const SIDE_SAMPLES: usize = 16;
+
+impl DomainSides {
+    /// Samples each side of `surface`'s domain; a side is collapsed when none of its samples lies
+    /// farther than 1e-9 of the boundary's extent from its first.
+    pub fn of(surface: &dyn ReferenceSurface) -> Self {
+        let d = surface.domain();
+        let corners = [d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
+        let sides: [Vec<DVec3>; 4] = std::array::from_fn(|k| {
+            (0..=SIDE_SAMPLES)
+                .map(|i| surface.point(corners[k].lerp(corners[(k + 1) % 4], i as f64 / SIDE_SAMPLES as f64)))
+                .collect()
+        });
+        let first = sides[0][0];
+        let (lo, hi) = sides.iter().flatten().fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        let size = (hi - lo).length();
+        let collapsed = std::array::from_fn(|k| {
+            let side = &sides[k];
+            let spread = side.iter().map(|p| p.distance(side[0])).fold(0.0, f64::max);
+            (size.is_finite() && size > 0.0 && spread <= 1e-9 * size).then_some(side[0])
+        });
+        Self { lo, hi, collapsed }
+    }
+
+    /// The diagonal of the boundary's bounding box (mm; not finite when a point overflows).
+    pub fn extent(&self) -> f64 {
+        (self.hi - self.lo).length()
+    }
+
+    /// Whether a side of constant v (`along_u`, sides v = min and v = max) or of constant u
+    /// collapses.
+    pub fn has_pole(&self, along_u: bool) -> bool {
+        let (a, b) = if along_u { (0, 2) } else { (1, 3) };
+        self.collapsed[a].is_some() || self.collapsed[b].is_some()
+    }
+}
+
 /// A design surface parametrised over a UV domain.
 pub trait ReferenceSurface: Sync {
     /// The bounding box of the parameter domain.

@@ -42,7 +42,16 @@ pub fn load_config(path: &Path) -> Result<PanelizeOptions, ConfigError> {
         other => invalid(other.to_string()),
     })?;
     let text = String::from_utf8(bytes).map_err(|_| invalid("the file is not UTF-8 text".into()))?;
-    let file: ConfigFile = toml::from_str(&text).map_err(|e| {
+    parse_config(&text, path)
+}
+
+/// Reads a config file's `text`; `path` names it in errors.
+///
+/// # Errors
+/// See [`load_config`].
+pub fn parse_config(text: &str, path: &Path) -> Result<PanelizeOptions, ConfigError> {
+    let invalid = |message: String| ConfigError::Invalid { file: path.to_path_buf(), message };
+    let file: ConfigFile = toml::from_str(text).map_err(|e| {
         let place = e.span().map(|span| {
             let before = &text[..span.start.min(text.len())];
             let line = before.matches('\n').count() + 1;

@@ -12,7 +12,7 @@ use super::report::TessellationReport;
 use super::run::{type_count, PipelineError};
 use crate::geometry::soundness::{self, Defect, ShapeLimits};
 use crate::geometry::symmetry::{self, uv_mirror};
-use crate::geometry::{Mesh, ReferenceSurface, Symmetry, SymmetryReport, UvRegion};
+use crate::geometry::{DomainSides, Mesh, ReferenceSurface, Symmetry, SymmetryReport, UvRegion, SIDE_NAMES};
 use crate::tessellation::{
     chebyshev, delaunay, delaunay_half, grid, mirror_half, quad_counts, DelaunayOptions, Density, GridOptions, Spacing,
 };
@@ -59,7 +59,7 @@ pub struct LayoutCandidate {
 /// not is an error ([`PipelineError::Unsound`]); `auto` refuses it and keeps the best of the others.
 pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, PipelineError> {
     if let Some(surface) = design.nurbs() {
-        refuse_collapsed_edges(surface)?;
+        check_sides(surface, options.layout())?;
     }
     let t = match options.layout() {
         Layout::Auto => return auto(design, options),
@@ -76,42 +76,83 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
     Ok(t)
 }
 
-/// Refuses a patch with an edge of its domain collapsed to a point (a pole, as a sphere patch
-/// up to 90° latitude has): every layout of its (u, v) domain squashes the panels there to
-/// slivers or to nothing.
-fn refuse_collapsed_edges(surface: &dyn ReferenceSurface) -> Result<(), PipelineError> {
-    let d = surface.domain();
-    let corners = [d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
-    let names = ["v = min", "u = max", "v = max", "u = min"];
-    // each edge of the domain sampled once, for the extent and for the collapse test
-    let edges: Vec<Vec<glam::DVec3>> = (0..4)
-        .map(|k| (0..=16).map(|i| surface.point(corners[k].lerp(corners[(k + 1) % 4], i as f64 / 16.0))).collect())
-        .collect();
-    let all: Vec<glam::DVec3> = edges.iter().flatten().copied().collect();
-    let (lo, hi) = all.iter().fold((all[0], all[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-    let size = (hi - lo).length();
-    if !size.is_finite() {
+/// Refuses a patch whose boundary is not a finite number of mm or is a single point, and a
+/// patch with a pole (a side of its domain collapsed to a point, as a sphere patch up to 90°
+/// latitude has) for the layouts that triangulate the (u, v) domain freely: those squash the
+/// panels at the pole to slivers or to nothing. The grid and the lattice close a pole in a fan
+/// ([`grid`]).
+fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), PipelineError> {
+    let sides = DomainSides::of(surface);
+    if !sides.extent().is_finite() {
+        let hi = sides.hi;
         return Err(PipelineError::Options(format!(
             "the surface's extent is not a finite number of mm (its boundary reaches ({:e}, {:e}, {:e})): the \
              control points are too large; scale the design (--units) or fix them",
             hi.x, hi.y, hi.z
         )));
     }
-    if size == 0.0 {
-        return Err(PipelineError::Options("the surface's boundary is a single point: nothing to panel".into()));
+    // (to the rounding of the evaluation: a net of one point evaluates to within a few ulps of it)
+    let magnitude = sides.lo.abs().max(sides.hi.abs()).max_element();
+    if sides.extent() <= (1e-9 * magnitude).max(1e-3) {
+        return Err(PipelineError::Options(format!(
+            "the surface's boundary is a single point ({:.1}, {:.1}, {:.1}) mm: nothing to panel",
+            sides.lo.x, sides.lo.y, sides.lo.z
+        )));
     }
-    for (k, edge) in edges.iter().enumerate() {
-        let spread = edge.iter().map(|p| p.distance(edge[0])).fold(0.0, f64::max);
-        if spread <= 1e-9 * size {
-            let p = edge[0];
-            return Err(PipelineError::Options(format!(
-                "the surface's edge {} collapses to a point (a pole) at ({:.1}, {:.1}, {:.1}) mm: no layout of its \
-                 (u, v) domain gives sound panels there; trim the patch short of the pole, or split it there",
-                names[k], p.x, p.y, p.z
-            )));
-        }
+    // the area by the Jacobian at the centres of a 16 × 16 grid of cells: a net on a line (or one
+    // folded onto a line) has none, and every panel on it would have none
+    let d = surface.domain();
+    let cells = 16;
+    let cell = d.size() / cells as f64;
+    let area: f64 = (0..cells * cells)
+        .map(|k| {
+            let uv = d.min + cell * glam::DVec2::new((k % cells) as f64 + 0.5, (k / cells) as f64 + 0.5);
+            let (_, du, dv) = surface.jacobian(uv);
+            du.cross(dv).length() * cell.x * cell.y
+        })
+        .sum();
+    if area.is_nan() || area <= 1e-9 * sides.extent() * sides.extent() {
+        return Err(PipelineError::Options(format!(
+            "the surface has no area (about {area:.3e} mm² over a boundary {:.1} mm across): its control points lie \
+             on a curve, or fold onto one; nothing to panel",
+            sides.extent()
+        )));
+    }
+    let Some(k) = sides.collapsed.iter().position(Option::is_some) else {
+        return Ok(());
+    };
+    let p = sides.collapsed[k].expect("a collapsed side has its point");
+    let pole = format!(
+        "the surface's edge {} collapses to a point (a pole) at ({:.1}, {:.1}, {:.1}) mm",
+        SIDE_NAMES[k], p.x, p.y, p.z
+    );
+    if sides.has_pole(true) && sides.has_pole(false) {
+        let names: Vec<&str> = (0..4).filter(|&k| sides.collapsed[k].is_some()).map(|k| SIDE_NAMES[k]).collect();
+        return Err(PipelineError::Options(format!(
+            "{pole}, and the edges {} collapse: poles on sides of constant u and of constant v cannot both be \
+             closed by a grid of rows; split the patch between them",
+            names.join(", ")
+        )));
+    }
+    if matches!(layout, Layout::Delaunay | Layout::Chebyshev | Layout::Symmetric) {
+        return Err(PipelineError::Options(format!(
+            "{pole}: --layout {} triangulates the (u, v) domain, which squashes the panels at a pole; --layout \
+             grid or lattice closes it in a fan of panels (--layout auto tries both)",
+            layout.name()
+        )));
     }
     Ok(())
+}
+
+/// Whether a NURBS design has a pole (see [`check_sides`]).
+fn has_pole(design: &Design) -> bool {
+    design.nurbs().is_some_and(|s| !poles(s).is_empty())
+}
+
+/// The names of the sides of `surface`'s domain that collapse to a point.
+fn poles(surface: &dyn ReferenceSurface) -> Vec<String> {
+    let sides = DomainSides::of(surface);
+    (0..4).filter(|&k| sides.collapsed[k].is_some()).map(|k| SIDE_NAMES[k].to_string()).collect()
 }
 
 /// The panel shape limits of `options` for a tessellation: none for a designer's own triangles
@@ -156,6 +197,7 @@ fn plain(design: &Design, options: &PanelizeOptions, layout: Layout) -> Result<T
                 quads_u: Some(quads_u),
                 quads_v: Some(quads_v),
                 pattern: Some(format!("{:?}", options.grid.pattern).to_lowercase()),
+                poles: poles(surface),
                 ..TessellationReport::new("", &mesh)
             };
             (mesh, report)
@@ -270,9 +312,10 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
     let by_edge_length = matches!(options.grid.density, Density::EdgeLength { .. });
     let mut layouts = Vec::new();
+    let pole = has_pole(design);
     if design.nurbs().is_some() {
         layouts.extend([Layout::Lattice, Layout::Grid]);
-        if by_edge_length {
+        if by_edge_length && !pole {
             layouts.extend([Layout::Delaunay, Layout::Chebyshev]);
         }
     } else {
@@ -297,7 +340,7 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     for layout in layouts {
         consider(plain(design, options, layout)?, layout.name())?;
     }
-    if by_edge_length && !found.mirrors.is_empty() {
+    if by_edge_length && !pole && !found.mirrors.is_empty() {
         // a mirror the parametrisation does not carry is not an error here: auto skips it
         if let Ok(t) = symmetric(design, options, found.clone()) {
             consider(t, Layout::Symmetric.name())?;

@@ -11,7 +11,7 @@ pub mod report;
 pub mod run;
 pub mod sweep;
 
-pub use config::{default_config_text, load_config, ConfigError};
+pub use config::{default_config_text, load_config, parse_config, ConfigError};
 pub use convert::{convert, ConvertSummary};
 pub use input::{load_design, read_document, read_mesh, Design, MeshFile, MeshInputReport};
 pub use layout::{tessellate, Tessellation};

@@ -70,6 +70,10 @@ pub struct TessellationReport {
     pub quads_u: Option<usize>,
     pub quads_v: Option<usize>,
     pub pattern: Option<String>,
+    /// The sides of a patch's domain that collapse to a point (`v = max`, …), each closed by a
+    /// fan of panels (grid and lattice); `quads_u` × `quads_v` then counts the longest row.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub poles: Vec<String>,
     pub vertices: usize,
     pub delaunay: Option<DelaunayReport>,
     /// The symmetry search (`symmetric` and `auto` layouts).
@@ -87,6 +91,7 @@ impl TessellationReport {
             quads_u: None,
             quads_v: None,
             pattern: None,
+            poles: Vec::new(),
             vertices: mesh.vertex_count(),
             delaunay: None,
             symmetry: None,

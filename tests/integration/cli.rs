@@ -455,22 +455,135 @@ fn an_output_that_would_replace_the_input_is_refused() {
 }
 
 /// Issue 17, item 12: a sphere patch up to its pole (a row of control points collapsed to one
-/// point) was an internal failure (`face N has zero area`, exit 1) after seconds; it is refused
-/// at once with the edge and the point named (exit 2), and `info` still reads it.
+/// point) was an internal failure (`face N has zero area`, exit 1). Now the default run panelises
+/// it: the rows close in a fan at the pole, which is one node of the welded panels; every panel
+/// keeps the shape limits and lies on the sphere. The layouts that triangulate the (u, v) domain
+/// freely are refused by name (exit 2), as are poles on sides of constant u and of constant v at
+/// once, and `info` reads the file.
 #[test]
-fn a_patch_with_a_pole_is_refused_with_the_edge_named() {
+fn a_patch_with_a_pole_is_panelised_with_a_fan_at_the_pole() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("pole.json");
-    let patch = tessera::geometry::shapes::sphere_patch(10_000.0, 0.0, 90.0, 0.0, 90.0);
-    tessera::io::export::nurbs_json::write_native_json(&patch, "pole", &file).unwrap();
-    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("out").to_str().unwrap()], None);
+    let radius = 10_000.0;
+    // a quarter of the sphere from pole to pole: the profile is two quadratic arcs
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let profile =
+        [(0.0, -radius, 1.0), (radius, -radius, h), (radius, 0.0, 1.0), (radius, radius, h), (0.0, radius, 1.0)];
+    let around = [(1.0, 0.0, 1.0), (1.0, 1.0, h), (0.0, 1.0, 1.0)];
+    let points: Vec<Vec<_>> = around
+        .iter()
+        .map(|(x, y, _)| profile.iter().map(|(r, z, _)| glam::DVec3::new(r * x, r * y, *z)).collect())
+        .collect();
+    let weights: Vec<Vec<_>> = around.iter().map(|a| profile.iter().map(|p| a.2 * p.2).collect()).collect();
+    let (k2, k4) = (vec![0.0, 0.0, 0.0, 1.0, 1.0, 1.0], vec![0.0, 0.0, 0.0, 0.5, 0.5, 1.0, 1.0, 1.0]);
+    let both = tessera::geometry::NurbsSurface::new(2, 2, k2, k4, &points, Some(&weights)).unwrap();
+    let one = tessera::geometry::shapes::sphere_patch(radius, 0.0, 90.0, 0.0, 90.0);
+    for (name, patch, poles) in [("pole", one, vec!["v = max"]), ("poles", both, vec!["v = min", "v = max"])] {
+        let file = dir.path().join(format!("{name}.json"));
+        tessera::io::export::nurbs_json::write_native_json(&patch, name, &file).unwrap();
+        let out = dir.path().join(name);
+        let r = panelize(&file, &out, &[], None);
+        assert_eq!(r["tessellation"]["poles"], serde_json::json!(poles), "{name}");
+        let mesh =
+            tessera::io::import::obj::read_obj_file(&out.join("panels.obj"), tessera::geometry::LengthUnit::Mm, 1e-3)
+                .unwrap()
+                .mesh;
+        assert!(mesh.validate().is_empty(), "{name}: {:?}", mesh.validate());
+        assert_eq!(mesh.topology().boundary_loops.len(), 1, "{name}: one piece, no hole");
+        for z in poles.iter().map(|p| if *p == "v = max" { radius } else { -radius }) {
+            let pole = glam::DVec3::new(0.0, 0.0, z);
+            let at_pole = mesh.positions.iter().filter(|p| p.distance(pole) < 1e-3).count();
+            assert_eq!(at_pole, 1, "{name}: one node at the pole {pole}");
+        }
+        for f in 0..mesh.faces.len() {
+            let [a, b, c] = mesh.triangle(f);
+            let smallest = [(a, b, c), (b, c, a), (c, a, b)]
+                .iter()
+                .map(|(p, q, r)| (q - p).angle_between(r - p).to_degrees())
+                .fold(f64::MAX, f64::min);
+            assert!(smallest >= 15.0, "{name}: panel {f} has a {smallest:.1}° corner");
+        }
+        let off = mesh.positions.iter().map(|p| (p.length() - radius).abs()).fold(0.0, f64::max);
+        assert!(off < 1e-6, "{name}: a node {off} mm off the sphere");
+        assert!(tessera(&["info", file.to_str().unwrap()], None).status.success());
+        for layout in ["delaunay", "chebyshev", "symmetric"] {
+            let o = tessera(
+                &["panelize", file.to_str().unwrap(), "-o", dir.path().join("x").to_str().unwrap(), "--layout", layout],
+                None,
+            );
+            assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+            let e = stderr(&o);
+            assert!(e.contains("collapses to a point (a pole)") && e.contains("--layout grid or lattice"), "{e}");
+        }
+    }
+    // a quadratic patch whose sides u = max and v = max both collapse onto one point
+    let c = [5_000.0, 5_000.0, 2_000.0];
+    let net = serde_json::json!({
+        "name": "corner", "units": "mm", "degree_u": 2, "degree_v": 2,
+        "knots_u": [0, 0, 0, 1, 1, 1], "knots_v": [0, 0, 0, 1, 1, 1],
+        "control_points": [[[0, 0, 0], [0, 3000, 500], c], [[3000, 0, 500], [3000, 3000, 1500], c], [c, c, c]],
+    });
+    let file = dir.path().join("corner.json");
+    std::fs::write(&file, net.to_string()).unwrap();
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("y").to_str().unwrap()], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("edge v = max collapses to a point (a pole) at (0.0, 0.0, 10000.0) mm"),
-        "{}",
+    assert!(stderr(&o).contains("the edges u = max, v = max collapse"), "{}", stderr(&o));
+}
+
+/// Issue 17, item 12: a control net whose points all coincide, and weights so far apart that the
+/// surface collapses onto a few control points (was exit 1, "panel 0 faces away from the design
+/// surface"), are refused at once with exit 2; the weight is named by its JSON path.
+#[test]
+fn a_coincident_net_and_extreme_weights_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, points: serde_json::Value, weights: Option<serde_json::Value>| {
+        let mut net = serde_json::json!({
+            "name": name, "units": "mm", "degree_u": 1, "degree_v": 1,
+            "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1], "control_points": points,
+        });
+        if let Some(w) = weights {
+            net["weights"] = w;
+        }
+        let file = dir.path().join(format!("{name}.json"));
+        std::fs::write(&file, net.to_string()).unwrap();
+        let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join(name).to_str().unwrap()], None);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
         stderr(&o)
+    };
+    let p = [5, 5, 5];
+    let e = write("coincident", serde_json::json!([[p, p], [p, p]]), None);
+    assert!(e.contains("the surface's boundary is a single point"), "{e}");
+    // found by the `nurbs_structured` fuzz target: a net of one point at degree 4 × 8 evaluates to
+    // within a few ulps of it (was every layout "left broken", exit 1)
+    let net = serde_json::json!({
+        "name": "one point", "units": "mm", "degree_u": 4, "degree_v": 8,
+        "knots_u": [0, 0, 0, 0, 0, 1, 2, 3, 4, 5, 5, 5, 5, 5],
+        "knots_v": [0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1],
+        "control_points": vec![vec![[-127.0, 0.0, 0.0]; 9]; 9],
+    });
+    // found by `nurbs_structured`: a net whose points all lie on one line has no area (was every
+    // panel "faces away from the design surface", exit 1)
+    let (a, o) = ([53.0, 53.0, 0.0], [0.0, 0.0, 0.0]);
+    let line = serde_json::json!({
+        "name": "line", "units": "mm", "degree_u": 2, "degree_v": 2,
+        "knots_u": [0, 0, 0, 1, 2, 3, 3, 3], "knots_v": [0, 0, 0, 1, 1, 1],
+        "control_points": [[a, o, a], [o, a, o], [a, o, a], [o, a, o], [a, o, a]],
+    });
+    std::fs::write(dir.path().join("line.json"), line.to_string()).unwrap();
+    let file = dir.path().join("line.json");
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("l").to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the surface has no area"), "{}", stderr(&o));
+    let file = dir.path().join("one-point.json");
+    std::fs::write(&file, net.to_string()).unwrap();
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("p").to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the surface's boundary is a single point"), "{}", stderr(&o));
+    let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
+    let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
+    assert!(
+        e.contains("weights[0][0]: weight 1e300 and the net's smallest, 1e-300, are more than a factor 1e8"),
+        "{e}"
     );
-    assert!(tessera(&["info", file.to_str().unwrap()], None).status.success());
 }
 
 /// Issue 17, item 13: messages a user can act on, exit 2 — an edge length that makes the vertex

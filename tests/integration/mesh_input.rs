@@ -158,6 +158,23 @@ fn triangle_bytes() -> Vec<u8> {
     [0f32, 0., 0., 1., 0., 0., 0., 1., 0.].iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
+/// Found by the `gltf` fuzz target: an image with a buffer view and no MIME type, or with
+/// neither a URI nor a view, panicked inside the glTF crate (`Image::source`). The mesh is read;
+/// the images do not matter to it.
+#[test]
+fn images_without_a_mime_type_or_a_source_do_not_stop_the_read() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("t.bin"), triangle_bytes()).unwrap();
+    for images in [r#"[{"bufferView":0}]"#, "[{}]", r#"[{"name":"x"},{"bufferView":0,"mimeType":"image/png"}]"#] {
+        let text = triangle_gltf("t.bin", None);
+        let text = format!("{},\"images\":{images}}}", text.trim_end().strip_suffix('}').unwrap());
+        let path = dir.path().join("images.gltf");
+        std::fs::write(&path, text).unwrap();
+        let m = read_gltf_file(&path, 1e-3).unwrap_or_else(|e| panic!("{images}: {e}"));
+        assert_eq!(m.mesh.faces.len(), 1, "{images}");
+    }
+}
+
 /// Buffers and images outside the input's folder are refused — even when the file exists — and a
 /// buffer beside it is read.
 #[test]

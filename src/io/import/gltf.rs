@@ -69,13 +69,22 @@ const SPLIT: usize = 1 << 12;
 /// required extension, a buffer that is missing, too short or outside the file's folder, or no
 /// triangles.
 pub fn read_gltf_file(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
-    // on a worker of the thread pool, so that each of the reader's parallel steps starts there
-    // rather than handing its work over from the calling thread and waiting for it
-    rayon::scope(|_| read_gltf_in_pool(path, weld_mm))
+    let bytes = read_input(path)?;
+    read_gltf(&bytes, path, weld_mm)
 }
 
-fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
-    let bytes = read_input(path)?;
+/// Reads a `.gltf` or `.glb` document held in `bytes`; `path` names it in errors and locates
+/// its external buffers (a relative URI is resolved in `path`'s folder).
+///
+/// # Errors
+/// See [`read_gltf_file`].
+pub fn read_gltf(bytes: &[u8], path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
+    // on a worker of the thread pool, so that each of the reader's parallel steps starts there
+    // rather than handing its work over from the calling thread and waiting for it
+    rayon::scope(|_| read_gltf_in_pool(bytes, path, weld_mm))
+}
+
+fn read_gltf_in_pool(bytes: &[u8], path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError> {
     let unsupported = |m: String| ImportError::unsupported(path, m);
     let (json_range, blob_range) = if bytes.starts_with(b"glTF") {
         if bytes.len() >= 8 {
@@ -84,8 +93,8 @@ fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError>
                 return Err(unsupported(format!("GLB version {version} (glTF 1.0): tessera reads glTF 2.0")));
             }
         }
-        split_glb(&bytes).map_err(|e| unsupported(format!("not a valid GLB container: {e}")))?
-    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb")) && !looks_like_json(&bytes) {
+        split_glb(bytes).map_err(|e| unsupported(format!("not a valid GLB container: {e}")))?
+    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb")) && !looks_like_json(bytes) {
         let head: Vec<String> = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
         return Err(unsupported(format!(
             "not a binary glTF (GLB): the file begins with the bytes {} instead of 'glTF'",
@@ -121,14 +130,13 @@ fn read_gltf_in_pool(path: &Path, weld_mm: f64) -> Result<GltfMesh, ImportError>
     // the required extensions were checked above; the gltf crate would refuse the appearance
     // ones it was built without
     root.extensions_required.clear();
+    // the images' URIs from the JSON: the crate's `Image::source` panics on an image with a
+    // buffer view and no MIME type, or with neither a URI nor a view
+    let image_uris: Vec<String> = root.images.iter().filter_map(|i| i.uri.clone()).collect();
     let document = gltf::Document::from_json(root).map_err(|e| unsupported(first_line(&e)))?;
     let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    for image in document.images() {
-        if let gltf::image::Source::Uri { uri, .. } = image.source() {
-            if !uri.starts_with("data:") {
-                resolve_relative(path, &folder, uri, "image")?;
-            }
-        }
+    for uri in image_uris.iter().filter(|u| !u.starts_with("data:")) {
+        resolve_relative(path, &folder, uri, "image")?;
     }
     let buffers = load_buffers(path, &folder, &document, blob)?;
     check_accessors(path, &document, &buffers)?;

@@ -106,6 +106,14 @@ pub(crate) fn build(raw: RawSurface, to_mm: f64, paths: &dyn Paths) -> PathResul
             NurbsError::BadWeight { i, j, value } => {
                 PathError::new(paths.weight(i, j), format!("weight {value} must be finite and > 0"))
             }
+            NurbsError::WeightRatio { i, j, value, smallest } => PathError::new(
+                paths.weight(i, j),
+                format!(
+                    "weight {value:e} and the net's smallest, {smallest:e}, are more than a factor {:e} apart: such \
+                     a surface collapses onto a few control points; rescale the weights",
+                    crate::geometry::nurbs::MAX_WEIGHT_RATIO
+                ),
+            ),
             NurbsError::Knots { direction, source } => {
                 let path = match source {
                     KnotError::DegreeTooLow { .. } | KnotError::TooFewPoints { .. } => paths.degree(direction),
