@@ -271,9 +271,17 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
         (None, None) => eprintln!("  relaxation     not run"),
     }
     if let Some(rel) = &r.release {
+        // the paper's N equal ranges between the shortest and the longest edge: a range that
+        // holds no edge gives no ideal length
+        let held = rel.ideal_lengths_mm.len();
+        let ranges = if held < r.variations {
+            format!("N = {} ranges, {held} holding edges (so {held} ideal lengths)", r.variations)
+        } else {
+            format!("N = {}", r.variations)
+        };
         eprintln!(
-            "  release        N = {}: {} of {} edges within {} mm of their ideal length; {} iterations",
-            r.variations, rel.edges_within_tolerance, rel.edges, rel.length_tolerance_mm, rel.iterations
+            "  release        {ranges}: {} of {} edges within {} mm of their ideal length; {} iterations",
+            rel.edges_within_tolerance, rel.edges, rel.length_tolerance_mm, rel.iterations
         );
         if let Some(b) = &rel.budget {
             eprintln!(

@@ -6,17 +6,20 @@ pub enum Stage {
     Tessellate,
     Relax,
     Release,
+    /// The congruence solve (in the place of the release; `timings_s.release` times it).
+    Congruence,
     Bin,
     Export,
 }
 
 impl Stage {
-    /// Lower-case stage name, as in `timings_s`.
+    /// Lower-case stage name, as in `timings_s` (where the congruence solve is `release`).
     pub fn name(self) -> &'static str {
         match self {
             Stage::Tessellate => "tessellate",
             Stage::Relax => "relax",
             Stage::Release => "release",
+            Stage::Congruence => "congruence",
             Stage::Bin => "bin",
             Stage::Export => "export",
         }

@@ -290,7 +290,7 @@ pub fn congruence_stage(
     progress: &mut dyn Progress,
 ) -> Result<Released, PipelineError> {
     let t = Instant::now();
-    progress.start(Stage::Release, 2 * (options.radii.len() + options.pair_radii.len() + 1));
+    progress.start(Stage::Congruence, 2 * (options.radii.len() + options.pair_radii.len() + 1));
     let (starts, names) = prepared.starts();
     let options = &crate::optimise::CongruenceOptions { shape_limits: prepared.limits, ..options.clone() };
     let (mesh, mut report) = congruence(&starts, &prepared.topology, surface, options, &mut |done, _, best| {

@@ -95,6 +95,50 @@ fn panelize_saddle_writes_the_report_and_obj() {
     }
 }
 
+/// Issue 20, item 6: the paper's N equal ranges can leave some empty (no edge, no ideal length);
+/// the summary then says how many ideal lengths there are instead of claiming N.
+#[test]
+fn the_release_summary_counts_the_ideal_lengths_it_made() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let o = tessera(
+        &["panelize", fixture("saddle.json").to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", "release"],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = read_json(&out.join("report.json"));
+    let held = r["release"]["ideal_lengths_mm"].as_array().unwrap().len();
+    assert_eq!(r["release"]["variations"], 8);
+    // the saddle's relaxed grid leaves two of the eight ranges empty
+    assert!(held < 8, "{held} ideal lengths");
+    let line = format!("N = 8 ranges, {held} holding edges (so {held} ideal lengths):");
+    assert!(stderr(&o).contains(&line), "{}", stderr(&o));
+}
+
+/// Issue 20, item 8: with stderr not a terminal (a log, a batch job) each stage says when it
+/// starts and ends, for a run and for every input of a batch.
+#[test]
+fn progress_goes_to_a_log_as_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = tessera(&["panelize", fixture("saddle.json").to_str().unwrap(), "-o", out.to_str().unwrap()], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    for stage in ["tessellate", "congruence", "bin"] {
+        assert!(
+            e.contains(&format!("\n{stage}: started")) || e.starts_with(&format!("{stage}: started")),
+            "{stage}: {e}"
+        );
+        assert!(e.contains(&format!("\n{stage}: done in ")), "{stage}: {e}");
+    }
+    let inputs = dir.path().join("in");
+    std::fs::create_dir(&inputs).unwrap();
+    std::fs::copy(fixture("saddle.json"), inputs.join("a.json")).unwrap();
+    let o = tessera(&["batch", inputs.to_str().unwrap(), "-o", dir.path().join("b").to_str().unwrap()], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("a_json: congruence: done in "), "{}", stderr(&o));
+}
+
 /// The issue's acceptance criterion: fewer types after than before at 1 mm for N = 6, 8, 10, 12.
 #[test]
 fn sweep_reduces_types_for_every_variation_count() {
