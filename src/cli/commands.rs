@@ -221,6 +221,8 @@ fn write_outputs_listed(
 fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     let e = &r.edge_lengths_mm;
     eprintln!("tessera: {} ({}, {})", r.input, r.input_format, r.surface);
+    let [x, y, z] = r.design_extent_mm.map(|mm| mm / 1_000.0);
+    eprintln!("  design         {x:.2} × {y:.2} × {z:.2} m (bounding box)");
     if let Some(m) = &r.mesh_input {
         let p = &m.parametrisation;
         eprintln!(
@@ -485,7 +487,18 @@ struct MeshInfo {
     degenerate_faces_dropped: usize,
     lines_and_points_skipped: usize,
     boundary_loops: usize,
+    /// The size of the bounding box (x, y, z), mm.
+    extent_mm: [f64; 3],
     defects: Vec<String>,
+}
+
+/// Group names `info` prints of a mesh (all of them are in `--json`).
+const INFO_GROUPS: usize = 8;
+
+/// The size of a mesh's bounding box, mm.
+fn extent_of(mesh: &crate::geometry::Mesh) -> [f64; 3] {
+    let (lo, hi) = mesh.bounds();
+    (hi - lo).to_array()
 }
 
 fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
@@ -503,6 +516,7 @@ fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
             degenerate_faces_dropped: m.degenerate_dropped,
             lines_and_points_skipped: m.lines_and_points,
             boundary_loops: m.mesh.topology().boundary_loops.len(),
+            extent_mm: extent_of(&m.mesh),
             defects: m.mesh.validate().iter().take(20).map(ToString::to_string).collect(),
         }
     } else {
@@ -519,14 +533,22 @@ fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
             degenerate_faces_dropped: m.degenerate_dropped,
             lines_and_points_skipped: m.skipped_primitives,
             boundary_loops: m.mesh.topology().boundary_loops.len(),
+            extent_mm: extent_of(&m.mesh),
             defects: m.mesh.validate().iter().take(20).map(ToString::to_string).collect(),
         }
     };
     if args.json {
         return print_json(&info);
     }
+    // a file of one group per panel type has a thousand: the first few name them well enough
+    let shown = info.groups.len().min(INFO_GROUPS);
+    let mut groups = info.groups[..shown].join(", ");
+    if info.groups.len() > shown {
+        groups += &format!(", … and {} more", info.groups.len() - shown);
+    }
+    let [x, y, z] = info.extent_mm;
     let mut text = format!(
-        "{}: {}, units {} (--units)\n  {} vertices, {} triangles from {} polygons, {} groups ({})\n  welded {} vertices, dropped {} degenerate faces, skipped {} lines/points; {} boundary loops\n",
+        "{}: {}, units {} (--units)\n  {} vertices, {} triangles from {} polygons, {} groups ({groups})\n  welded {} vertices, dropped {} degenerate faces, skipped {} lines/points; {} boundary loops\n  extent {x:.1} × {y:.1} × {z:.1} mm (bounding box)\n",
         info.input,
         info.format,
         info.units,
@@ -534,7 +556,6 @@ fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
         info.triangles,
         info.polygons,
         info.groups.len(),
-        info.groups.join(", "),
         info.welded_vertices,
         info.degenerate_faces_dropped,
         info.lines_and_points_skipped,

@@ -54,6 +54,11 @@ impl std::fmt::Display for MeshDefect {
 }
 
 impl Mesh {
+    /// The corners of the bounding box of the vertices (both zero for an empty mesh).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        bounds_of(&self.positions)
+    }
+
     /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
@@ -325,6 +330,12 @@ impl Topology {
     pub fn edge_lengths(&self, mesh: &Mesh) -> Vec<f64> {
         self.edges.iter().map(|[a, b]| mesh.positions[*a as usize].distance(mesh.positions[*b as usize])).collect()
     }
+}
+
+/// The corners of the bounding box of `points` (both zero for none).
+pub fn bounds_of(points: &[DVec3]) -> (DVec3, DVec3) {
+    let Some(first) = points.first() else { return (DVec3::ZERO, DVec3::ZERO) };
+    points.iter().fold((*first, *first), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
 }
 
 #[cfg(test)]

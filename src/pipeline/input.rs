@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use glam::{DVec2, DVec3};
 use serde::Serialize;
 
 use crate::geometry::{
@@ -46,6 +47,23 @@ impl Design {
             Self::Trimmed { surface, .. } => surface.as_ref(),
             Self::Mesh { surface, .. } => surface.as_ref(),
         }
+    }
+
+    /// The size (mm) of the design's bounding box: of a mesh's vertices, or of a patch sampled on
+    /// a 17 × 17 grid of its (u, v) domain (for a trimmed face, of the untrimmed patch).
+    pub fn extent_mm(&self) -> DVec3 {
+        let (lo, hi) = match self {
+            Self::Mesh { surface, .. } => surface.source().bounds(),
+            _ => {
+                let s = self.surface();
+                let d = s.domain();
+                let points: Vec<DVec3> = (0..17 * 17)
+                    .map(|k| s.point(d.lerp(DVec2::new((k % 17) as f64 / 16.0, (k / 17) as f64 / 16.0))))
+                    .collect();
+                crate::geometry::mesh::bounds_of(&points)
+            }
+        };
+        hi - lo
     }
 
     /// The NURBS surface, when the design is one.

@@ -61,6 +61,7 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
     if let Some(surface) = design.nurbs() {
         check_sides(surface, options.layout())?;
     }
+    check_scale(design, options)?;
     let t = match options.layout() {
         Layout::Auto => return auto(design, options),
         Layout::Symmetric => {
@@ -142,6 +143,38 @@ fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), Pip
         )));
     }
     Ok(())
+}
+
+/// Refuses an edge length longer than half the design's largest dimension: then the design is
+/// a handful of panels, which most often means a file in metres, centimetres or inches read as
+/// mm (a 36 m roof in metres is 36 mm across).
+fn check_scale(design: &Design, options: &PanelizeOptions) -> Result<(), PipelineError> {
+    let Density::EdgeLength { mm } = options.grid.density else { return Ok(()) };
+    if options.keep_topology && matches!(design, Design::Mesh { .. }) {
+        return Ok(());
+    }
+    let size = design.extent_mm();
+    let largest = size.max_element();
+    if largest.is_finite() && largest < 2.0 * mm {
+        return Err(PipelineError::Options(format!(
+            "the design is {} × {} × {} mm (its bounding box), less than two panels of {mm} mm across: is the file \
+             in other units than {}? Give --units (m, cm, in, ft), or a shorter --edge-length",
+            short(size.x),
+            short(size.y),
+            short(size.z),
+            options.units.symbol()
+        )));
+    }
+    Ok(())
+}
+
+/// A length in mm to three significant figures.
+fn short(mm: f64) -> String {
+    if mm == 0.0 {
+        return "0".into();
+    }
+    let digits = (2 - mm.abs().log10().floor() as i32).max(0) as usize;
+    format!("{mm:.digits$}")
 }
 
 /// Whether a NURBS design has a pole (see [`check_sides`]).

@@ -150,6 +150,8 @@ pub struct Report {
     pub input_format: String,
     pub surface: String,
     pub units: String,
+    /// The size of the design's bounding box (x, y, z), mm.
+    pub design_extent_mm: [f64; 3],
     pub method: String,
     pub tolerance_mm: f64,
     pub variations: usize,

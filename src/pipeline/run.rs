@@ -415,6 +415,7 @@ pub fn panelize(
         input_format: input.format.clone(),
         surface: input.surface.clone(),
         units: input.units.clone(),
+        design_extent_mm: design.extent_mm().to_array(),
         method: options.method.name().into(),
         tolerance_mm: options.tolerance_mm,
         variations: options.release.variations,

@@ -115,6 +115,49 @@ fn the_release_summary_counts_the_ideal_lengths_it_made() {
     assert!(stderr(&o).contains(&line), "{}", stderr(&o));
 }
 
+/// Issue 20, item 5: a mesh in metres read as mm (36 × 24 mm) with the default 1000 mm edges made
+/// a few panels and exit 0; it is refused with the design's size and the `--units` hint, `info`
+/// and the run's summary show the extent, and `--units m` panelises it.
+#[test]
+fn a_design_smaller_than_two_panels_is_refused_with_the_units_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("metres.obj");
+    let mut text = String::new();
+    for j in 0..=8 {
+        for i in 0..=12 {
+            let (x, y) = (3.0 * i as f64, 3.0 * j as f64);
+            text += &format!("v {x} {y} {}\n", 0.002 * (x - 18.0) * (y - 12.0));
+        }
+    }
+    for j in 0..8 {
+        for i in 0..12 {
+            let v = |i: usize, j: usize| j * 13 + i + 1;
+            text += &format!(
+                "f {} {} {}\nf {} {} {}\n",
+                v(i, j),
+                v(i + 1, j),
+                v(i + 1, j + 1),
+                v(i, j),
+                v(i + 1, j + 1),
+                v(i, j + 1)
+            );
+        }
+    }
+    std::fs::write(&file, text).unwrap();
+    let out = dir.path().join("out");
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("the design is 36.0 × 24.0 × ") && e.contains("Give --units"), "{e}");
+    let info = tessera(&["info", file.to_str().unwrap()], None);
+    assert!(String::from_utf8_lossy(&info.stdout).contains("extent 36.0 × 24.0 × "), "{:?}", info);
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--units", "m"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("design         36.00 × 24.00 × "), "{}", stderr(&o));
+    let r = read_json(&out.join("report.json"));
+    assert!((r["design_extent_mm"][0].as_f64().unwrap() - 36_000.0).abs() < 1e-6, "{}", r["design_extent_mm"]);
+}
+
 /// Issue 20, item 8: with stderr not a terminal (a log, a batch job) each stage says when it
 /// starts and ends, for a run and for every input of a batch.
 #[test]
