@@ -18,7 +18,7 @@ use tessera::io::export::gltf::{glb_bytes, Group};
 use tessera::io::export::obj::{write_mesh_obj, write_obj};
 use tessera::io::import::obj::read_obj;
 use tessera::optimise::{congruence, relax, release, CongruenceOptions, RelaxOptions, ReleaseOptions};
-use tessera::panels::PanelLayout;
+use tessera::panels::{Handedness, PanelLayout};
 use tessera::tessellation::{delaunay, grid, DelaunayOptions, Density, GridOptions};
 
 fn sizes() -> Vec<(&'static str, GridOptions)> {
@@ -56,9 +56,9 @@ fn stages(c: &mut Criterion) {
             )
         });
         g.bench_function("bin_mother_map", |b| {
-            b.iter_batched(|| mesh.clone(), |m| PanelLayout::build(m, 1.0).unwrap(), BatchSize::LargeInput)
+            b.iter_batched(|| mesh.clone(), |m| PanelLayout::build(m, 1.0, Handedness::Same).unwrap(), BatchSize::LargeInput)
         });
-        let layout = PanelLayout::build(mesh.clone(), 1.0).unwrap();
+        let layout = PanelLayout::build(mesh.clone(), 1.0, Handedness::Same).unwrap();
         let groups: Vec<Group> = (0..layout.types.len())
             .map(|t| Group { name: format!("T{t}"), colour: [0.5, 0.5, 0.5], faces: Vec::new(), extras: json!({}) })
             .collect();

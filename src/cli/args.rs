@@ -66,6 +66,10 @@ pub struct StageArgs {
     /// Diagonal pattern of the grid: alternating or uniform.
     #[arg(long, default_value = "alternating")]
     pub pattern: DiagonalPattern,
+    /// Mirror images: one panel type for both hands (same), or a type per hand (distinct, for
+    /// glass that cannot be turned over and is ordered per hand).
+    #[arg(long, default_value = "same", value_name = "same|distinct")]
+    pub handedness: crate::panels::Handedness,
     /// Relaxation iterations. The lattice, chebyshev and symmetric layouts are built to repeat
     /// and are not relaxed unless this (or --rest-length-factor) is given; a relaxed mesh that is
     /// not whole and sound is not used.
@@ -373,6 +377,9 @@ impl StageArgs {
         }
         if g("pattern") {
             o.grid.pattern = self.pattern;
+        }
+        if g("handedness") {
+            o.handedness = self.handedness;
         }
         if g("keep_topology") {
             o.keep_topology = self.keep_topology;

@@ -337,6 +337,12 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
         "  panel types    at {} mm: {} before -> {} after ({:+.1}%)",
         r.tolerance_mm, r.panel_types_before, r.panel_types_after, r.panel_types_change_percent
     );
+    let h = r.mapping.hands;
+    let rule = match r.options.handedness {
+        crate::panels::Handedness::Same => "mirror images share a type; --handedness distinct parts them",
+        crate::panels::Handedness::Distinct => "a type per hand",
+    };
+    eprintln!("  hands          R {} / L {} / S {} (symmetric) panels: {rule}", h.right, h.left, h.symmetric);
     for (k, p) in written.iter().enumerate() {
         let size = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
         eprintln!("  {:<14} {} ({})", if k == 0 { "wrote" } else { "" }, p.display(), human_size(size));

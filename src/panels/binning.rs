@@ -246,6 +246,54 @@ impl Hasher for CellHasher {
     }
 }
 
+/// As [`bin`], with panels of different `groups` (one per panel) never in one type: each group
+/// is binned on its own, and the types of all groups are numbered in order of foundation (of
+/// their first panel) across them.
+///
+/// # Errors
+/// As [`bin`], naming the panel by its index in `keys`.
+///
+/// # Complexity
+/// O(n log n).
+pub fn bin_grouped(keys: &[PanelKey], groups: &[u8], tolerance_mm: f64) -> Result<Binning, BinError> {
+    assert_eq!(keys.len(), groups.len(), "one group per panel");
+    let mut members: std::collections::BTreeMap<u8, Vec<u32>> = std::collections::BTreeMap::new();
+    for (p, g) in groups.iter().enumerate() {
+        members.entry(*g).or_default().push(p as u32);
+    }
+    // (first panel, mother, mother key, count) of every type, and every panel's (group, type)
+    let mut found: Vec<(u32, u32, PanelKey, usize)> = Vec::new();
+    let mut local = vec![0u32; keys.len()];
+    for panels in members.values() {
+        let sub: Vec<PanelKey> = panels.iter().map(|&p| keys[p as usize]).collect();
+        let b = bin(&sub, tolerance_mm).map_err(|e| match e {
+            BinError::NonFinite { panel } => BinError::NonFinite { panel: panels[panel] as usize },
+            other => other,
+        })?;
+        let offset = found.len() as u32;
+        let mut first = vec![u32::MAX; b.type_count()];
+        for (k, &t) in b.type_of.iter().enumerate() {
+            local[panels[k] as usize] = offset + t;
+            first[t as usize] = first[t as usize].min(panels[k]);
+        }
+        for t in 0..b.type_count() {
+            found.push((first[t], panels[b.mothers[t] as usize], b.mother_keys[t], b.counts[t]));
+        }
+    }
+    let mut order: Vec<u32> = (0..found.len() as u32).collect();
+    order.sort_by_key(|&t| found[t as usize].0);
+    let mut renumber = vec![0u32; found.len()];
+    for (new, &old) in order.iter().enumerate() {
+        renumber[old as usize] = new as u32;
+    }
+    Ok(Binning {
+        type_of: local.iter().map(|&t| renumber[t as usize]).collect(),
+        mothers: order.iter().map(|&t| found[t as usize].1).collect(),
+        mother_keys: order.iter().map(|&t| found[t as usize].2).collect(),
+        counts: order.iter().map(|&t| found[t as usize].3).collect(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -322,6 +370,32 @@ mod tests {
         let t = [DVec3::ZERO, DVec3::new(1_000.0, 0.0, 0.0), DVec3::new(300.0, 800.0, 0.0)];
         let m = t.map(|p| DVec3::new(-p.x, p.y, p.z));
         assert_eq!(bin(&[panel_key(t), panel_key(m)], 0.0).unwrap().type_count(), 1);
+    }
+
+    proptest! {
+        /// Grouped binning is the binning of each group on its own: no type spans two groups,
+        /// each group's partition is the one `bin` gives it, and types are numbered by their
+        /// first panel.
+        #[test]
+        fn grouped_binning_bins_each_group_apart(keys in keys_strategy(), seed in 0u64..1000) {
+            let groups: Vec<u8> = (0..keys.len()).map(|i| ((i as u64 * 7 + seed) % 3) as u8).collect();
+            let b = bin_grouped(&keys, &groups, 1.0).unwrap();
+            for g in 0..3u8 {
+                let idx: Vec<usize> = (0..keys.len()).filter(|&i| groups[i] == g).collect();
+                let sub: Vec<PanelKey> = idx.iter().map(|&i| keys[i]).collect();
+                let alone = bin(&sub, 1.0).unwrap();
+                for (a, &i) in idx.iter().enumerate() {
+                    for (c, &j) in idx.iter().enumerate() {
+                        prop_assert_eq!(alone.type_of[a] == alone.type_of[c], b.type_of[i] == b.type_of[j]);
+                    }
+                    prop_assert!(keys.iter().enumerate().all(|(j, _)| b.type_of[j] != b.type_of[i] || groups[j] == g));
+                }
+            }
+            let firsts: Vec<usize> =
+                (0..b.type_count()).map(|t| b.type_of.iter().position(|&x| x as usize == t).unwrap()).collect();
+            prop_assert!(firsts.windows(2).all(|w| w[0] < w[1]));
+            prop_assert_eq!(b.counts.iter().sum::<usize>(), keys.len());
+        }
     }
 
     #[test]

@@ -4,7 +4,8 @@
 use serde::Serialize;
 use thiserror::Error;
 
-use super::binning::{bin, panel_key, within, BinError, Binning, PanelKey};
+use super::binning::{bin, bin_grouped, panel_key, within, BinError, Binning, PanelKey};
+use super::hand::{hand, Hand, Handedness};
 use super::mapping::{place, Placement};
 use super::mother::{mother_panels, MotherPanel};
 use crate::geometry::Mesh;
@@ -15,6 +16,8 @@ pub struct PanelType {
     /// Label, `T001`, `T002`, … in order of foundation.
     pub label: String,
     pub count: usize,
+    /// Members per hand (`R`, `L`, `S`: see [`super::hand`]).
+    pub hands: [usize; 3],
     /// The panel cut for every slot of the type: each member's sorted edges are within the
     /// tolerance of its edges.
     pub mother: MotherPanel,
@@ -30,6 +33,32 @@ pub struct PanelLayout {
     pub types: Vec<PanelType>,
     /// Placement of the mother panel in every slot.
     pub placements: Vec<Placement>,
+    /// Whether mirror images share a type.
+    pub handedness: Handedness,
+    /// The hand of every panel.
+    pub hands: Vec<Hand>,
+}
+
+/// Bins `triangles` at `tolerance_mm`, mirror images apart when `handedness` is distinct; with
+/// every panel's hand.
+///
+/// # Errors
+/// [`BinError`] for a bad tolerance or a non-finite panel.
+pub fn bin_triangles(
+    triangles: &[[glam::DVec3; 3]],
+    tolerance_mm: f64,
+    handedness: Handedness,
+) -> Result<(Binning, Vec<Hand>), BinError> {
+    let keys: Vec<PanelKey> = triangles.iter().map(|t| panel_key(*t)).collect();
+    let hands: Vec<Hand> = triangles.iter().map(|t| hand(*t, tolerance_mm)).collect();
+    let binning = match handedness {
+        Handedness::Same => bin(&keys, tolerance_mm)?,
+        Handedness::Distinct => {
+            let groups: Vec<u8> = hands.iter().map(|h| h.index() as u8).collect();
+            bin_grouped(&keys, &groups, tolerance_mm)?
+        }
+    };
+    Ok((binning, hands))
 }
 
 /// A defect found by [`PanelLayout::validate`].
@@ -57,22 +86,26 @@ impl PanelLayout {
     ///
     /// # Complexity
     /// O(n) expected.
-    pub fn build(mesh: Mesh, tolerance_mm: f64) -> Result<Self, BinError> {
+    pub fn build(mesh: Mesh, tolerance_mm: f64, handedness: Handedness) -> Result<Self, BinError> {
         let triangles: Vec<_> = (0..mesh.faces.len()).map(|f| mesh.triangle(f)).collect();
-        let keys: Vec<PanelKey> = triangles.iter().map(|t| panel_key(*t)).collect();
-        let binning = bin(&keys, tolerance_mm)?;
+        let (binning, hands) = bin_triangles(&triangles, tolerance_mm, handedness)?;
         let mothers = mother_panels(&binning, &triangles);
         let placements =
             triangles.iter().zip(&binning.type_of).map(|(t, ty)| place(&mothers[*ty as usize], *t)).collect();
         let Binning { type_of, counts, .. } = binning;
         let n = counts.len();
+        let mut per_hand = vec![[0usize; 3]; n];
+        for (t, h) in type_of.iter().zip(&hands) {
+            per_hand[*t as usize][h.index()] += 1;
+        }
         let types = counts
             .into_iter()
             .zip(mothers)
+            .zip(per_hand)
             .enumerate()
-            .map(|(i, (count, mother))| PanelType { label: type_label(i, n), count, mother })
+            .map(|(i, ((count, mother), hands))| PanelType { label: type_label(i, n), count, hands, mother })
             .collect();
-        Ok(Self { mesh, tolerance_mm, panel_type: type_of, types, placements })
+        Ok(Self { mesh, tolerance_mm, panel_type: type_of, types, placements, handedness, hands })
     }
 
     /// Every defect of the layout (an empty list for a consistent one).
@@ -155,7 +188,7 @@ mod tests {
     #[test]
     fn layout_of_the_saddle_is_consistent() {
         let m = grid(&shapes::saddle(), &GridOptions::default()).unwrap();
-        let l = PanelLayout::build(m, 1.0).unwrap();
+        let l = PanelLayout::build(m, 1.0, Handedness::Same).unwrap();
         assert!(l.validate().is_empty(), "{:?}", l.validate());
         assert!(l.types.len() <= l.panel_count());
         // the paper's grid on the saddle has over a thousand types: four-digit ids

@@ -358,7 +358,7 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     let mut candidates = Vec::new();
     let mut all_shape = true;
     let mut consider = |t: Tessellation, name: &str| -> Result<(), PipelineError> {
-        let types = type_count(&t.mesh, options.tolerance_mm)?;
+        let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
         let defects = check(design, &t.mesh, shape_limits(options, &t), None);
         let refused = (!defects.is_empty()).then(|| soundness::describe(&defects));
         all_shape &= defects.iter().all(Defect::is_shape);

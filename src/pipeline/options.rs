@@ -41,6 +41,8 @@ pub struct PanelizeOptions {
     pub congruence: CongruenceOptions,
     /// Binning tolerance per sorted edge, mm (default 1.0).
     pub tolerance_mm: f64,
+    /// Whether mirror images are one panel type (`same`, the default) or two (`distinct`).
+    pub handedness: crate::panels::Handedness,
     /// The structural check of the released panel grid (default off).
     pub structure: Option<FrameOptions>,
     /// No panel tessera lays out has a corner under this, degrees (default 15); a later stage
@@ -66,6 +68,7 @@ impl Default for PanelizeOptions {
             release: ReleaseOptions::default(),
             congruence: CongruenceOptions::default(),
             tolerance_mm: 1.0,
+            handedness: crate::panels::Handedness::Same,
             structure: None,
             min_angle_deg: 15.0,
             max_edge_factor: 3.0,

@@ -107,6 +107,19 @@ pub struct MappingReport {
     pub area_difference_mm2: Summary,
     /// Slots filled by a flipped mother panel.
     pub flipped: usize,
+    /// Panels per hand: `R`, `L` and `S` (its own mirror image within the tolerance).
+    pub hands: HandCounts,
+}
+
+/// Panels per hand (see [`crate::panels::hand`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+pub struct HandCounts {
+    #[serde(rename = "R")]
+    pub right: usize,
+    #[serde(rename = "L")]
+    pub left: usize,
+    #[serde(rename = "S")]
+    pub symmetric: usize,
 }
 
 /// Counts of the panel mesh, for checking it in other tools.

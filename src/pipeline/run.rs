@@ -13,8 +13,8 @@ use super::options::Method;
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
 use super::report::{
-    EdgeLengthReport, HeatMapReport, KinkReport, MappingReport, MeshReport, RelaxSection, Report, SymmetryError,
-    TessellationReport, Timings,
+    EdgeLengthReport, HandCounts, HeatMapReport, KinkReport, MappingReport, MeshReport, RelaxSection, Report,
+    SymmetryError, TessellationReport, Timings,
 };
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
@@ -26,7 +26,7 @@ use crate::optimise::{
     congruence, relax, release, CongruenceError, CongruenceReport, RelaxError, ReleaseBudget, ReleaseError,
     ReleaseOptions, ReleaseReport,
 };
-use crate::panels::{bin, panel_key, BinError, PanelLayout};
+use crate::panels::{bin_triangles, BinError, Handedness, PanelLayout};
 use crate::tessellation::{symmetry_error_mm, DelaunayError, GridError};
 
 /// Why a run failed.
@@ -310,9 +310,9 @@ pub fn congruence_stage(
 ///
 /// # Errors
 /// [`BinError`].
-pub fn type_count(mesh: &Mesh, tolerance_mm: f64) -> Result<usize, BinError> {
-    let keys: Vec<_> = (0..mesh.faces.len()).map(|f| panel_key(mesh.triangle(f))).collect();
-    Ok(bin(&keys, tolerance_mm)?.type_count())
+pub fn type_count(mesh: &Mesh, tolerance_mm: f64, handedness: Handedness) -> Result<usize, BinError> {
+    let triangles: Vec<_> = (0..mesh.faces.len()).map(|f| mesh.triangle(f)).collect();
+    Ok(bin_triangles(&triangles, tolerance_mm, handedness)?.0.type_count())
 }
 
 /// Deviation from the surface, displacement from the relaxed mesh, kink change per edge.
@@ -371,16 +371,16 @@ pub fn panelize(
     if let (Some(unbounded), Some(budget)) =
         (&released.unbounded, released.report.as_mut().and_then(|r| r.budget.as_mut()))
     {
-        budget.types_before_projection = type_count(unbounded, options.tolerance_mm)?;
+        budget.types_before_projection = type_count(unbounded, options.tolerance_mm, options.handedness)?;
     }
     let mut timings = prepared.timings;
     timings.release = released.seconds;
 
     let t = Instant::now();
     progress.start(Stage::Bin, 0);
-    let types_before = type_count(&prepared.initial, options.tolerance_mm)?;
-    let types_relaxed = type_count(&prepared.relaxed, options.tolerance_mm)?;
-    let layout = PanelLayout::build(released.mesh.clone(), options.tolerance_mm)?;
+    let types_before = type_count(&prepared.initial, options.tolerance_mm, options.handedness)?;
+    let types_relaxed = type_count(&prepared.relaxed, options.tolerance_mm, options.handedness)?;
+    let layout = PanelLayout::build(released.mesh.clone(), options.tolerance_mm, options.handedness)?;
     progress.finish();
     timings.bin = t.elapsed().as_secs_f64();
 
@@ -469,6 +469,14 @@ pub fn panelize(
             offset_mm: Summary::of(&offsets),
             area_difference_mm2: Summary::of(&areas),
             flipped: layout.placements.iter().filter(|p| p.flipped).count(),
+            hands: {
+                let of = |h: crate::panels::Hand| layout.hands.iter().filter(|x| **x == h).count();
+                HandCounts {
+                    right: of(crate::panels::Hand::Right),
+                    left: of(crate::panels::Hand::Left),
+                    symmetric: of(crate::panels::Hand::Symmetric),
+                }
+            },
         },
         heat_maps: HeatMapReport {
             kink_deg: HeatScale::from_values(&panel_kink_deg),

@@ -52,8 +52,10 @@ pub fn sweep(
     }
     let surface = design.surface();
     let prepared = prepare(design, options, &mut NoProgress)?;
-    let before: Vec<usize> =
-        tolerances_mm.iter().map(|t| type_count(&prepared.initial, *t)).collect::<Result<_, _>>()?;
+    let before: Vec<usize> = tolerances_mm
+        .iter()
+        .map(|t| type_count(&prepared.initial, *t, options.handedness))
+        .collect::<Result<_, _>>()?;
     let per_variation: Vec<Result<Vec<SweepRow>, PipelineError>> = variations
         .par_iter()
         .map(|&n| {
@@ -73,7 +75,7 @@ pub fn sweep(
                     Ok(SweepRow {
                         variations: n,
                         tolerance_mm: tol,
-                        panel_types: type_count(&released.mesh, tol)?,
+                        panel_types: type_count(&released.mesh, tol, options.handedness)?,
                         deviation_mean_mm: dev.mean,
                         deviation_max_mm: dev.max,
                         kink_change_mean_deg: kink.mean,
@@ -141,7 +143,7 @@ pub fn congruence_sweep(
     let per_tolerance: Vec<Result<Vec<CongruenceRow>, PipelineError>> = tolerances
         .par_iter()
         .map(|&tol| {
-            let before = type_count(&prepared.initial, tol)?;
+            let before = type_count(&prepared.initial, tol, options.handedness)?;
             let mut rows = Vec::new();
             let mut incumbent: Option<crate::geometry::Mesh> = None;
             for &budget in &budgets {
@@ -158,7 +160,7 @@ pub fn congruence_sweep(
                 // (an incumbent that won is checked against the first start: it came from one)
                 let start = starts[report.chosen.map_or(0, |c| c.start)];
                 check_stage("the congruence method", &mesh, start, surface, prepared.limits, true)?;
-                let layout = PanelLayout::build(mesh.clone(), tol)?;
+                let layout = PanelLayout::build(mesh.clone(), tol, options.handedness)?;
                 let c = costs(&prepared, &mesh, surface);
                 let dev = Summary::of(&c.deviation);
                 rows.push(CongruenceRow {

@@ -123,6 +123,14 @@ fn dome_fabrication_set_passes_trimesh_pymeshlab_and_the_validator() {
     check_folder("dome.json", &["--method", "release", "--edge-length", "1500", "--surface-weight", "0.5"]);
 }
 
+/// Issue 20, item 2: with `--handedness distinct` no type mixes hands, every panel's hand in
+/// panels.csv is the one its winding gives and the counts per hand agree (the oracle recomputes
+/// all of it, and the binning per hand, from panels.obj).
+#[test]
+fn saddle_with_a_type_per_hand_passes_the_oracle() {
+    check_folder("saddle.json", &["--handedness", "distinct"]);
+}
+
 #[test]
 fn validator_catches_a_broken_glb() {
     // the validator check above can fail: a truncated file is reported with errors

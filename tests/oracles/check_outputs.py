@@ -75,15 +75,43 @@ def main():
     # lists them
     rows = list(csv.DictReader(open(out / "panels.csv")))
     assert len(rows) == n_faces
-    members, mothers, assign = [], [], []
-    worst_mother = 0.0
+    # --- handedness, recomputed from the OBJ's winding: R when the shortest, middle and longest
+    # edges follow each other counter-clockwise seen from outside, L when clockwise, S when two
+    # edges are within the tolerance (its own mirror image)
+    distinct = report["options"]["handedness"] == "distinct"
+    hands = []
+    per_type = {t: {"R": 0, "L": 0, "S": 0} for t in types}
     for r in rows:
+        a, b, c = [np.array(verts[int(r[k])]) for k in ("v0", "v1", "v2")]
+        edges = [np.linalg.norm(b - a), np.linalg.norm(c - b), np.linalg.norm(a - c)]
+        order = sorted(range(3), key=lambda k: edges[k])
+        gaps = [edges[order[1]] - edges[order[0]], edges[order[2]] - edges[order[1]]]
+        if min(gaps) <= tol:
+            hand = "S"
+        else:
+            hand = "R" if order[1] == (order[0] + 1) % 3 else "L"
+        # a gap within rounding of the tolerance is decided by digits the OBJ does not keep
+        if all(abs(g - tol) > 1e-3 for g in gaps):
+            assert hand == r["hand"], f"panel {r['panel']}: hand {r['hand']}, recomputed {hand}"
+        hands.append(r["hand"])
+        per_type[r["type"]][r["hand"]] += 1
+    for t, n in per_type.items():
+        written = {h: int(types[t]["count_" + h.lower()]) for h in "RLS"}
+        assert written == n, f"{t}: types.csv gives hands {written}, panels.csv {n}"
+        if distinct:
+            assert sum(1 for v in n.values() if v) == 1, f"{t} mixes hands {n} with --handedness distinct"
+    counted = report["mapping"]["hands"]
+    assert counted == {h: hands.count(h) for h in "RLS"}, f"report hands {counted}"
+    members, mothers, assign, group_of = [], [], [], []
+    worst_mother = 0.0
+    for r, hand in zip(rows, hands):
         tri = [verts[int(r[k])] for k in ("v0", "v1", "v2")]
         key = sorted_edges(tri)
         area = heron(key)
+        group = hand if distinct else None
         found = None
         for i, (m_key, m_area) in enumerate(mothers):
-            if not close(key, m_key, tol):
+            if group_of[i] != group or not close(key, m_key, tol):
                 continue
             if area < m_area and not all(close(k, key, tol) for k in members[i]):
                 continue
@@ -92,6 +120,7 @@ def main():
         if found is None:
             members.append([])
             mothers.append((key, area))
+            group_of.append(group)
             found = len(mothers) - 1
         members[found].append(key)
         if area < mothers[found][1]:

@@ -87,7 +87,10 @@ pub fn write_sweep_file(rows: &[SweepRow], path: &Path) -> Result<(), WriteError
 /// Any error of `w`.
 pub fn write_panels_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Result<()> {
     let layout = &result.layout;
-    writeln!(w, "panel,type,v0,v1,v2,edge_short_mm,edge_medium_mm,edge_long_mm,area_mm2,offset_mm,max_deviation_mm")?;
+    writeln!(
+        w,
+        "panel,type,hand,v0,v1,v2,edge_short_mm,edge_medium_mm,edge_long_mm,area_mm2,offset_mm,max_deviation_mm"
+    )?;
     write_rows(w, layout.mesh.faces.len(), |p, w| {
         let face = layout.mesh.faces[p];
         let t = layout.mesh.triangle(p);
@@ -95,8 +98,9 @@ pub fn write_panels_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Resul
         let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
         writeln!(
             w,
-            "{p},{},{},{},{},{},{},{},{},{},{}",
+            "{p},{},{},{},{},{},{},{},{},{},{},{}",
             layout.types[layout.panel_type[p] as usize].label,
+            layout.hands[p].letter(),
             face[0],
             face[1],
             face[2],
@@ -166,14 +170,17 @@ fn write_rows(
 /// # Errors
 /// Any error of `w`.
 pub fn write_types_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Result<()> {
-    writeln!(w, "type,count,edge_short_mm,edge_medium_mm,edge_long_mm,mother_area_mm2,colour")?;
+    writeln!(w, "type,count,count_r,count_l,count_s,edge_short_mm,edge_medium_mm,edge_long_mm,mother_area_mm2,colour")?;
     for (i, t) in result.layout.types.iter().enumerate() {
         let e = t.mother.edges_mm;
         writeln!(
             w,
-            "{},{},{:.4},{:.4},{:.4},{:.2},{}",
+            "{},{},{},{},{},{:.4},{:.4},{:.4},{:.2},{}",
             t.label,
             t.count,
+            t.hands[0],
+            t.hands[1],
+            t.hands[2],
             e[0],
             e[1],
             e[2],
