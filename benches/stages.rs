@@ -56,7 +56,11 @@ fn stages(c: &mut Criterion) {
             )
         });
         g.bench_function("bin_mother_map", |b| {
-            b.iter_batched(|| mesh.clone(), |m| PanelLayout::build(m, 1.0, Handedness::Same).unwrap(), BatchSize::LargeInput)
+            b.iter_batched(
+                || mesh.clone(),
+                |m| PanelLayout::build(m, 1.0, Handedness::Same).unwrap(),
+                BatchSize::LargeInput,
+            )
         });
         let layout = PanelLayout::build(mesh.clone(), 1.0, Handedness::Same).unwrap();
         let groups: Vec<Group> = (0..layout.types.len())
