@@ -1,4 +1,4 @@
-//! Charts (PNG, plotters): edge-length histograms of the initial, relaxed and released meshes (the
+//! Charts (PNG, plotters): edge-length histograms of the initial, relaxed and final meshes (the
 //! paper's Fig. 5), kink-angle and deviation distributions of a run, and from a sweep the panel
 //! types against tolerance per variation (Figs. 13–14) and the deviation per variation.
 
@@ -81,16 +81,19 @@ pub fn write_run_charts(result: &RunResult, dir: &Path) -> Result<Vec<PathBuf>, 
     let blue = RGBColor(60, 110, 200);
     let green = RGBColor(60, 160, 90);
     let red = RGBColor(200, 80, 60);
+    // what moved the panels: the paper's release, or the congruence solve
+    let stage = if result.report.release.is_some() { "release" } else { "congruence solve" };
+    let (after, before) = (format!("after the {stage}"), format!("before the {stage} (on the surface)"));
     let mut written = Vec::new();
     let p = dir.join("chart_edge_lengths.png");
     histograms(
         &p,
-        "Edge lengths: initial, relaxed, released",
+        &format!("Edge lengths: initial, relaxed, after the {stage}"),
         "edge length (mm)",
         &[
             Series { name: "initial tessellation", colour: blue, values: &initial },
             Series { name: "after relaxation", colour: green, values: &relaxed },
-            Series { name: "after release", colour: red, values: &released },
+            Series { name: &after, colour: red, values: &released },
         ],
     )?;
     written.push(p);
@@ -102,8 +105,8 @@ pub fn write_run_charts(result: &RunResult, dir: &Path) -> Result<Vec<PathBuf>, 
         "Kink angle between neighbouring panels",
         "kink angle (deg)",
         &[
-            Series { name: "before the release (on the surface)", colour: blue, values: &kink_before },
-            Series { name: "after the release", colour: red, values: &kink_after },
+            Series { name: &before, colour: blue, values: &kink_before },
+            Series { name: &after, colour: red, values: &kink_after },
         ],
     )?;
     written.push(p);
@@ -112,7 +115,7 @@ pub fn write_run_charts(result: &RunResult, dir: &Path) -> Result<Vec<PathBuf>, 
         &p,
         "Deviation of the nodes from the design surface",
         "deviation (mm)",
-        &[Series { name: "after the release", colour: red, values: &result.node_deviation_mm }],
+        &[Series { name: &after, colour: red, values: &result.node_deviation_mm }],
     )?;
     written.push(p);
     Ok(written)
