@@ -51,8 +51,16 @@ seeds() {
     fi
   done < <(find "${roots[@]}" -type f -name "$pattern" -print0 | sort -z)
   if [ "$target" = config_toml ]; then
-    ./target/release/tessera config --print-default > "$dir/default.toml" 2>/dev/null \
-      || cargo run --release --quiet -- config --print-default > "$dir/default.toml"
+    # the default config as a seed, from whichever build the tests left (else a quick one)
+    local bin
+    for bin in "$ROOT/target/debug/tessera" "$ROOT/target/release/tessera" ""; do
+      if [ -z "$bin" ]; then
+        cargo run --quiet -- config --print-default > "$dir/default.toml"
+      elif [ -x "$bin" ]; then
+        "$bin" config --print-default > "$dir/default.toml"
+        break
+      fi
+    done
   fi
 }
 
