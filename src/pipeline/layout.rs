@@ -128,7 +128,7 @@ fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), Pip
         SIDE_NAMES[k], p.x, p.y, p.z
     );
     if sides.has_pole(true) && sides.has_pole(false) {
-        let names: Vec<&str> = (0..4).filter(|&k| sides.collapsed[k].is_some()).map(|k| SIDE_NAMES[k]).collect();
+        let names = pole_names(&sides);
         return Err(PipelineError::Options(format!(
             "{pole}, and the edges {} collapse: poles on sides of constant u and of constant v cannot both be \
              closed by a grid of rows; split the patch between them",
@@ -184,7 +184,11 @@ fn has_pole(design: &Design) -> bool {
 
 /// The names of the sides of `surface`'s domain that collapse to a point.
 fn poles(surface: &dyn ReferenceSurface) -> Vec<String> {
-    let sides = DomainSides::of(surface);
+    pole_names(&DomainSides::of(surface))
+}
+
+/// The names of the collapsed sides of `sides`.
+fn pole_names(sides: &DomainSides) -> Vec<String> {
     (0..4).filter(|&k| sides.collapsed[k].is_some()).map(|k| SIDE_NAMES[k].to_string()).collect()
 }
 
