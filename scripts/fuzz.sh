@@ -4,7 +4,10 @@
 #   bash scripts/fuzz.sh                 # every target for 60 s
 #   SECONDS_EACH=600 bash scripts/fuzz.sh obj glb
 #   RUNS=1000000 bash scripts/fuzz.sh obj  # a fixed number of executions instead of a time
+#   MAX_LEN=16384 SECONDS_EACH=3600 bash scripts/fuzz.sh glb  # inputs capped at 16 KB
 #
+# The targets are built once at the start and their binaries run directly, so the sources can
+# be edited while it runs.
 # Seeds come from fixtures/ and, when present, ../shared/corpus (or TESSERA_CORPUS), picked by
 # file type for each byte-level target; they are linked into target/fuzz-seeds/TARGET, which is
 # outside the repository's tracked files. What a target learns is kept in
@@ -23,6 +26,7 @@ CORPUS="${TESSERA_CORPUS:-$ROOT/../shared/corpus}"
 
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 (cd fuzz && cargo +nightly fuzz build -O --sanitizer none)
+BIN="$ROOT/fuzz/target/$(rustc +nightly -vV | sed -n 's/^host: //p')/release"
 
 # the seed files of a target: by extension from fixtures/ and the corpus
 seeds() {
@@ -75,9 +79,14 @@ for t in "${TARGETS[@]}"; do
   # a whole design run is slower under the coverage instrumentation (about 5× the plain build)
   case "$t" in pipeline | nurbs_structured) timeout=30 ;; *) timeout=10 ;; esac
   echo "fuzz $t: ${RUNS:-$SECONDS_EACH s} ..." >&2
-  if (cd fuzz && cargo +nightly fuzz run -O --sanitizer none "$t" "$ROOT/target/fuzz-corpus/$t" "$ROOT/target/fuzz-seeds/$t" -- \
-      "${limit[@]}" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout="$timeout" -print_final_stats=1) \
-      > "$log" 2>&1; then
+  # (MAX_LEN=N caps an input's size: the large seeds, truncated, run faster)
+  extra=()
+  [ -n "${MAX_LEN:-}" ] && extra=(-max_len="$MAX_LEN")
+  mkdir -p "fuzz/artifacts/$t"
+  # the binaries built above, run directly: the sources may change meanwhile without a rebuild
+  if "$BIN/$t" "${limit[@]}" "${extra[@]}" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout="$timeout" \
+      -print_final_stats=1 -artifact_prefix="$ROOT/fuzz/artifacts/$t/" \
+      "$ROOT/target/fuzz-corpus/$t" "$ROOT/target/fuzz-seeds/$t" > "$log" 2>&1; then
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
     echo "fuzz $t: ok, $runs executions" >&2
   else

@@ -3,7 +3,7 @@
 //! half of a mirror-symmetric design triangulated and mirrored (`symmetric`), or the layout
 //! with the fewest panel types among those that apply (`auto`).
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::Serialize;
 
 use super::input::Design;
@@ -100,18 +100,19 @@ fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), Pip
             sides.lo.x, sides.lo.y, sides.lo.z
         )));
     }
-    // the area by the Jacobian at the centres of a 16 × 16 grid of cells: a net on a line (or one
+    // the area by the Jacobian at the centres of a 32 × 32 grid of cells: a net on a line (or one
     // folded onto a line) has none, and every panel on it would have none
     let d = surface.domain();
-    let cells = 16;
+    let cells = 32;
     let cell = d.size() / cells as f64;
-    let area: f64 = (0..cells * cells)
+    let centre = |i: usize, j: usize| d.min + cell * DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+    let normals: Vec<DVec3> = (0..cells * cells)
         .map(|k| {
-            let uv = d.min + cell * glam::DVec2::new((k % cells) as f64 + 0.5, (k / cells) as f64 + 0.5);
-            let (_, du, dv) = surface.jacobian(uv);
-            du.cross(dv).length() * cell.x * cell.y
+            let (_, du, dv) = surface.jacobian(centre(k % cells, k / cells));
+            du.cross(dv)
         })
-        .sum();
+        .collect();
+    let area: f64 = normals.iter().map(|n| n.length()).sum::<f64>() * cell.x * cell.y;
     if area.is_nan() || area <= 1e-9 * sides.extent() * sides.extent() {
         return Err(PipelineError::Options(format!(
             "the surface has no area (about {area:.3e} mm² over a boundary {:.1} mm across): its control points lie \
@@ -119,6 +120,7 @@ fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), Pip
             sides.extent()
         )));
     }
+    check_fold(&normals, cells, &|i, j| (centre(i, j), surface.point(centre(i, j))))?;
     let Some(k) = sides.collapsed.iter().position(Option::is_some) else {
         return Ok(());
     };
@@ -141,6 +143,37 @@ fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), Pip
              grid or lattice closes it in a fan of panels (--layout auto tries both)",
             layout.name()
         )));
+    }
+    Ok(())
+}
+
+/// Refuses a surface that folds over itself: between neighbouring samples of a fine grid its
+/// normal turns by more than 120°, which no smooth surface does (a sphere's turns by 6°). Such a
+/// patch doubles back on a crease where its Jacobian vanishes (a control point far out of line
+/// with its neighbours), and every panel on one side of the crease would face the other way.
+fn check_fold(
+    normals: &[DVec3],
+    cells: usize,
+    at: &dyn Fn(usize, usize) -> (DVec2, DVec3),
+) -> Result<(), PipelineError> {
+    let unit = |k: usize| normals[k].try_normalize();
+    for k in 0..normals.len() {
+        let (i, j) = (k % cells, k / cells);
+        let neighbours = [(i + 1 < cells).then_some(k + 1), (j + 1 < cells).then_some(k + cells)];
+        for m in neighbours.into_iter().flatten() {
+            let (Some(a), Some(b)) = (unit(k), unit(m)) else { continue };
+            let turn = a.dot(b).clamp(-1.0, 1.0).acos().to_degrees();
+            if turn > 120.0 {
+                let (uv, p) = at(i, j);
+                return Err(PipelineError::Options(format!(
+                    "the surface folds over itself near (u, v) = ({:.4}, {:.4}), at ({:.1}, {:.1}, {:.1}) mm: its \
+                     normal turns by {turn:.0}° between neighbouring samples, so panels on one side of the fold \
+                     would face the other way; check the control points there (one far out of line with its \
+                     neighbours makes such a crease)",
+                    uv.x, uv.y, p.x, p.y, p.z
+                )));
+            }
+        }
     }
     Ok(())
 }

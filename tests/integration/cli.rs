@@ -665,6 +665,21 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("p").to_str().unwrap()], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("the surface's boundary is a single point"), "{}", stderr(&o));
+    // found by `nurbs_structured`: a net in the plane x = y whose rows cycle through four points, one
+    // far out of line, folds over itself in its plane (was every layout "left broken", exit 1)
+    let cycle = [[5.0, 5.0, 5.0], [5.0, 5.0, 48.0], [5.0, 5.0, -1313754779.0], [0.0, 0.0, 0.0]];
+    let rows: Vec<Vec<[f64; 3]>> =
+        [0, 3, 2, 1, 0, 3, 2].iter().map(|&start| (0..7).map(|k| cycle[(start + k) % 4]).collect()).collect();
+    let folded = serde_json::json!({
+        "name": "folded", "units": "mm", "degree_u": 3, "degree_v": 2,
+        "knots_u": [0, 0, 0, 0, 1, 2, 3, 4, 4, 4, 4], "knots_v": [0, 0, 0, 1, 2, 3, 4, 5, 5, 5],
+        "control_points": rows,
+    });
+    let file = dir.path().join("folded.json");
+    std::fs::write(&file, folded.to_string()).unwrap();
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("f").to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the surface folds over itself near (u, v)"), "{}", stderr(&o));
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(
