@@ -210,6 +210,9 @@ pub struct OutputArgs {
     /// Do not write the charts (edge lengths, kink, deviation).
     #[arg(long)]
     pub no_charts: bool,
+    /// Do not write the cut files (cut/T001.dxf and cut/T001.svg per type).
+    #[arg(long)]
+    pub no_cut: bool,
     /// Also write panels.ply (per-face colours, as MeshLab shows them).
     #[arg(long)]
     pub ply: bool,

@@ -203,6 +203,7 @@ fn write_outputs_listed(
         gltf: flags.gltf,
         schedule: !flags.no_schedule,
         charts: !flags.no_charts,
+        cut: !flags.no_cut,
     };
     let out = |e| CliError::Pipeline(crate::pipeline::PipelineError::from(e));
     let set = StagedDir::begin(output).map_err(out)?;
@@ -344,8 +345,13 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     };
     eprintln!("  hands          R {} / L {} / S {} (symmetric) panels: {rule}", h.right, h.left, h.symmetric);
     for (k, p) in written.iter().enumerate() {
-        let size = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
-        eprintln!("  {:<14} {} ({})", if k == 0 { "wrote" } else { "" }, p.display(), human_size(size));
+        let what = if p.is_dir() {
+            let files = std::fs::read_dir(p).map(|d| d.count()).unwrap_or(0);
+            format!("{files} files")
+        } else {
+            human_size(std::fs::metadata(p).map(|m| m.len()).unwrap_or(0))
+        };
+        eprintln!("  {:<14} {} ({what})", if k == 0 { "wrote" } else { "" }, p.display());
     }
 }
 

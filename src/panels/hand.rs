@@ -71,6 +71,16 @@ pub enum Handedness {
     Distinct,
 }
 
+impl Handedness {
+    /// `same` or `distinct`, as the option is written.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Same => "same",
+            Self::Distinct => "distinct",
+        }
+    }
+}
+
 impl FromStr for Handedness {
     type Err = String;
 

@@ -6,7 +6,7 @@ use thiserror::Error;
 
 use super::binning::{bin, bin_grouped, panel_key, within, BinError, Binning, PanelKey};
 use super::hand::{hand, Hand, Handedness};
-use super::mapping::{place, Placement};
+use super::mapping::{place, sorted_corner_order, Placement};
 use super::mother::{mother_panels, MotherPanel};
 use crate::geometry::Mesh;
 
@@ -141,6 +141,32 @@ impl PanelLayout {
             }
         }
         d
+    }
+
+    /// Whether each type's cut drawing is the mirror image of its mother's outline (see
+    /// [`MotherPanel::outline`], which is a right-handed panel seen from outside): so when most of
+    /// the type's slots take the mother turned over, as left-handed slots do. The drawing then
+    /// shows the panel as most of its slots see it from outside.
+    pub fn drawn_mirrored(&self) -> Vec<bool> {
+        let mut flipped = vec![0usize; self.types.len()];
+        for (pl, &t) in self.placements.iter().zip(&self.panel_type) {
+            flipped[t as usize] += usize::from(pl.flipped);
+        }
+        flipped.iter().zip(&self.types).map(|(&f, t)| 2 * f > t.count).collect()
+    }
+
+    /// Whether panel `p` takes its type's cut panel turned over against the drawing (the face
+    /// drawn towards the viewer facing the inside of the surface); `mirrored` from
+    /// [`Self::drawn_mirrored`].
+    pub fn turned_over(&self, p: usize, mirrored: &[bool]) -> bool {
+        self.placements[p].flipped != mirrored[self.panel_type[p] as usize]
+    }
+
+    /// The nodes of panel `p` that take the corners A, B, C of its type's cut panel (A opposite
+    /// the shortest edge, B the middle, C the longest).
+    pub fn slot_nodes(&self, p: usize) -> [u32; 3] {
+        let face = self.mesh.faces[p];
+        sorted_corner_order(self.mesh.triangle(p)).map(|k| face[k])
     }
 
     /// Number of panels.

@@ -39,10 +39,16 @@ impl Placement {
 
 /// Slot corners reordered so that corner k is opposite the k-th shortest edge.
 pub fn corners_by_sorted_edge(t: [DVec3; 3]) -> [DVec3; 3] {
+    sorted_corner_order(t).map(|k| t[k])
+}
+
+/// The indices of `t`'s corners opposite its shortest, middle and longest edge: the corners that
+/// take the mother's corners A, B, C when it is placed (see [`place`]).
+pub fn sorted_corner_order(t: [DVec3; 3]) -> [usize; 3] {
     let opposite = [t[1].distance(t[2]), t[2].distance(t[0]), t[0].distance(t[1])];
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| opposite[a].total_cmp(&opposite[b]).then(a.cmp(&b)));
-    order.map(|k| t[k])
+    order
 }
 
 /// Best-fit rigid placement of `mother` into the slot triangle `slot` (corners in the mesh's

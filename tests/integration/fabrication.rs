@@ -60,6 +60,8 @@ fn check_folder(fixture: &str, extra: &[&str]) {
     let measured = python_checks(dir.path());
     assert_eq!(measured["trimesh_glb_faces"], report["panels"]);
     assert_eq!(measured["trimesh_obj_faces"], report["panels"]);
+    // a DXF and an SVG per type, each read back by the oracle (ezdxf, an XML parser)
+    assert_eq!(measured["cut_files"].as_u64(), report["panel_types_after"].as_u64().map(|t| 2 * t));
     let glbs: Vec<PathBuf> =
         ["panels.glb", "kink.glb", "deviation.glb", "panels.gltf"].iter().map(|f| dir.path().join(f)).collect();
     for v in validate(&glbs) {

@@ -2,16 +2,19 @@
 
 usage: check_outputs.py OUTDIR
 
-Reads report.json, types.csv, panels.obj/.mtl and panels.glb written by `tessera panelize` and
-checks them with tools tessera did not write. Prints one JSON line of what it measured; exits
+Reads report.json, types.csv, panels.csv, panels.obj/.mtl, panels.glb and the cut files
+(cut/T*.dxf, cut/T*.svg) written by `tessera panelize` and checks them with tools tessera did
+not write (trimesh, pymeshlab, ezdxf, an XML parser). Prints one JSON line of what it measured; exits
 non-zero (AssertionError) at the first disagreement.
 """
 import csv
 import json
 import math
 import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import ezdxf
 import numpy as np
 import pymeshlab
 import trimesh
@@ -198,6 +201,53 @@ def main():
         assert t["non_two_manifold_edges"] == mesh_report["non_manifold_edges"], f"{fname}: {t}"
         assert t["number_holes"] == mesh_report["boundary_loops"], f"{fname}: {t['number_holes']} holes"
 
+    # --- the cut files: ezdxf reads each type's DXF, an XML parser its SVG; the outline's edges
+    # are the mother's (types.csv) to 0.01 mm; the corners A, B, C of the drawing go to the nodes
+    # node_a, node_b, node_c of panels.csv (each slot edge within the tolerance of the drawn
+    # one); and `turned_over` is what the orientations say: the drawing is seen from outside, so
+    # a slot whose A, B, C run the other way round seen from outside takes the panel turned over
+    drawn = {}
+    for t, row in types.items():
+        doc = ezdxf.readfile(out / "cut" / f"{t}.dxf")
+        assert doc.header.get("$INSUNITS") == 4, f"{t}.dxf: $INSUNITS {doc.header.get('$INSUNITS')} (4 = mm)"
+        outlines = [e for e in doc.modelspace() if e.dxftype() == "LWPOLYLINE"]
+        assert len(outlines) == 1, f"{t}.dxf: {len(outlines)} outlines"
+        poly = outlines[0]
+        assert poly.closed and poly.dxf.layer == "CUT", f"{t}.dxf: outline closed {poly.closed}, layer {poly.dxf.layer}"
+        corners = [np.array(p[:2]) for p in poly.get_points("xy")]
+        assert len(corners) == 3, f"{t}.dxf: {len(corners)} corners"
+        a, b, c = corners
+        edges = [np.linalg.norm(b - c), np.linalg.norm(c - a), np.linalg.norm(a - b)]
+        mother = [float(row[k]) for k in ("edge_short_mm", "edge_medium_mm", "edge_long_mm")]
+        assert all(abs(edges[k] - mother[k]) < 0.01 for k in range(3)), f"{t}.dxf edges {edges}, types.csv {mother}"
+        texts = [e.dxf.text for e in doc.modelspace() if e.dxftype() == "TEXT"]
+        assert any(x.startswith(f"{t}  x{row['count']}") for x in texts), f"{t}.dxf: no title line in {texts}"
+        for letter in "ABC":
+            assert letter in texts, f"{t}.dxf: no corner label {letter}"
+        svg = ET.parse(out / "cut" / f"{t}.svg").getroot()
+        assert svg.get("width").endswith("mm"), f"{t}.svg is not sized in mm"
+        polygon = svg.find("{http://www.w3.org/2000/svg}polygon")
+        # SVG's y runs down: mirror it back
+        pts = [np.array([float(x), -float(y)]) for x, y in (p.split(",") for p in polygon.get("points").split())]
+        assert max(np.linalg.norm(pts[k] - corners[k]) for k in range(3)) < 0.01, f"{t}.svg outline differs from the DXF"
+        drawn[t] = (corners, (b - a)[0] * (c - a)[1] - (b - a)[1] * (c - a)[0] > 0)
+    turned = 0
+    for r in rows:
+        corners, ccw = drawn[r["type"]]
+        v = [np.array(verts[int(r[k])]) for k in ("v0", "v1", "v2")]
+        outward = np.cross(v[1] - v[0], v[2] - v[0])
+        n = [np.array(verts[int(r[k])]) for k in ("node_a", "node_b", "node_c")]
+        assert sorted(int(r[k]) for k in ("node_a", "node_b", "node_c")) == sorted(int(r[k]) for k in ("v0", "v1", "v2"))
+        for k in range(3):
+            slot = np.linalg.norm(n[(k + 1) % 3] - n[(k + 2) % 3])
+            cut = np.linalg.norm(corners[(k + 1) % 3] - corners[(k + 2) % 3])
+            assert abs(slot - cut) <= tol + 1e-3, f"panel {r['panel']}: edge {'abc'[k]} {slot} in the slot, {cut} cut"
+        slot_ccw = np.dot(np.cross(n[1] - n[0], n[2] - n[0]), outward) > 0
+        assert int(r["turned_over"]) == int(slot_ccw != ccw), f"panel {r['panel']}: turned_over {r['turned_over']}"
+        turned += int(r["turned_over"])
+        if distinct and r["hand"] != "S":
+            assert r["turned_over"] == "0", f"panel {r['panel']} ({r['hand']}) is turned over with --handedness distinct"
+
     print(json.dumps({
         "panels": report["panels"],
         "types": len(types),
@@ -205,6 +255,8 @@ def main():
         "trimesh_obj_faces": obj_total,
         "pymeshlab": topo,
         "worst_gap_to_mother_mm": worst_mother,
+        "cut_files": 2 * len(drawn),
+        "turned_over": turned,
     }))
 
 

@@ -80,8 +80,10 @@ pub fn write_sweep_file(rows: &[SweepRow], path: &Path) -> Result<(), WriteError
     write_atomic(path, |w| write_sweep_csv(rows, w))
 }
 
-/// Writes `panels.csv`: one row per panel with its type, vertices, sorted edge lengths, area,
-/// the offset of its mother panel and its largest node deviation.
+/// Writes `panels.csv`: one row per panel with its type, hand, vertices (in the winding), the
+/// nodes that take the cut panel's corners A, B, C (see `cut`), whether it goes in turned over
+/// against its cut drawing, sorted edge lengths, area, the offset of its mother panel and its
+/// largest node deviation.
 ///
 /// # Errors
 /// Any error of `w`.
@@ -89,21 +91,25 @@ pub fn write_panels_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Resul
     let layout = &result.layout;
     writeln!(
         w,
-        "panel,type,hand,v0,v1,v2,edge_short_mm,edge_medium_mm,edge_long_mm,area_mm2,offset_mm,max_deviation_mm"
+        "panel,type,hand,v0,v1,v2,node_a,node_b,node_c,turned_over,edge_short_mm,edge_medium_mm,edge_long_mm,area_mm2,\
+         offset_mm,max_deviation_mm"
     )?;
+    let mirrored = layout.drawn_mirrored();
     write_rows(w, layout.mesh.faces.len(), |p, w| {
         let face = layout.mesh.faces[p];
         let t = layout.mesh.triangle(p);
         let k = panel_key(t);
         let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+        let [a, b, c] = layout.slot_nodes(p);
         writeln!(
             w,
-            "{p},{},{},{},{},{},{},{},{},{},{},{}",
+            "{p},{},{},{},{},{},{a},{b},{c},{},{},{},{},{},{},{}",
             layout.types[layout.panel_type[p] as usize].label,
             layout.hands[p].letter(),
             face[0],
             face[1],
             face[2],
+            u8::from(layout.turned_over(p, &mirrored)),
             Fixed(k[0], 4),
             Fixed(k[1], 4),
             Fixed(k[2], 4),

@@ -4,6 +4,7 @@
 pub mod atomic;
 pub mod charts;
 pub mod csv;
+pub mod cut;
 pub mod gltf;
 pub mod nurbs_json;
 pub mod obj;

@@ -8,6 +8,7 @@ use serde_json::json;
 use super::atomic::{write_atomic, WriteError};
 use super::charts::write_run_charts;
 use super::csv::{write_panels_csv, write_types_csv};
+use super::cut::{is_cut_file, write_cut_files, CutContext, CUT_FOLDER};
 use super::gltf::{write_glb, write_gltf, Group};
 use super::obj::write_obj_files;
 use super::palette::type_colour;
@@ -36,11 +37,23 @@ pub struct Outputs {
     pub schedule: bool,
     /// charts: edge-length, kink and deviation distributions
     pub charts: bool,
+    /// the cut files: `cut/T001.dxf`, `cut/T001.svg`, … (one pair per type)
+    pub cut: bool,
 }
 
 impl Default for Outputs {
     fn default() -> Self {
-        Self { glb: true, heat_maps: true, obj: true, csv: true, ply: false, gltf: false, schedule: true, charts: true }
+        Self {
+            glb: true,
+            heat_maps: true,
+            obj: true,
+            csv: true,
+            ply: false,
+            gltf: false,
+            schedule: true,
+            charts: true,
+            cut: true,
+        }
     }
 }
 
@@ -114,6 +127,7 @@ pub fn is_output_name(name: &str) -> bool {
     EXACT.contains(&name)
         || (name.starts_with("schedule") || name.starts_with("chart_")) && name.ends_with(".png")
         || name.starts_with("sweep") && name.ends_with(".csv")
+        || is_cut_file(name)
 }
 
 /// Writes the selected files into `dir`, several at once, and returns their paths (in a fixed
@@ -192,6 +206,18 @@ pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec
     }
     if outputs.charts {
         jobs.push(Box::new(|| write_run_charts(result, dir)));
+    }
+    if outputs.cut {
+        jobs.push(Box::new(|| {
+            let context = CutContext {
+                project: result.report.input.clone(),
+                tolerance_mm: result.layout.tolerance_mm,
+                handedness: result.layout.handedness.name(),
+            };
+            write_cut_files(&result.layout, &context, dir)?;
+            // the folder stands for its files
+            Ok(vec![dir.join(CUT_FOLDER)])
+        }));
     }
     if outputs.ply {
         jobs.push(Box::new(|| {
