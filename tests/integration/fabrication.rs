@@ -60,6 +60,9 @@ fn check_folder(fixture: &str, extra: &[&str]) {
     let measured = python_checks(dir.path());
     assert_eq!(measured["trimesh_glb_faces"], report["panels"]);
     assert_eq!(measured["trimesh_obj_faces"], report["panels"]);
+    // panels.glb: each type's primitive has its own three corners a panel (issue 20, item 4: it
+    // was the whole model's vertices per type in MeshLab)
+    assert_eq!(measured["pymeshlab_glb_vertices"].as_u64(), report["panels"].as_u64().map(|p| 3 * p));
     // a DXF and an SVG per type, each read back by the oracle (ezdxf, an XML parser)
     assert_eq!(measured["cut_files"].as_u64(), report["panel_types_after"].as_u64().map(|t| 2 * t));
     let glbs: Vec<PathBuf> =

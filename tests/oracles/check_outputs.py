@@ -171,6 +171,31 @@ def main():
         err = np.abs(ours_arr - theirs_arr).max() / scale
         assert err < REL, f"GLB {name}: positions differ by {err} relative"
 
+    # --- panel ids in panels.glb: every corner carries its panel's index (`_PANEL`); a type's
+    # primitive holds exactly the panels panels.csv gives that type, each at its OBJ position
+    raw_scene = trimesh.load(out / "panels.glb", force="scene", process=False)
+    type_of_panel = {int(r["panel"]): r["type"] for r in rows}
+    obj_faces = [tuple(int(r[k]) for k in ("v0", "v1", "v2")) for r in rows]
+    seen = 0
+    for name, g in raw_scene.geometry.items():
+        ids = np.asarray(g.vertex_attributes["_PANEL"]).reshape(-1)
+        assert len(ids) == 3 * len(g.faces), f"GLB {name}: {len(ids)} panel ids for {len(g.faces)} faces"
+        for f in g.faces:
+            panel = int(ids[f[0]])
+            assert ids[f[0]] == ids[f[1]] == ids[f[2]], f"GLB {name}: a face's corners name panels {ids[f]}"
+            assert type_of_panel[panel] == name, f"GLB {name} holds panel {panel} of {type_of_panel[panel]}"
+            theirs = np.column_stack([g.vertices[f, 0], -g.vertices[f, 2], g.vertices[f, 1]]) * 1000.0
+            ours = np.array([verts[v] for v in obj_faces[panel]])
+            assert np.abs(theirs - ours).max() < 1e-3 + REL * np.abs(ours).max(), f"panel {panel}: GLB corners {theirs}"
+            seen += 1
+    assert seen == report["panels"], f"GLB names {seen} panels"
+    # MeshLab loads each primitive as a layer: together they hold three corners a panel, not the
+    # whole model's vertices per type
+    ms = pymeshlab.MeshSet()
+    ms.load_new_mesh(str(out / "panels.glb"))
+    meshlab_vertices = sum(ms.mesh(i).vertex_number() for i in range(ms.mesh_number()))
+    assert meshlab_vertices == 3 * report["panels"], f"pymeshlab loads {meshlab_vertices} GLB vertices"
+
     # --- trimesh: panels.obj (split by material)
     obj_scene = trimesh.load(out / "panels.obj", force="scene", group_material=True)
     obj_total = sum(len(g.faces) for g in obj_scene.geometry.values())
@@ -256,6 +281,7 @@ def main():
         "pymeshlab": topo,
         "worst_gap_to_mother_mm": worst_mother,
         "cut_files": 2 * len(drawn),
+        "pymeshlab_glb_vertices": meshlab_vertices,
         "turned_over": turned,
     }))
 

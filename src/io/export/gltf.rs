@@ -1,6 +1,7 @@
-//! glTF 2.0 binary (GLB) files of a panelised mesh, built with gltf-json: one shared vertex buffer,
-//! and per group (a panel type, or a heat-map range) one material, one mesh with one primitive,
-//! and one node, all named after the group, with the group's data in `extras`.
+//! glTF 2.0 binary (GLB) files of a panelised mesh, built with gltf-json: per group (a panel type,
+//! or a heat-map range) one material, one mesh with one primitive over the group's own vertices
+//! (three per panel, each with its panel's index as `_PANEL`), and one node, all named after the
+//! group, with the group's data in `extras`.
 //!
 //! glTF is metres and +Y up by specification; tessera is millimetres and +Z up, so positions are
 //! written as `(x, z, −y) / 1000`.
@@ -36,23 +37,41 @@ fn raw(v: &Value) -> gj::Extras {
 
 /// The glTF document and its binary buffer for `mesh` drawn in `groups` (empty groups are left
 /// out). `buffer_uri` names an external buffer file (for `.gltf`); `None` for GLB.
+///
+/// Every group's primitive has its own vertices, three per panel (no index buffer), so that a
+/// viewer that loads each primitive as a layer (MeshLab) holds only that group's points, and a
+/// panel is an island of its own that can be picked. Each vertex carries its panel's index (the
+/// `panel` column of panels.csv) as the custom attribute `_PANEL`.
 pub fn document(mesh: &Mesh, groups: &[Group], scene_extras: &Value, buffer_uri: Option<&str>) -> (gj::Root, Vec<u8>) {
-    let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| to_gltf_frame(*p)).collect();
-    let mut min = [f32::INFINITY; 3];
-    let mut max = [f32::NEG_INFINITY; 3];
-    for p in &positions {
-        for k in 0..3 {
-            min[k] = min[k].min(p[k]);
-            max[k] = max[k].max(p[k]);
+    let groups: Vec<&Group> = groups.iter().filter(|g| !g.faces.is_empty()).collect();
+    let corners: usize = groups.iter().map(|g| 3 * g.faces.len()).sum();
+    let mut bin: Vec<u8> = Vec::with_capacity(corners * 16);
+    // positions, group after group, with each group's bounds
+    let mut bounds = Vec::with_capacity(groups.len());
+    for g in &groups {
+        let mut min = [f32::INFINITY; 3];
+        let mut max = [f32::NEG_INFINITY; 3];
+        for &f in &g.faces {
+            for v in mesh.faces[f as usize] {
+                let p = to_gltf_frame(mesh.positions[v as usize]);
+                for k in 0..3 {
+                    min[k] = min[k].min(p[k]);
+                    max[k] = max[k].max(p[k]);
+                    bin.extend_from_slice(&p[k].to_le_bytes());
+                }
+            }
         }
-    }
-    let mut bin: Vec<u8> = Vec::with_capacity(positions.len() * 12 + mesh.faces.len() * 12);
-    for p in &positions {
-        for c in p {
-            bin.extend_from_slice(&c.to_le_bytes());
-        }
+        bounds.push((min, max));
     }
     let positions_len = bin.len();
+    // the panel index of every corner (as a float: exact below 2^24 panels, the reader's limit)
+    for g in &groups {
+        for &f in &g.faces {
+            for _ in 0..3 {
+                bin.extend_from_slice(&(f as f32).to_le_bytes());
+            }
+        }
+    }
     let mut root = gj::Root {
         asset: gj::Asset { generator: Some(format!("tessera {}", env!("CARGO_PKG_VERSION"))), ..Default::default() },
         ..Default::default()
@@ -64,67 +83,54 @@ pub fn document(mesh: &Mesh, groups: &[Group], scene_extras: &Value, buffer_uri:
         extensions: None,
         extras: None,
     });
-    let position_view = root.push(gj::buffer::View {
-        buffer,
-        byte_length: USize64::from(positions_len),
-        byte_offset: Some(USize64(0)),
-        byte_stride: None,
-        name: Some("positions".into()),
-        target: Some(Valid(gj::buffer::Target::ArrayBuffer)),
-        extensions: None,
-        extras: None,
-    });
-    let position_accessor = root.push(gj::Accessor {
-        buffer_view: Some(position_view),
-        byte_offset: Some(USize64(0)),
-        count: USize64::from(positions.len()),
-        component_type: Valid(gj::accessor::GenericComponentType(gj::accessor::ComponentType::F32)),
-        extensions: None,
-        extras: None,
-        type_: Valid(gj::accessor::Type::Vec3),
-        min: Some(serde_json::json!(min)),
-        max: Some(serde_json::json!(max)),
-        name: Some("POSITION".into()),
-        normalized: false,
-        sparse: None,
-    });
-    let index_start = bin.len();
-    let mut ranges = Vec::new();
-    for g in groups.iter().filter(|g| !g.faces.is_empty()) {
-        let offset = bin.len() - index_start;
-        for &f in &g.faces {
-            for v in mesh.faces[f as usize] {
-                bin.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-        ranges.push((g, offset, g.faces.len() * 3));
-    }
-    let index_view = root.push(gj::buffer::View {
-        buffer,
-        byte_length: USize64::from(bin.len() - index_start),
-        byte_offset: Some(USize64::from(index_start)),
-        byte_stride: None,
-        name: Some("indices".into()),
-        target: Some(Valid(gj::buffer::Target::ElementArrayBuffer)),
-        extensions: None,
-        extras: None,
-    });
-    let mut nodes = Vec::new();
-    for (g, offset, count) in ranges {
-        let indices = root.push(gj::Accessor {
-            buffer_view: Some(index_view),
+    // (the groups' accessors share a view, which glTF allows for vertex data with a stride)
+    let view = |root: &mut gj::Root, name: &str, offset: usize, length: usize, stride: usize| {
+        root.push(gj::buffer::View {
+            buffer,
+            byte_length: USize64::from(length),
             byte_offset: Some(USize64::from(offset)),
-            count: USize64::from(count),
-            component_type: Valid(gj::accessor::GenericComponentType(gj::accessor::ComponentType::U32)),
+            byte_stride: Some(gj::buffer::Stride(stride)),
+            name: Some(name.into()),
+            target: Some(Valid(gj::buffer::Target::ArrayBuffer)),
             extensions: None,
             extras: None,
-            type_: Valid(gj::accessor::Type::Scalar),
-            min: None,
-            max: None,
-            name: Some(format!("{} indices", g.name)),
-            normalized: false,
-            sparse: None,
-        });
+        })
+    };
+    let position_view = view(&mut root, "positions", 0, positions_len, 12);
+    let panel_view = view(&mut root, "panel ids", positions_len, corners * 4, 4);
+    let mut nodes = Vec::new();
+    let mut first = 0usize;
+    for (g, (min, max)) in groups.iter().zip(bounds) {
+        let count = 3 * g.faces.len();
+        let accessor =
+            |root: &mut gj::Root, view, offset: usize, type_, name: String, bounds: Option<(Value, Value)>| {
+                let (min, max) = bounds.unzip();
+                root.push(gj::Accessor {
+                    buffer_view: Some(view),
+                    byte_offset: Some(USize64::from(offset)),
+                    count: USize64::from(count),
+                    component_type: Valid(gj::accessor::GenericComponentType(gj::accessor::ComponentType::F32)),
+                    extensions: None,
+                    extras: None,
+                    type_: Valid(type_),
+                    min,
+                    max,
+                    name: Some(name),
+                    normalized: false,
+                    sparse: None,
+                })
+            };
+        let positions = accessor(
+            &mut root,
+            position_view,
+            first * 12,
+            gj::accessor::Type::Vec3,
+            format!("{} positions", g.name),
+            Some((serde_json::json!(min), serde_json::json!(max))),
+        );
+        let panels =
+            accessor(&mut root, panel_view, first * 4, gj::accessor::Type::Scalar, format!("{} panels", g.name), None);
+        first += count;
         let [r, gr, b] = g.colour;
         let material = root.push(gj::Material {
             name: Some(g.name.clone()),
@@ -139,10 +145,15 @@ pub fn document(mesh: &Mesh, groups: &[Group], scene_extras: &Value, buffer_uri:
             ..Default::default()
         });
         let primitive = gj::mesh::Primitive {
-            attributes: [(Valid(gj::mesh::Semantic::Positions), position_accessor)].into_iter().collect(),
+            attributes: [
+                (Valid(gj::mesh::Semantic::Positions), positions),
+                (Valid(gj::mesh::Semantic::Extras("PANEL".into())), panels),
+            ]
+            .into_iter()
+            .collect(),
             extensions: None,
             extras: None,
-            indices: Some(indices),
+            indices: None,
             material: Some(material),
             mode: Valid(gj::mesh::Mode::Triangles),
             targets: None,

@@ -76,9 +76,11 @@ pub fn type_groups(result: &RunResult) -> Vec<Group> {
             extras: json!({
                 "type": t.label,
                 "count": t.count,
+                "hands": { "R": t.hands[0], "L": t.hands[1], "S": t.hands[2] },
                 "edges_mm": t.mother.edges_mm,
                 "mother_area_mm2": t.mother.area_mm2,
                 "mother_panel": t.mother.panel,
+                "cut_file": format!("{CUT_FOLDER}/{}.dxf", t.label),
             }),
         })
         .collect()
