@@ -15,7 +15,7 @@ use serde_json::json;
 use std::hint::black_box;
 use tessera::geometry::{shapes, LengthUnit, MeshSurface, ReferenceSurface};
 use tessera::io::export::gltf::{glb_bytes, Group};
-use tessera::io::export::obj::{write_mesh_obj, write_obj};
+use tessera::io::export::obj::{write_mesh_obj, write_obj, ObjFrame};
 use tessera::io::import::obj::read_obj;
 use tessera::optimise::{congruence, relax, release, CongruenceOptions, RelaxOptions, ReleaseOptions};
 use tessera::panels::{Handedness, PanelLayout};
@@ -74,7 +74,7 @@ fn stages(c: &mut Criterion) {
             b.iter(|| {
                 let glb = glb_bytes(&layout.mesh, &groups, &json!({})).unwrap();
                 let mut obj = Vec::new();
-                write_obj(&layout, LengthUnit::Mm, "panels.mtl", &mut obj).unwrap();
+                write_obj(&layout, ObjFrame::default(), "panels.mtl", &mut obj).unwrap();
                 black_box((glb.len(), obj.len()))
             })
         });

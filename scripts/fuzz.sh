@@ -25,7 +25,8 @@ SECONDS_EACH="${SECONDS_EACH:-60}"
 CORPUS="${TESSERA_CORPUS:-$ROOT/../shared/corpus}"
 
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
-(cd fuzz && cargo +nightly fuzz build -O --sanitizer none)
+# (SKIP_BUILD=1 runs the binaries an earlier run built)
+[ -n "${SKIP_BUILD:-}" ] || (cd fuzz && cargo +nightly fuzz build -O --sanitizer none)
 BIN="$ROOT/fuzz/target/$(rustc +nightly -vV | sed -n 's/^host: //p')/release"
 
 # the seed files of a target: by extension from fixtures/ and the corpus

@@ -201,12 +201,23 @@ pub struct OutputArgs {
     /// Do not write panels.obj and panels.mtl.
     #[arg(long)]
     pub no_obj: bool,
-    /// Do not write panels.csv and types.csv.
+    /// Unit of panels.obj: mm, cm, m, in, ft (metres, as Blender, MeshLab and three.js read
+    /// an OBJ).
+    #[arg(long, default_value = "m", value_name = "UNIT", conflicts_with = "no_obj")]
+    pub obj_units: LengthUnit,
+    /// Up axis of panels.obj: y (as Blender, MeshLab and three.js read an OBJ) or z (tessera's
+    /// and most CAD's).
+    #[arg(long, default_value = "y", value_name = "AXIS", conflicts_with = "no_obj")]
+    pub obj_up: crate::io::export::obj::UpAxis,
+    /// Do not write the CSV schedules (panels.csv, types.csv, nodes.csv, edges.csv).
     #[arg(long)]
     pub no_csv: bool,
-    /// Do not write schedule.png.
+    /// Do not write the panel schedule (schedule.png and further sheets).
     #[arg(long)]
     pub no_schedule: bool,
+    /// Do not write the placement plan (placement.png and further sheets).
+    #[arg(long)]
+    pub no_placement: bool,
     /// Do not write the charts (edge lengths, kink, deviation).
     #[arg(long)]
     pub no_charts: bool,

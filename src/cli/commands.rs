@@ -198,12 +198,14 @@ fn write_outputs_listed(
         glb: !flags.no_glb,
         heat_maps: !flags.no_heat_maps,
         obj: !flags.no_obj,
+        obj_frame: crate::io::export::obj::ObjFrame { units: flags.obj_units, up: flags.obj_up },
         csv: !flags.no_csv,
         ply: flags.ply,
         gltf: flags.gltf,
         schedule: !flags.no_schedule,
         charts: !flags.no_charts,
         cut: !flags.no_cut,
+        placement: !flags.no_placement,
     };
     let out = |e| CliError::Pipeline(crate::pipeline::PipelineError::from(e));
     let set = StagedDir::begin(output).map_err(out)?;

@@ -568,7 +568,8 @@ fn a_patch_with_a_pole_is_panelised_with_a_fan_at_the_pole() {
         let file = dir.path().join(format!("{name}.json"));
         tessera::io::export::nurbs_json::write_native_json(&patch, name, &file).unwrap();
         let out = dir.path().join(name);
-        let r = panelize(&file, &out, &[], None);
+        // (panels.obj in tessera's own frame, which its reader takes as it is)
+        let r = panelize(&file, &out, &["--obj-units", "mm", "--obj-up", "z"], None);
         assert_eq!(r["tessellation"]["poles"], serde_json::json!(poles), "{name}");
         let mesh =
             tessera::io::import::obj::read_obj_file(&out.join("panels.obj"), tessera::geometry::LengthUnit::Mm, 1e-3)

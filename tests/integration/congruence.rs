@@ -33,15 +33,32 @@ pub fn run_with(input: &Path, out: &Path, extra: &[&str], threads: Option<usize>
     serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
 }
 
-/// Vertex positions (mm) and the faces of each OBJ group, read without tessera's reader.
+/// Vertex positions (mm, +Z up) and the faces of each OBJ group, read without tessera's reader:
+/// the unit and up axis from the header tessera writes (`… units m, up +Y …`, the default,
+/// undone as Blender's importer does it: file (x, y, z) → (x, −z, y)).
 pub fn read_obj(path: &Path) -> (Vec<DVec3>, Vec<(String, [usize; 3])>) {
     let mut v = Vec::new();
     let mut faces = Vec::new();
     let mut group = String::new();
-    for line in std::fs::read_to_string(path).unwrap().lines() {
+    let text = std::fs::read_to_string(path).unwrap();
+    let header = text.lines().next().unwrap_or_default();
+    let unit = |name: &str| match name {
+        "mm" => 1.0,
+        "cm" => 10.0,
+        "m" => 1_000.0,
+        "in" => 25.4,
+        "ft" => 304.8,
+        other => panic!("{}: unknown unit {other} in the header", path.display()),
+    };
+    let scale = header.split("units ").nth(1).map_or(1.0, |rest| unit(rest.split(',').next().unwrap().trim()));
+    let y_up = header.contains("up +Y");
+    for line in text.lines() {
         let t: Vec<&str> = line.split_whitespace().collect();
         match t.first() {
-            Some(&"v") => v.push(DVec3::new(t[1].parse().unwrap(), t[2].parse().unwrap(), t[3].parse().unwrap())),
+            Some(&"v") => {
+                let [x, y, z] = [1, 2, 3].map(|k| t[k].parse::<f64>().unwrap() * scale);
+                v.push(if y_up { DVec3::new(x, -z, y) } else { DVec3::new(x, y, z) });
+            }
             Some(&"g") => group = t[1].to_string(),
             Some(&"f") => {
                 let i = |k: usize| t[k].split('/').next().unwrap().parse::<usize>().unwrap() - 1;

@@ -160,9 +160,17 @@ fn decode_png(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
     (info.width, info.height, pixels)
 }
 
-/// Checks a rendered image: its size, that it is not blank, and that its title strip (where only
-/// text is drawn) holds dark text pixels.
-fn check_image(path: &Path, size: (u32, u32), title_rows: u32) {
+/// The pixels per metre a PNG declares (its pHYs chunk), if any.
+fn pixels_per_metre(path: &Path) -> Option<(u32, u32)> {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    reader.info().pixel_dims.filter(|d| d.unit == png::Unit::Meter).map(|d| (d.xppu, d.yppu))
+}
+
+/// Checks a rendered image: its size, its 300 dpi, that it is not blank, and that its title
+/// strip (rows `title_rows`, where only text is drawn) holds dark text pixels.
+fn check_image(path: &Path, size: (u32, u32), title_rows: std::ops::Range<u32>) {
+    assert_eq!(pixels_per_metre(path), Some((11_811, 11_811)), "{}: not declared at 300 dpi", path.display());
     let (w, h, px) = decode_png(path);
     assert_eq!((w, h), size, "{}", path.display());
     let inked = px.iter().filter(|p| p.iter().any(|c| *c < 245)).count();
@@ -171,7 +179,8 @@ fn check_image(path: &Path, size: (u32, u32), title_rows: u32) {
     colours.sort_unstable();
     colours.dedup();
     assert!(colours.len() > 8, "{} has only {} colours", path.display(), colours.len());
-    let dark_text = px[..(w * title_rows) as usize].iter().filter(|p| p.iter().all(|c| *c < 90)).count();
+    let strip = &px[(w * title_rows.start) as usize..(w * title_rows.end) as usize];
+    let dark_text = strip.iter().filter(|p| p.iter().all(|c| *c < 90)).count();
     assert!(dark_text > 150, "{}: no title text rendered ({dark_text} dark pixels)", path.display());
 }
 
@@ -182,14 +191,23 @@ fn schedule_and_charts_render_with_the_embedded_font() {
     let report: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
     let types = report["panel_types_after"].as_u64().unwrap() as usize;
-    let pages = types.div_ceil(48);
+    // A4 sheets at 300 dpi, 20 types a sheet, the heading below the top margin
+    let pages = types.div_ceil(20);
     for k in 0..pages {
         let name = if k == 0 { "schedule.png".to_string() } else { format!("schedule-{}.png", k + 1) };
-        check_image(&dir.path().join(name), (1800, 60 + 8 * 250), 40);
+        check_image(&dir.path().join(name), (2480, 3508), 80..130);
     }
     assert!(!dir.path().join(format!("schedule-{}.png", pages + 1)).exists());
+    // the placement plan: A3 sheets, as many as the labels need (the saddle's 30 m at 1:100)
+    check_image(&dir.path().join("placement.png"), (4961, 3508), 80..125);
+    let mut sheets = 1;
+    while dir.path().join(format!("placement-{}.png", sheets + 1)).exists() {
+        sheets += 1;
+        check_image(&dir.path().join(format!("placement-{sheets}.png")), (4961, 3508), 80..125);
+    }
+    assert!(sheets <= 4, "{sheets} placement sheets for the saddle");
     for chart in ["chart_edge_lengths.png", "chart_kink.png", "chart_deviation.png"] {
-        check_image(&dir.path().join(chart), (1000, 700), 45);
+        check_image(&dir.path().join(chart), (1000, 700), 0..45);
     }
     // the sweep's charts
     let input = root().join("fixtures/saddle.json");
@@ -210,7 +228,7 @@ fn schedule_and_charts_render_with_the_embedded_font() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for chart in ["chart_sweep_types.png", "chart_sweep_deviation.png"] {
-        check_image(&dir.path().join(chart), (1000, 700), 45);
+        check_image(&dir.path().join(chart), (1000, 700), 0..45);
     }
 }
 

@@ -22,9 +22,29 @@ import trimesh
 REL = 1e-6
 
 
+UNITS_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "ft": 304.8}
+
+
+def obj_frame(path):
+    """The unit (mm per file unit) and whether +Y is up, from the header line tessera writes."""
+    header = open(path).readline()
+    assert header.startswith("# tessera panel layout:"), f"{path}: no header: {header!r}"
+    unit = header.split("units ")[1].split(",")[0].strip()
+    return UNITS_MM[unit], "up +Y" in header
+
+
+def blender_import(raw_verts):
+    """Blender's OBJ importer with its defaults (forward -Z, up Y, scale 1): the file's (x, y, z)
+    becomes Blender's (x, -z, y), in metres."""
+    v = np.asarray(raw_verts, dtype=float)
+    return np.column_stack([v[:, 0], -v[:, 2], v[:, 1]])
+
+
 def read_obj(path):
-    """A minimal OBJ reader of our own: vertices, and faces per group."""
+    """A minimal OBJ reader of our own: vertices (mm, +Z up, undoing the header's frame), and
+    faces per group."""
     verts, groups, current = [], {}, None
+    mm, y_up = obj_frame(path)
     for line in open(path):
         parts = line.split()
         if not parts:
@@ -36,7 +56,10 @@ def read_obj(path):
             groups.setdefault(current, [])
         elif parts[0] == "f":
             groups[current].append([int(x.split("/")[0]) - 1 for x in parts[1:4]])
-    return np.array(verts), groups
+    verts = np.array(verts) * mm
+    if y_up:
+        verts = np.column_stack([verts[:, 0], -verts[:, 2], verts[:, 1]])
+    return verts, groups
 
 
 def sorted_edges(p):
@@ -225,6 +248,60 @@ def main():
         assert m.face_number() == report["panels"], f"{fname}: pymeshlab sees {m.face_number()} faces"
         assert t["non_two_manifold_edges"] == mesh_report["non_manifold_edges"], f"{fname}: {t}"
         assert t["number_holes"] == mesh_report["boundary_loops"], f"{fname}: {t['number_holes']} holes"
+
+    # --- nodes.csv and edges.csv against the OBJ: every node where the OBJ has it (the OBJ read
+    # as Blender reads it, in metres with its default axes: a default run must come in upright
+    # and to size), every edge once with its length, its panels' types and its kink and sense
+    nodes = list(csv.DictReader(open(out / "nodes.csv")))
+    assert len(nodes) == len(verts), f"nodes.csv has {len(nodes)} rows, the OBJ {len(verts)} vertices"
+    node_xyz = np.array([[float(r[k]) for k in ("x_mm", "y_mm", "z_mm")] for r in nodes])
+    raw = [[float(x) for x in l.split()[1:4]] for l in open(out / "panels.obj") if l.startswith("v ")]
+    mm, y_up = obj_frame(out / "panels.obj")
+    if mm == 1000.0 and y_up:
+        blender = blender_import(raw) * 1000.0
+        err = np.abs(blender - node_xyz).max()
+        assert err < 1e-3 + REL * np.abs(node_xyz).max(), f"the OBJ as Blender imports it is {err} mm off nodes.csv"
+    err = np.abs(np.asarray(verts) - node_xyz).max()
+    assert err < 1e-3 + REL * np.abs(node_xyz).max(), f"OBJ vertices {err} mm off nodes.csv"
+    dev_max = max(float(r["deviation_mm"]) for r in nodes)
+    assert abs(dev_max - report["deviation_mm"]["max"]) < 1e-3, f"nodes.csv deviation max {dev_max}"
+    edges_rows = list(csv.DictReader(open(out / "edges.csv")))
+    sides = {}
+    for r in rows:
+        f = [int(r[k]) for k in ("v0", "v1", "v2")]
+        for k in range(3):
+            a, b = f[k], f[(k + 1) % 3]
+            sides.setdefault((min(a, b), max(a, b)), []).append((int(r["panel"]), f))
+    assert len(edges_rows) == len(sides), f"edges.csv has {len(edges_rows)} edges, the panels {len(sides)}"
+    valence = {}
+    for r in edges_rows:
+        a, b = int(r["node_a"]), int(r["node_b"])
+        valence[a] = valence.get(a, 0) + 1
+        valence[b] = valence.get(b, 0) + 1
+        on = sides[(min(a, b), max(a, b))]
+        length = np.linalg.norm(node_xyz[a] - node_xyz[b])
+        assert abs(length - float(r["length_mm"])) < 1e-3, f"edge {r['edge']}: length {r['length_mm']}, measured {length}"
+        panels = sorted(p for p, _ in on)
+        written = sorted(int(r[k]) for k in ("panel_1", "panel_2") if r[k] != "")
+        assert panels == written, f"edge {r['edge']}: panels {written}, the OBJ has {panels}"
+        for k, p in (("type_1", r["panel_1"]), ("type_2", r["panel_2"])):
+            if p != "":
+                assert r[k] == type_of_panel[int(p)], f"edge {r['edge']}: {k} {r[k]}"
+        if len(on) == 2:
+            (p1, f1), (p2, f2) = sorted(on) if int(r["panel_1"]) == min(panels) else sorted(on, reverse=True)
+            normal = lambda f: np.cross(node_xyz[f[1]] - node_xyz[f[0]], node_xyz[f[2]] - node_xyz[f[0]])
+            n1, n2 = normal(f1), normal(f2)
+            n1, n2 = n1 / np.linalg.norm(n1), n2 / np.linalg.norm(n2)
+            kink = math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(n1, n2))))))
+            assert abs(kink - float(r["kink_deg"])) < 1e-3, f"edge {r['edge']}: kink {r['kink_deg']}, measured {kink}"
+            off = [v for v in f2 if v not in (a, b)][0]
+            sense = "ridge" if np.dot(node_xyz[off] - node_xyz[a], n1) < 0 else "valley"
+            if kink > 1e-3:
+                assert r["fold"] == sense, f"edge {r['edge']}: {r['fold']}, the normals say {sense}"
+        else:
+            assert r["kink_deg"] == "" and r["fold"] == "", f"boundary edge {r['edge']} has a kink"
+    for r in nodes:
+        assert int(r["edges"]) == valence.get(int(r["node"]), 0), f"node {r['node']}: {r['edges']} edges"
 
     # --- the cut files: ezdxf reads each type's DXF, an XML parser its SVG; the outline's edges
     # are the mother's (types.csv) to 0.01 mm; the corners A, B, C of the drawing go to the nodes

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::atomic::{write_atomic, WriteError};
 use super::palette::{hex, type_colour};
+use crate::geometry::{Topology, NO_FACE};
 use crate::panels::panel_key;
 use crate::pipeline::{CongruenceRow, RunResult, SweepRow};
 
@@ -119,6 +120,79 @@ pub fn write_panels_csv(result: &RunResult, w: &mut dyn Write) -> std::io::Resul
         )
     })?;
     Ok(())
+}
+
+/// Writes `nodes.csv`: one row per node (mesh vertex) with its position, its distance to the
+/// design surface, whether it lies on the boundary, and how many panels and edges meet there —
+/// what node and bracket design start from.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_nodes_csv(result: &RunResult, topo: &Topology, w: &mut dyn Write) -> std::io::Result<()> {
+    let mesh = &result.layout.mesh;
+    let mut panels = vec![0u32; mesh.positions.len()];
+    for f in &mesh.faces {
+        for &v in f {
+            panels[v as usize] += 1;
+        }
+    }
+    let mut edges = vec![0u32; mesh.positions.len()];
+    for e in &topo.edges {
+        edges[e[0] as usize] += 1;
+        edges[e[1] as usize] += 1;
+    }
+    writeln!(w, "node,x_mm,y_mm,z_mm,deviation_mm,boundary,panels,edges")?;
+    write_rows(w, mesh.positions.len(), |v, w| {
+        let p = mesh.positions[v];
+        writeln!(
+            w,
+            "{v},{},{},{},{},{},{},{}",
+            Fixed(p.x, 4),
+            Fixed(p.y, 4),
+            Fixed(p.z, 4),
+            Fixed(result.node_deviation_mm[v], 4),
+            u8::from(topo.is_boundary_vertex[v]),
+            panels[v],
+            edges[v]
+        )
+    })
+}
+
+/// Writes `edges.csv`: one row per edge (member) with its nodes, length, the panels on either
+/// side and their types, and the kink between them (the angle between their outward normals,
+/// 0 = flat) with its sense: `ridge` where the surface turns away from its outside across the
+/// edge (a dome's edges), `valley` where it turns towards it; boundary edges have one panel and
+/// no kink.
+///
+/// # Errors
+/// Any error of `w`.
+pub fn write_edges_csv(result: &RunResult, topo: &Topology, w: &mut dyn Write) -> std::io::Result<()> {
+    let layout = &result.layout;
+    let mesh = &layout.mesh;
+    writeln!(w, "edge,node_a,node_b,length_mm,panel_1,panel_2,type_1,type_2,kink_deg,fold")?;
+    write_rows(w, topo.edges.len(), |e, w| {
+        let [a, b] = topo.edges[e];
+        let length = mesh.positions[a as usize].distance(mesh.positions[b as usize]);
+        let [f, g] = topo.edge_faces[e];
+        let label = |f: u32| layout.types[layout.panel_type[f as usize] as usize].label.as_str();
+        write!(w, "{e},{a},{b},{},{f},", Fixed(length, 4))?;
+        if g == NO_FACE {
+            return writeln!(w, ",{},,,", label(f));
+        }
+        let (n1, n2) = (mesh.face_normal(f as usize), mesh.face_normal(g as usize));
+        let kink = n1.dot(n2).clamp(-1.0, 1.0).acos().to_degrees();
+        // the corner of the second panel off the edge, against the first panel's plane
+        let off = mesh.faces[g as usize].into_iter().find(|&v| v != a && v != b).unwrap_or(a);
+        let side = (mesh.positions[off as usize] - mesh.positions[a as usize]).dot(n1);
+        let fold = if kink < 1e-9 {
+            ""
+        } else if side < 0.0 {
+            "ridge"
+        } else {
+            "valley"
+        };
+        writeln!(w, "{g},{},{},{},{fold}", label(f), label(g), Fixed(kink, 4))
+    })
 }
 
 /// `x` with `decimals` decimals, the text of `{:.N}`: a value that rounds to zero is written

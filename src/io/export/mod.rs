@@ -9,11 +9,13 @@ pub mod gltf;
 pub mod nurbs_json;
 pub mod obj;
 pub mod palette;
+pub mod placement;
 pub mod ply;
 pub mod png;
 pub mod report;
 pub mod schedule;
 pub mod set;
 pub mod staged;
+pub mod title;
 
 pub use atomic::{write_atomic, WriteError};

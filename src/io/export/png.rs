@@ -6,7 +6,8 @@ use std::sync::Once;
 
 use plotters::prelude::*;
 
-use super::atomic::WriteError;
+use super::atomic::{write_atomic, WriteError};
+use super::title::DPI;
 
 static FONT: Once = Once::new();
 
@@ -19,8 +20,8 @@ pub fn register_fonts() {
     });
 }
 
-/// Renders a `width × height` PNG at `path` through `draw`, writing it under a temporary name
-/// first and renaming it when complete.
+/// Renders a `width × height` PNG at `path` through `draw`, declared at [`DPI`] (the pHYs
+/// chunk) so that the sheets drawn to a scale print to it, and writes it atomically.
 ///
 /// # Errors
 /// [`WriteError`] naming `path` when drawing or writing fails.
@@ -31,19 +32,24 @@ pub fn render_png(
 ) -> Result<(), WriteError> {
     register_fonts();
     let err = |msg: String| WriteError { file: path.to_path_buf(), source: std::io::Error::other(msg) };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}.png", std::process::id()));
-    let result = (|| {
-        let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        draw(&root)?;
-        root.present().map_err(|e| e.to_string())
-    })();
-    if let Err(msg) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(msg));
+    let mut pixels = vec![255u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        draw(&root).map_err(err)?;
+        root.present().map_err(|e| err(e.to_string()))?;
     }
-    std::fs::rename(&tmp, path).map_err(|source| WriteError { file: path.to_path_buf(), source })
+    write_atomic(path, |w| {
+        let mut encoder = png::Encoder::new(w, width, height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(png::Compression::Default);
+        encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        let per_metre = (DPI / 0.0254).round() as u32;
+        encoder.set_pixel_dims(Some(png::PixelDimensions { xppu: per_metre, yppu: per_metre, unit: png::Unit::Meter }));
+        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+        writer.write_image_data(&pixels).map_err(std::io::Error::other)?;
+        writer.finish().map_err(std::io::Error::other)
+    })
 }
 
 /// A plotters colour from a palette colour.

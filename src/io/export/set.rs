@@ -7,15 +7,15 @@ use serde_json::json;
 
 use super::atomic::{write_atomic, WriteError};
 use super::charts::write_run_charts;
-use super::csv::{write_panels_csv, write_types_csv};
+use super::csv::{write_edges_csv, write_nodes_csv, write_panels_csv, write_types_csv};
 use super::cut::{is_cut_file, write_cut_files, CutContext, CUT_FOLDER};
 use super::gltf::{write_glb, write_gltf, Group};
-use super::obj::write_obj_files;
+use super::obj::{write_obj_files, ObjFrame};
 use super::palette::type_colour;
+use super::placement::write_placement;
 use super::ply::write_ply;
 use super::schedule::write_schedule;
 use crate::analysis::HeatScale;
-use crate::geometry::LengthUnit;
 use crate::pipeline::RunResult;
 
 /// Which files to write (report.json is always written, by the caller).
@@ -27,7 +27,9 @@ pub struct Outputs {
     pub heat_maps: bool,
     /// panels.obj + panels.mtl
     pub obj: bool,
-    /// panels.csv and types.csv
+    /// the unit and up axis of panels.obj
+    pub obj_frame: ObjFrame,
+    /// panels.csv, types.csv, nodes.csv and edges.csv
     pub csv: bool,
     /// panels.ply (off by default)
     pub ply: bool,
@@ -39,6 +41,8 @@ pub struct Outputs {
     pub charts: bool,
     /// the cut files: `cut/T001.dxf`, `cut/T001.svg`, … (one pair per type)
     pub cut: bool,
+    /// the placement plan: placement.png (and further sheets)
+    pub placement: bool,
 }
 
 impl Default for Outputs {
@@ -47,12 +51,14 @@ impl Default for Outputs {
             glb: true,
             heat_maps: true,
             obj: true,
+            obj_frame: ObjFrame::default(),
             csv: true,
             ply: false,
             gltf: false,
             schedule: true,
             charts: true,
             cut: true,
+            placement: true,
         }
     }
 }
@@ -110,7 +116,7 @@ type Job<'a> = Box<dyn Fn() -> Result<Vec<PathBuf>, WriteError> + Sync + 'a>;
 /// Whether a run (panelize, sweep, batch) may write a file of this name into its output folder:
 /// an input of that name there would be replaced.
 pub fn is_output_name(name: &str) -> bool {
-    const EXACT: [&str; 14] = [
+    const EXACT: [&str; 16] = [
         "report.json",
         "panels.glb",
         "panels.gltf",
@@ -120,6 +126,8 @@ pub fn is_output_name(name: &str) -> bool {
         "panels.csv",
         "panels.ply",
         "types.csv",
+        "nodes.csv",
+        "edges.csv",
         "kink.glb",
         "deviation.glb",
         "stress.glb",
@@ -127,7 +135,8 @@ pub fn is_output_name(name: &str) -> bool {
         "summary.json",
     ];
     EXACT.contains(&name)
-        || (name.starts_with("schedule") || name.starts_with("chart_")) && name.ends_with(".png")
+        || (name.starts_with("schedule") || name.starts_with("chart_") || name.starts_with("placement"))
+            && name.ends_with(".png")
         || name.starts_with("sweep") && name.ends_with(".csv")
         || is_cut_file(name)
 }
@@ -190,7 +199,7 @@ pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec
     if outputs.obj {
         jobs.push(Box::new(|| {
             let p = dir.join("panels.obj");
-            write_obj_files(&result.layout, LengthUnit::Mm, &p)?;
+            write_obj_files(&result.layout, outputs.obj_frame, &p)?;
             Ok(vec![p.with_extension("mtl"), p])
         }));
     }
@@ -200,11 +209,19 @@ pub fn write_set(result: &RunResult, dir: &Path, outputs: Outputs) -> Result<Vec
             write_atomic(&p, |w| write_panels_csv(result, w))?;
             let q = dir.join("types.csv");
             write_atomic(&q, |w| write_types_csv(result, w))?;
-            Ok(vec![p, q])
+            let topo = result.layout.mesh.topology();
+            let n = dir.join("nodes.csv");
+            write_atomic(&n, |w| write_nodes_csv(result, &topo, w))?;
+            let e = dir.join("edges.csv");
+            write_atomic(&e, |w| write_edges_csv(result, &topo, w))?;
+            Ok(vec![p, q, n, e])
         }));
     }
     if outputs.schedule {
-        jobs.push(Box::new(|| write_schedule(&result.layout, dir)));
+        jobs.push(Box::new(|| write_schedule(result, dir)));
+    }
+    if outputs.placement {
+        jobs.push(Box::new(|| write_placement(result, dir)));
     }
     if outputs.charts {
         jobs.push(Box::new(|| write_run_charts(result, dir)));

@@ -1016,10 +1016,10 @@ mod tests {
         assert_eq!(xs, [0.0, 0.0, 2000.0, 2000.0, 10_000.0, 10_000.0, 12_000.0, 12_000.0]);
     }
 
-    /// tessera's own panels.glb (one primitive per panel type over one shared vertex buffer)
-    /// reads back with the mesh's own vertices, none welded, and every face in its group.
+    /// tessera's own panels.glb (one primitive per panel type, three corners per panel) reads
+    /// back welded into the mesh's own vertices, with every face in its group.
     #[test]
-    fn tesseras_own_glb_reads_back_its_vertices_once() {
+    fn tesseras_own_glb_reads_back_welded_into_the_mesh() {
         use crate::io::export::gltf::{write_glb, Group};
         let positions: Vec<DVec3> =
             (0..12).map(|k| DVec3::new((k % 4) as f64 * 500.0, (k / 4) as f64 * 500.0, 0.0)).collect();
@@ -1044,7 +1044,8 @@ mod tests {
         let file = dir.path().join("panels.glb");
         write_glb(&file, &mesh, &groups, &serde_json::json!({})).unwrap();
         let m = read_gltf_file(&file, 1e-3).unwrap();
-        assert_eq!((m.mesh.positions.len(), m.welded, m.mesh.faces.len()), (12, 0, 12));
+        // 36 corners written, the mesh's 12 vertices read
+        assert_eq!((m.mesh.positions.len(), m.welded, m.mesh.faces.len()), (12, 24, 12));
         // the groups in the file's order
         assert_eq!(m.groups, ["type 0", "type 1", "type 2"]);
         // every face read is one of the mesh's, in the group it was written in
