@@ -10,6 +10,8 @@ pub const HEAT_RANGES: usize = 7;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HeatScale {
     pub limits: [f64; HEAT_RANGES + 1],
+    /// Values above the top limit (a fixed scale's), counted in the top range.
+    pub above_top: usize,
 }
 
 impl HeatScale {
@@ -17,7 +19,19 @@ impl HeatScale {
     pub fn from_values(values: &[f64]) -> Self {
         let max = values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
         let top = if max > 0.0 { max } else { 1.0 };
-        Self { limits: std::array::from_fn(|k| top * k as f64 / HEAT_RANGES as f64) }
+        Self::up_to(top, values)
+    }
+
+    /// Seven equal ranges from 0 to `top` (a fixed scale, so that runs compare by colour; a
+    /// deviation map's top is the budget); values above it fall in the top range.
+    pub fn up_to(top: f64, values: &[f64]) -> Self {
+        let above_top = values.iter().filter(|v| **v > top).count();
+        Self { limits: std::array::from_fn(|k| top * k as f64 / HEAT_RANGES as f64), above_top }
+    }
+
+    /// `from_values`, or `up_to(top)` when a top is given.
+    pub fn fixed_or_own(top: Option<f64>, values: &[f64]) -> Self {
+        top.map_or_else(|| Self::from_values(values), |top| Self::up_to(top, values))
     }
 
     /// The range (0..7) a value falls in.
@@ -62,5 +76,10 @@ mod tests {
         assert_eq!(HeatScale::colour(0), [0.0, 0.0, 1.0]);
         assert_eq!(HeatScale::colour(6), [1.0, 0.0, 0.0]);
         assert_eq!(HeatScale::from_values(&[0.0]).limits[7], 1.0);
+        // a fixed top: the same colours whatever the run's own largest value
+        let f = HeatScale::up_to(10.0, &[1.0, 9.0, 12.0]);
+        assert_eq!((f.limits[7], f.above_top), (10.0, 1));
+        assert_eq!((f.range_of(9.0), f.range_of(12.0)), (6, 6));
+        assert_eq!(HeatScale::fixed_or_own(None, &[2.0]).limits[7], 2.0);
     }
 }

@@ -87,6 +87,14 @@ pub struct StageArgs {
     /// with --grid), nor made longer than that or than it was by a later stage.
     #[arg(long, default_value_t = 3.0, value_name = "X")]
     pub max_edge_factor: f64,
+    /// Top of kink.glb's colour scale, degrees [default: the run's largest kink]: a fixed scale
+    /// colours runs alike.
+    #[arg(long, value_name = "DEG")]
+    pub heat_kink_max: Option<f64>,
+    /// Top of deviation.glb's colour scale, mm [default: the deviation budget, so red is at the
+    /// budget; without one, the run's largest deviation].
+    #[arg(long, value_name = "MM")]
+    pub heat_deviation_max: Option<f64>,
     /// What moves the panels after the relaxation: congruence (the fewest panel types within
     /// --tolerance, every node within --max-deviation of the surface) or release (exactly the
     /// paper's method: a spring release toward N edge lengths, which can leave nodes decimetres
@@ -250,6 +258,9 @@ pub struct BatchArgs {
     /// Join the summaries of these shard output folders into OUTDIR instead of running.
     #[arg(long, num_args = 1.., value_name = "SHARD_DIR")]
     pub merge: Vec<PathBuf>,
+    /// Print the summary (summary.json's rows) to stdout.
+    #[arg(long)]
+    pub json: bool,
     /// Number of ideal edge lengths N.
     #[arg(long, default_value_t = 8, value_name = "N")]
     pub variations: usize,
@@ -434,6 +445,18 @@ impl StageArgs {
         }
         if g("max_edge_factor") {
             o.max_edge_factor = self.max_edge_factor;
+        }
+        if let Some(deg) = self.heat_kink_max {
+            if !(deg.is_finite() && deg > 0.0 && deg <= 180.0) {
+                return Err(ArgError(format!("--heat-kink-max must be > 0 and at most 180 degrees, got {deg}")));
+            }
+            o.heat_kink_max_deg = Some(deg);
+        }
+        if let Some(mm) = self.heat_deviation_max {
+            if !(mm.is_finite() && mm > 0.0) {
+                return Err(ArgError(format!("--heat-deviation-max must be > 0 mm, got {mm}")));
+            }
+            o.heat_deviation_max_mm = Some(mm);
         }
         if g("release_iterations") {
             o.release.max_iterations = self.release_iterations;

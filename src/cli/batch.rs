@@ -30,26 +30,54 @@ pub struct SummaryRow {
     pub output: String,
     pub status: String,
     pub error: String,
-    pub panels: usize,
-    pub types_before: usize,
-    pub types_after: usize,
-    pub max_deviation_mm: f64,
+    /// The run's numbers (none for a failed row: blank in summary.csv, null in summary.json).
+    pub panels: Option<usize>,
+    pub types_before: Option<usize>,
+    pub types_after: Option<usize>,
+    pub max_deviation_mm: Option<f64>,
     pub seconds: f64,
+}
+
+impl SummaryRow {
+    /// A row for an input that failed.
+    fn failed(input: &str, surface: usize, output: &str, error: String, seconds: f64) -> Self {
+        Self {
+            input: input.to_string(),
+            surface,
+            output: output.to_string(),
+            status: "failed".into(),
+            error,
+            panels: None,
+            types_before: None,
+            types_after: None,
+            max_deviation_mm: None,
+            seconds,
+        }
+    }
+}
+
+/// The inputs of a batch: the files found, and the paths or patterns that found none (each a
+/// failed row of the summary, not the end of the batch).
+#[derive(Debug, Default)]
+pub struct Inputs {
+    pub files: Vec<PathBuf>,
+    pub missing: Vec<(String, String)>,
 }
 
 const READABLE: [&str; 4] = ["json", "obj", "gltf", "glb"];
 
 /// Files, folders (searched recursively for inputs tessera reads, links to folders not followed)
-/// and glob patterns, in a stable order without repeats.
+/// and glob patterns, in a stable order without repeats; a path that does not exist and a
+/// pattern that matches no file are listed as missing.
 ///
 /// # Errors
-/// [`CliError::Usage`] for a path that does not exist or a malformed pattern.
-pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
-    let mut out = Vec::new();
+/// [`CliError::Usage`] for a folder that cannot be read or a malformed pattern.
+pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Inputs, CliError> {
+    let mut out = Inputs::default();
     for input in inputs {
         let text = input.to_string_lossy();
         if input.is_file() {
-            out.push(input.clone());
+            out.files.push(input.clone());
         } else if input.is_dir() {
             let mut stack = vec![input.clone()];
             while let Some(d) = stack.pop() {
@@ -66,7 +94,7 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
                             stack.push(p);
                         }
                     } else if READABLE.contains(&extension(&p).as_str()) {
-                        out.push(p);
+                        out.files.push(p);
                     }
                 }
             }
@@ -75,19 +103,19 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
             let mut any = false;
             for p in paths.flatten() {
                 if p.is_file() {
-                    out.push(p);
+                    out.files.push(p);
                     any = true;
                 }
             }
             if !any {
-                return Err(CliError::Usage(format!("pattern '{text}' matches no file")));
+                out.missing.push((text.into_owned(), "the pattern matches no file".into()));
             }
         } else {
-            return Err(CliError::Usage(format!("{}: no such file or folder", input.display())));
+            out.missing.push((text.into_owned(), "no such file or folder".into()));
         }
     }
-    out.sort();
-    out.dedup();
+    out.files.sort();
+    out.files.dedup();
     Ok(out)
 }
 
@@ -135,17 +163,14 @@ fn run_one(
     progress: &mut dyn Progress,
 ) -> Vec<SummaryRow> {
     let t = Instant::now();
-    let failed = |surface: usize, output: &Path, e: String, t: Instant| SummaryRow {
-        input: path.display().to_string(),
-        surface,
-        output: output.display().to_string(),
-        status: "failed".into(),
-        error: e,
-        panels: 0,
-        types_before: 0,
-        types_after: 0,
-        max_deviation_mm: 0.0,
-        seconds: t.elapsed().as_secs_f64(),
+    let failed = |surface: usize, output: &Path, e: String, t: Instant| {
+        SummaryRow::failed(
+            &path.display().to_string(),
+            surface,
+            &output.display().to_string(),
+            e,
+            t.elapsed().as_secs_f64(),
+        )
     };
     if let Err(e) = refuse_overwriting_input(path, dir) {
         return vec![failed(options.surface_index, dir, e.to_string(), t)];
@@ -192,10 +217,10 @@ fn run_one(
                 output: out.display().to_string(),
                 status: "ok".into(),
                 error: String::new(),
-                panels: report.panels,
-                types_before: report.panel_types_before,
-                types_after: report.panel_types_after,
-                max_deviation_mm: report.deviation_mm.max,
+                panels: Some(report.panels),
+                types_before: Some(report.panel_types_before),
+                types_after: Some(report.panel_types_after),
+                max_deviation_mm: Some(report.deviation_mm.max),
                 seconds: t.elapsed().as_secs_f64(),
             },
             Err(e) => failed(k, &out, e, t),
@@ -213,13 +238,17 @@ pub fn batch_command(args: &BatchArgs, given: &Given) -> Result<u8, CliError> {
     if args.inputs.is_empty() {
         return Err(CliError::Usage("give at least one input file, folder or pattern".into()));
     }
-    let mut inputs = expand_inputs(&args.inputs)?;
+    let Inputs { files: mut inputs, mut missing } = expand_inputs(&args.inputs)?;
     let names_all = folder_names(&inputs);
     let mut names = names_all.clone();
     if let Some((k, n)) = args.shard {
         let keep: Vec<usize> = (0..inputs.len()).filter(|i| i % n == k).collect();
         inputs = keep.iter().map(|&i| inputs[i].clone()).collect();
         names = keep.iter().map(|&i| names_all[i].clone()).collect();
+        // the missing inputs are reported once, by the first shard
+        if k != 0 {
+            missing.clear();
+        }
     }
     create_dir(&args.output)?;
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
@@ -257,8 +286,20 @@ pub fn batch_command(args: &BatchArgs, given: &Given) -> Result<u8, CliError> {
             .collect()
     });
     bar.finish_and_clear();
-    write_summary(&args.output, &rows)?;
-    print_table(&rows, started.elapsed().as_secs_f64());
+    let mut rows: Vec<SummaryRow> = rows;
+    rows.extend(missing.into_iter().map(|(input, error)| SummaryRow::failed(&input, 0, "", error, 0.0)));
+    finish(args, &rows, started.elapsed().as_secs_f64())
+}
+
+/// Writes the summary files, prints the table (and the summary as JSON with `--json`), and gives
+/// the exit code.
+fn finish(args: &BatchArgs, rows: &[SummaryRow], seconds: f64) -> Result<u8, CliError> {
+    write_summary(&args.output, rows)?;
+    print_table(rows, seconds);
+    if args.json {
+        let json = serde_json::to_string_pretty(rows).map_err(|e| CliError::Internal(e.to_string()))?;
+        println!("{json}");
+    }
     Ok(if rows.iter().all(|r| r.status == "ok") { 0 } else { EXIT_SOME_FAILED })
 }
 
@@ -269,15 +310,15 @@ fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
         for r in rows {
             writeln!(
                 w,
-                "{},{},{},{},{},{},{},{:.4},{:.3},{}",
+                "{},{},{},{},{},{},{},{},{:.3},{}",
                 csv_field(&r.input),
                 r.surface,
                 csv_field(&r.output),
                 r.status,
-                r.panels,
-                r.types_before,
-                r.types_after,
-                r.max_deviation_mm,
+                blank(r.panels),
+                blank(r.types_before),
+                blank(r.types_after),
+                r.max_deviation_mm.map_or(String::new(), |d| format!("{d:.4}")),
                 r.seconds,
                 csv_field(&r.error)
             )?;
@@ -287,6 +328,11 @@ fn write_summary(dir: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
     .map_err(out)?;
     let json = serde_json::to_vec_pretty(rows).map_err(|e| CliError::Internal(e.to_string()))?;
     write_atomic(&dir.join("summary.json"), |w| w.write_all(&json)).map_err(out)
+}
+
+/// A count, or nothing (a failed row).
+fn blank(n: Option<usize>) -> String {
+    n.map_or(String::new(), |n| n.to_string())
 }
 
 fn csv_field(s: &str) -> String {
@@ -304,13 +350,14 @@ fn print_table(rows: &[SummaryRow], seconds: f64) {
     );
     for r in rows {
         let name = if r.surface > 0 { format!("{} [{}]", r.input, r.surface) } else { r.input.clone() };
+        let or_dash = |n: Option<usize>| n.map_or("-".to_string(), |n| n.to_string());
         eprintln!(
-            "  {:<40} {:>7} {:>8} {:>8} {:>10.2} {:>7.1}  {}{}",
+            "  {:<40} {:>7} {:>8} {:>8} {:>10} {:>7.1}  {}{}",
             name,
-            r.panels,
-            r.types_before,
-            r.types_after,
-            r.max_deviation_mm,
+            or_dash(r.panels),
+            or_dash(r.types_before),
+            or_dash(r.types_after),
+            r.max_deviation_mm.map_or("-".to_string(), |d| format!("{d:.2}")),
             r.seconds,
             r.status,
             if r.error.is_empty() { String::new() } else { format!(": {}", r.error) }
@@ -332,9 +379,8 @@ fn merge(args: &BatchArgs) -> Result<u8, CliError> {
     }
     rows.sort_by(|a, b| a.input.cmp(&b.input).then(a.surface.cmp(&b.surface)));
     create_dir(&args.output)?;
-    write_summary(&args.output, &rows)?;
-    print_table(&rows, rows.iter().map(|r| r.seconds).sum());
-    Ok(if rows.iter().all(|r| r.status == "ok") { 0 } else { EXIT_SOME_FAILED })
+    let seconds = rows.iter().map(|r| r.seconds).sum();
+    finish(args, &rows, seconds)
 }
 
 #[cfg(all(test, unix))]
@@ -354,7 +400,7 @@ mod tests {
         std::os::unix::fs::symlink("..", d.join("sub/y")).unwrap();
         // a link to a file is an input like the file
         std::os::unix::fs::symlink("a.obj", d.join("c.obj")).unwrap();
-        let found = expand_inputs(std::slice::from_ref(&d)).unwrap();
+        let found = expand_inputs(std::slice::from_ref(&d)).unwrap().files;
         assert_eq!(found, vec![d.join("a.obj"), d.join("c.obj"), d.join("sub/b.json")]);
     }
 }

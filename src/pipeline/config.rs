@@ -106,7 +106,9 @@ pub fn default_config_text() -> String {
          #                       auto for congruence), symmetry_tolerance_mm, keep_topology, tolerance_mm,\n\
          #                       min_angle_deg and max_edge_factor (the panel shape limits every stage is held to),\n\
          #                       relax_repeating_layouts (relax lattice, chebyshev and symmetric layouts too; unset:\n\
-         #                       only when [panelize.relax] changes max_iterations or rest_length_factor)\n\
+         #                       only when [panelize.relax] changes max_iterations or rest_length_factor),\n\
+         #                       heat_kink_max_deg and heat_deviation_max_mm (fixed tops of the heat maps' scales;\n\
+         #                       unset: the run's largest kink, the deviation budget)\n\
          # [panelize.grid]       density (edge_length.mm or grid.u / grid.v), pattern, spacing\n\
          # [panelize.relax]      dynamic relaxation\n\
          # [panelize.release]    the paper's spring release\n\

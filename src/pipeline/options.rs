@@ -51,6 +51,12 @@ pub struct PanelizeOptions {
     /// No panel edge is longer than this multiple of the target edge length (default 3; of the
     /// layout's mean edge with `--grid`), or, in a later stage, than the limit or what it was.
     pub max_edge_factor: f64,
+    /// The top of kink.glb's scale, degrees (unset: the run's largest kink), so that runs
+    /// compare by colour.
+    pub heat_kink_max_deg: Option<f64>,
+    /// The top of deviation.glb's scale, mm (unset: the deviation budget, or without one the
+    /// run's largest deviation).
+    pub heat_deviation_max_mm: Option<f64>,
 }
 
 impl Default for PanelizeOptions {
@@ -72,6 +78,8 @@ impl Default for PanelizeOptions {
             structure: None,
             min_angle_deg: 15.0,
             max_edge_factor: 3.0,
+            heat_kink_max_deg: None,
+            heat_deviation_max_mm: None,
         }
     }
 }
@@ -102,6 +110,12 @@ impl PanelizeOptions {
         check("min_angle_deg", finite(a) && (0.0..60.0).contains(&a), f(a), "at least 0 and under 60");
         let e = self.max_edge_factor;
         check("max_edge_factor", finite(e) && e >= 1.0, f(e), ">= 1");
+        if let Some(d) = self.heat_kink_max_deg {
+            check("heat_kink_max_deg", finite(d) && d > 0.0 && d <= 180.0, f(d), "> 0 and at most 180");
+        }
+        if let Some(mm) = self.heat_deviation_max_mm {
+            check("heat_deviation_max_mm", finite(mm) && mm > 0.0, f(mm), "> 0");
+        }
         match self.grid.density {
             crate::tessellation::Density::EdgeLength { mm } => {
                 check("grid.density.edge_length.mm", finite(mm) && mm > 0.0, f(mm), "> 0")

@@ -479,8 +479,15 @@ pub fn panelize(
             },
         },
         heat_maps: HeatMapReport {
-            kink_deg: HeatScale::from_values(&panel_kink_deg),
-            deviation_mm: HeatScale::from_values(&panel_deviation_mm),
+            kink_deg: HeatScale::fixed_or_own(options.heat_kink_max_deg, &panel_kink_deg),
+            // the budget tops the deviation map unless a top is given: red is at the budget
+            deviation_mm: HeatScale::fixed_or_own(
+                options.heat_deviation_max_mm.or(match options.method {
+                    Method::Congruence => Some(options.congruence.max_deviation_mm),
+                    Method::Release => options.release.max_deviation_mm,
+                }),
+                &panel_deviation_mm,
+            ),
             stress_mpa: panel_stress_mpa.as_deref().map(HeatScale::from_values),
         },
         structure,

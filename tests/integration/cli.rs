@@ -408,15 +408,52 @@ fn batch_isolates_failures_and_shards_merge() {
         tessera(&args, None)
     };
     let all = dir.path().join("all");
-    let o = run(&all, &["--jobs", "2"]);
+    let o = run(&all, &["--jobs", "2", "--json"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let rows: Value = serde_json::from_str(&std::fs::read_to_string(all.join("summary.json")).unwrap()).unwrap();
+    // `--json` prints the summary's rows
+    let printed: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(printed, rows);
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 3, "the .txt is not an input");
     let failed: Vec<&Value> = rows.iter().filter(|r| r["status"] == "failed").collect();
     assert_eq!(failed.len(), 1);
     assert!(failed[0]["input"].as_str().unwrap().ends_with("broken.json"));
     assert!(failed[0]["error"].as_str().unwrap().contains("not valid JSON"));
+    // a failed row has no numbers (null in the JSON, blank in the CSV), not zeros
+    assert!(failed[0]["panels"].is_null() && failed[0]["types_after"].is_null(), "{}", failed[0]);
+    let csv_text = std::fs::read_to_string(all.join("summary.csv")).unwrap();
+    let broken = csv_text.lines().find(|l| l.contains("broken.json")).unwrap();
+    assert!(broken.contains(",failed,,,,,"), "{broken}");
+    // a path that does not exist (or a pattern that matches nothing) is a failed row, and the
+    // rest of the batch is done
+    let missing = dir.path().join("missing");
+    let saddle = inputs.join("saddle.json");
+    let o = tessera(
+        &[
+            &[
+                "batch",
+                saddle.to_str().unwrap(),
+                "no/such/design.json",
+                "nothing-*.obj",
+                "-o",
+                missing.to_str().unwrap(),
+            ][..],
+            &quick[..],
+        ]
+        .concat(),
+        None,
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let m: Value = serde_json::from_str(&std::fs::read_to_string(missing.join("summary.json")).unwrap()).unwrap();
+    let m = m.as_array().unwrap();
+    assert_eq!(m.len(), 3, "{m:?}");
+    assert_eq!(m.iter().filter(|r| r["status"] == "ok").count(), 1);
+    let errors: Vec<&str> = m.iter().filter_map(|r| r["error"].as_str()).filter(|e| !e.is_empty()).collect();
+    assert!(
+        errors.contains(&"no such file or folder") && errors.contains(&"the pattern matches no file"),
+        "{errors:?}"
+    );
     for r in rows.iter().filter(|r| r["status"] == "ok") {
         let out = Path::new(r["output"].as_str().unwrap());
         assert!(out.join("report.json").is_file() && out.join("panels.obj").is_file(), "{r}");
@@ -434,7 +471,7 @@ fn batch_isolates_failures_and_shards_merge() {
     );
     assert_eq!(o.status.code(), Some(3));
     let m: Value = serde_json::from_str(&std::fs::read_to_string(merged.join("summary.json")).unwrap()).unwrap();
-    let key = |v: &Value| -> Vec<(String, String, u64)> {
+    let key = |v: &Value| -> Vec<(String, String, Option<u64>)> {
         let mut k: Vec<_> = v
             .as_array()
             .unwrap()
@@ -443,7 +480,7 @@ fn batch_isolates_failures_and_shards_merge() {
                 (
                     r["input"].as_str().unwrap().to_string(),
                     r["status"].as_str().unwrap().to_string(),
-                    r["types_after"].as_u64().unwrap(),
+                    r["types_after"].as_u64(),
                 )
             })
             .collect();
@@ -718,11 +755,12 @@ fn out_of_range_sizes_and_blocked_output_folders_get_plain_messages() {
 
 /// Issue 17, item 4: control points of 1e300 and 1e308 mm (finite, but their distances are not)
 /// once reached the grid and the span search as NaN; they are refused by name (exit 2) with every
-/// layout.
+/// layout, as is a net of 1e153 mm (found by the `nurbs_structured` fuzz target: its panels' edges
+/// overflowed, every layout "left broken", exit 1): beyond 1e12 mm, as for a mesh vertex.
 #[test]
 fn control_points_whose_extent_overflows_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    for scale in [1e300, 1e308] {
+    for scale in [1e300, 1e308, 3.6e153, 2e12] {
         let points: Vec<Vec<[f64; 3]>> = (0..3)
             .map(|i| (0..3).map(|j| [scale * (i as f64 - 1.0), scale * (j as f64 - 1.0), 0.0]).collect())
             .collect();
@@ -735,7 +773,11 @@ fn control_points_whose_extent_overflows_are_refused() {
             let o =
                 tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--layout", layout], None);
             assert_eq!(o.status.code(), Some(2), "{scale:e} {layout}: {}", stderr(&o));
-            assert!(stderr(&o).contains("the surface's extent is not a finite number of mm"), "{}", stderr(&o));
+            let e = stderr(&o);
+            assert!(
+                e.contains("control_points[0][0]: the control point lies") && e.contains("--units"),
+                "{scale:e}: {e}"
+            );
         }
     }
 }
@@ -786,4 +828,33 @@ fn the_report_records_the_version_and_the_options_in_effect() {
     assert_eq!(o["tolerance_mm"], 2.0, "{o}");
     assert_eq!(o["congruence"]["max_deviation_mm"], 7.0, "{o}");
     assert_eq!(o["method"], "congruence", "{o}");
+}
+
+/// Issue 20, item 9: the heat maps' scales can be fixed (so runs compare by colour), and the
+/// deviation map's top is the budget by default (red is at the budget); a bad top is refused.
+#[test]
+fn heat_map_scales_are_fixed_by_the_budget_or_by_the_user() {
+    let dir = tempfile::tempdir().unwrap();
+    let quiet = ["--no-schedule", "--no-charts", "--no-placement", "--no-cut", "--no-obj", "--no-csv"];
+    let top = |r: &Value, key: &str| r["heat_maps"][key]["limits"][7].as_f64().unwrap();
+    let r = panelize(&fixture("saddle.json"), &dir.path().join("a"), &quiet, None);
+    assert_eq!(top(&r, "deviation_mm"), r["max_deviation_mm"].as_f64().unwrap(), "the budget tops the scale");
+    assert_eq!(r["heat_maps"]["deviation_mm"]["above_top"], 0);
+    let own_kink = top(&r, "kink_deg");
+    let fixed = [&quiet[..], &["--heat-kink-max", "0.5", "--heat-deviation-max", "25"]].concat();
+    let r = panelize(&fixture("saddle.json"), &dir.path().join("b"), &fixed, None);
+    assert_eq!((top(&r, "kink_deg"), top(&r, "deviation_mm")), (0.5, 25.0));
+    // kinks above the fixed top are counted, and the top group says it holds them
+    assert!(own_kink > 0.5, "{own_kink}");
+    assert!(r["heat_maps"]["kink_deg"]["above_top"].as_u64().unwrap() > 0);
+    let m = tessera::io::import::gltf::read_gltf_file(&dir.path().join("b/kink.glb"), 1e-3).unwrap();
+    assert!(m.groups.iter().any(|g| g.ends_with("deg and above")), "{:?}", m.groups);
+    for bad in [["--heat-kink-max", "0"], ["--heat-deviation-max", "-1"]] {
+        let o = tessera(
+            &[&["panelize", fixture("saddle.json").to_str().unwrap(), "-o", "/tmp/never"][..], &bad[..]].concat(),
+            None,
+        );
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(bad[0]), "{}", stderr(&o));
+    }
 }

@@ -38,7 +38,7 @@ fn validate(files: &[PathBuf]) -> Vec<Value> {
     String::from_utf8_lossy(&o.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
 
-fn check_folder(fixture: &str, extra: &[&str]) {
+fn check_folder(fixture: &str, extra: &[&str]) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     panelize(fixture, dir.path(), extra);
     let report: Value =
@@ -77,6 +77,7 @@ fn check_folder(fixture: &str, extra: &[&str]) {
     let ply = std::fs::read_to_string(dir.path().join("panels.ply")).unwrap();
     assert!(ply.contains(&format!("element face {}", report["panels"])));
     assert!(ply.contains("property uchar red"));
+    dir
 }
 
 #[test]
@@ -133,7 +134,20 @@ fn dome_fabrication_set_passes_trimesh_pymeshlab_and_the_validator() {
 /// all of it, and the binning per hand, from panels.obj).
 #[test]
 fn saddle_with_a_type_per_hand_passes_the_oracle() {
-    check_folder("saddle.json", &["--handedness", "distinct"]);
+    let dir = check_folder("saddle.json", &["--handedness", "distinct"]);
+    // the saddle is mirror-symmetric: it has left- and right-handed types, each of one hand
+    let types = std::fs::read_to_string(dir.path().join("types.csv")).unwrap();
+    let hands: Vec<[u64; 3]> = types
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            [f[2], f[3], f[4]].map(|x| x.parse().unwrap())
+        })
+        .collect();
+    let (right, left) = (hands.iter().filter(|h| h[0] > 0).count(), hands.iter().filter(|h| h[1] > 0).count());
+    assert!(right > 0 && left > 0, "{right} right-handed and {left} left-handed types");
+    assert!(hands.iter().all(|h| h.iter().filter(|n| **n > 0).count() == 1), "a type mixes hands");
 }
 
 #[test]

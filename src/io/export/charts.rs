@@ -196,10 +196,14 @@ pub fn write_sweep_charts(rows: &[SweepRow], dir: &Path) -> Result<Vec<PathBuf>,
             .y_label_area_size(70)
             .build_cartesian_2d(n_lo..n_hi, 0.0..dev_max * 1.1)
             .map_err(e)?;
+        // the variation counts are whole numbers: a label at each whole number, none between
+        let whole = |x: &f64| if (x - x.round()).abs() < 1e-9 { format!("{x:.0}") } else { String::new() };
         chart
             .configure_mesh()
             .x_desc("variations N")
             .y_desc("deviation (mm)")
+            .x_labels((n_hi - n_lo) as usize + 1)
+            .x_label_formatter(&whole)
             .label_style(("sans-serif", 16))
             .draw()
             .map_err(e)?;

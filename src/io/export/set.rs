@@ -102,7 +102,12 @@ pub fn heat_groups(values: &[f64], scale: &HeatScale, quantity: &str, unit: &str
         .into_iter()
         .enumerate()
         .map(|(k, faces)| Group {
-            name: format!("{quantity} {:.3}-{:.3} {unit}", scale.limits[k], scale.limits[k + 1]),
+            // the top range of a fixed scale also holds what lies above it
+            name: if k + 1 == scale.limits.len() - 1 && scale.above_top > 0 {
+                format!("{quantity} {:.3} {unit} and above", scale.limits[k])
+            } else {
+                format!("{quantity} {:.3}-{:.3} {unit}", scale.limits[k], scale.limits[k + 1])
+            },
             colour: HeatScale::colour(k),
             faces,
             extras: json!({ "range": k, "from": scale.limits[k], "to": scale.limits[k + 1], "unit": unit }),

@@ -17,6 +17,7 @@ use glam::DVec3;
 use serde_json::Value;
 
 use super::json_path::{Node, PathError, PathResult};
+use super::limits::MAX_COORDINATE_MM;
 use super::ImportError;
 use crate::geometry::knots::KnotError;
 use crate::geometry::nurbs::{Direction, NurbsError};
@@ -91,6 +92,23 @@ pub(crate) trait Paths {
 /// Validates a raw grid into a surface scaled to mm, translating a broken rule into its path.
 pub(crate) fn build(raw: RawSurface, to_mm: f64, paths: &dyn Paths) -> PathResult<NamedSurface> {
     let points: Vec<Vec<DVec3>> = raw.points.iter().map(|r| r.iter().map(|p| *p * to_mm).collect()).collect();
+    // as for a mesh vertex: a control point beyond 10⁶ km is not a design's (the products of such
+    // coordinates in the layouts and solvers would overflow)
+    for (i, row) in points.iter().enumerate() {
+        for (j, p) in row.iter().enumerate() {
+            let far = p.abs().max_element();
+            if far.is_finite() && far > MAX_COORDINATE_MM {
+                return Err(PathError::new(
+                    paths.point(i, j),
+                    format!(
+                        "the control point lies {far:.3e} mm from the origin, beyond the largest coordinate tessera \
+                         reads ({MAX_COORDINATE_MM:e} mm); check the file's units (--units) and that its control \
+                         points are a design's"
+                    ),
+                ));
+            }
+        }
+    }
     NurbsSurface::new(raw.degree_u, raw.degree_v, raw.knots_u, raw.knots_v, &points, raw.weights.as_deref())
         .map(|surface| NamedSurface { name: raw.name, surface, trim: None })
         .map_err(|e| match e {
