@@ -18,7 +18,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT="$PWD"
-ALL=(obj glb gltf nurbs_json cad_json config_toml gltf_structured nurbs_structured pipeline)
+ALL=(obj ply glb gltf nurbs_json cad_json config_toml gltf_structured nurbs_structured pipeline)
 TARGETS=("$@")
 [ ${#TARGETS[@]} -eq 0 ] && TARGETS=("${ALL[@]}")
 SECONDS_EACH="${SECONDS_EACH:-60}"
@@ -37,6 +37,7 @@ seeds() {
   local pattern
   case "$target" in
     obj) pattern='*.obj' ;;
+    ply) pattern='*.ply' ;;
     glb) pattern='*.glb' ;;
     gltf) pattern='*.gltf' ;;
     nurbs_json) pattern='*.json' ;;
@@ -45,7 +46,7 @@ seeds() {
     *) pattern='' ;;
   esac
   [ -z "$pattern" ] && return 0
-  local roots=("$ROOT/fixtures" "$ROOT/tests")
+  local roots=("$ROOT/fixtures" "$ROOT/tests" "$ROOT/fuzz/seeds")
   [ -d "$CORPUS" ] && roots+=("$CORPUS")
   local k=0
   while IFS= read -r -d '' f; do

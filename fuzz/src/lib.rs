@@ -56,6 +56,14 @@ pub fn obj(data: &[u8]) {
     }
 }
 
+pub fn ply(data: &[u8]) {
+    let path = Path::new("fuzz-input.ply");
+    match tessera::io::import::ply::read_ply(data, path, LengthUnit::Mm, 1e-3) {
+        Ok(m) => check_mesh(&m.mesh),
+        Err(e) => names_the_input(&e),
+    }
+}
+
 fn gltf_bytes(data: &[u8], extension: &str) {
     let path = input_path(extension);
     match tessera::io::import::gltf::read_gltf(data, &path, 1e-3) {

@@ -177,7 +177,7 @@ fn parse_section(s: &str) -> Result<(f64, f64, f64), String> {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct PanelizeArgs {
-    /// The design surface: NURBS JSON, or a mesh (.obj, .gltf, .glb).
+    /// The design surface: NURBS JSON, or a mesh (.obj, .ply, .gltf, .glb).
     pub input: PathBuf,
     /// Output folder (created if missing).
     #[arg(short, long, value_name = "OUTDIR")]
@@ -243,7 +243,7 @@ pub struct OutputArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct BatchArgs {
-    /// Input files, folders (searched recursively for .json, .obj, .gltf, .glb) and glob
+    /// Input files, folders (searched recursively for .json, .obj, .ply, .gltf, .glb) and glob
     /// patterns ("designs/*.obj", quoted so that tessera expands it).
     pub inputs: Vec<PathBuf>,
     /// Output folder: one subfolder per input, plus summary.csv and summary.json.
@@ -276,7 +276,7 @@ pub struct BatchArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
-    /// The design surface: NURBS JSON, or a mesh (.obj, .gltf, .glb).
+    /// The design surface: NURBS JSON, or a mesh (.obj, .ply, .gltf, .glb).
     pub input: PathBuf,
     /// Output folder (created if missing).
     #[arg(short, long, value_name = "OUTDIR")]

@@ -64,7 +64,7 @@ pub struct Inputs {
     pub missing: Vec<(String, String)>,
 }
 
-const READABLE: [&str; 4] = ["json", "obj", "gltf", "glb"];
+const READABLE: [&str; 5] = ["json", "obj", "ply", "gltf", "glb"];
 
 /// Files, folders (searched recursively for inputs tessera reads, links to folders not followed)
 /// and glob patterns, in a stable order without repeats; a path that does not exist and a

@@ -20,6 +20,7 @@ use crate::io::export::set::{write_set, Outputs};
 use crate::io::export::staged::{prepare as prepare_output, StagedDir};
 use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::{read_obj_file, DEFAULT_WELD_MM};
+use crate::io::import::ply::read_ply_file;
 use crate::pipeline::input::extension;
 use crate::pipeline::{
     congruence_sweep, convert, load_design, panelize, read_document, sweep, Design, InputInfo, PanelizeOptions, Report,
@@ -516,11 +517,16 @@ fn extent_of(mesh: &crate::geometry::Mesh) -> [f64; 3] {
 }
 
 fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
-    let info = if extension(&args.input) == "obj" {
-        let m = read_obj_file(&args.input, args.units, DEFAULT_WELD_MM)?;
+    let ext = extension(&args.input);
+    let info = if ext == "obj" || ext == "ply" {
+        let m = if ext == "ply" {
+            read_ply_file(&args.input, args.units, DEFAULT_WELD_MM)?
+        } else {
+            read_obj_file(&args.input, args.units, DEFAULT_WELD_MM)?
+        };
         MeshInfo {
             input: args.input.display().to_string(),
-            format: "Wavefront OBJ",
+            format: if ext == "ply" { "PLY" } else { "Wavefront OBJ" },
             units: args.units.symbol().into(),
             vertices: m.mesh.vertex_count(),
             triangles: m.mesh.faces.len(),
@@ -587,7 +593,7 @@ fn mesh_info(args: &InfoArgs) -> Result<(), CliError> {
 
 /// `tessera info`.
 pub fn info_command(args: &InfoArgs) -> Result<(), CliError> {
-    if matches!(extension(&args.input).as_str(), "obj" | "gltf" | "glb") {
+    if matches!(extension(&args.input).as_str(), "obj" | "ply" | "gltf" | "glb") {
         return mesh_info(args);
     }
     let doc = read_document(&args.input, args.units)?;

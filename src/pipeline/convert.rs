@@ -60,7 +60,7 @@ pub fn convert(
         triangles: mesh.faces.len(),
         control_points: 0,
     };
-    if matches!(in_ext.as_str(), "obj" | "gltf" | "glb") {
+    if matches!(in_ext.as_str(), "obj" | "ply" | "gltf" | "glb") {
         if out_ext == "json" {
             return Err(PipelineError::Options(format!(
                 "{}: a mesh cannot be written as a NURBS surface; write .obj, .gltf, .glb or .ply",

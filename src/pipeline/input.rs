@@ -11,6 +11,7 @@ use crate::geometry::{
 };
 use crate::io::import::gltf::read_gltf_file;
 use crate::io::import::obj::read_obj_file;
+use crate::io::import::ply::read_ply_file;
 use crate::io::import::{read_nurbs_json_file, ImportError, NurbsDocument};
 
 /// Vertices of a mesh input closer than this (mm) are welded into one.
@@ -135,14 +136,18 @@ pub struct MeshFile {
     pub welded: usize,
 }
 
-/// Reads a mesh file (OBJ in `units`; glTF in metres by specification) into mm.
+/// Reads a mesh file (OBJ and PLY in `units`; glTF in metres by specification) into mm.
 ///
 /// # Errors
 /// [`ImportError`] for an unreadable, malformed or unsupported file.
 pub fn read_mesh(path: &Path, units: LengthUnit) -> Result<MeshFile, ImportError> {
     match extension(path).as_str() {
-        "obj" => {
-            let m = read_obj_file(path, units, WELD_MM)?;
+        "obj" | "ply" => {
+            let m = if extension(path) == "ply" {
+                read_ply_file(path, units, WELD_MM)?
+            } else {
+                read_obj_file(path, units, WELD_MM)?
+            };
             Ok(MeshFile {
                 mesh: m.mesh,
                 groups: m.groups,
@@ -161,7 +166,7 @@ pub fn read_mesh(path: &Path, units: LengthUnit) -> Result<MeshFile, ImportError
                 welded: m.welded,
             })
         }
-        _ => Err(ImportError::unsupported(path, "not a mesh file: tessera reads meshes as .obj, .gltf or .glb")),
+        _ => Err(ImportError::unsupported(path, "not a mesh file: tessera reads meshes as .obj, .ply, .gltf or .glb")),
     }
 }
 
@@ -195,7 +200,7 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
                 }
             }
         }
-        "obj" | "gltf" | "glb" => {
+        "obj" | "ply" | "gltf" | "glb" => {
             let file = read_mesh(path, units)?;
             let (vertices, triangles) = (file.mesh.vertex_count(), file.mesh.faces.len());
             let surface = MeshSurface::new(file.mesh)
@@ -209,7 +214,11 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
                 parametrisation: *surface.report(),
             };
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let format = if extension(path) == "obj" { "obj" } else { "gltf" };
+            let format = match extension(path).as_str() {
+                "obj" => "obj",
+                "ply" => "ply",
+                _ => "gltf",
+            };
             Ok(Design::Mesh { surface: Box::new(surface), format, name, input })
         }
         _ if path.is_dir() => Err(ImportError::unsupported(
@@ -219,7 +228,7 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
         )),
         _ => Err(ImportError::unsupported(
             path,
-            "unknown file type: tessera reads NURBS surfaces as .json and meshes as .obj, .gltf or .glb",
+            "unknown file type: tessera reads NURBS surfaces as .json and meshes as .obj, .ply, .gltf or .glb",
         )),
     }
 }

@@ -62,6 +62,9 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
         check_sides(surface, options.layout())?;
     }
     check_scale(design, options)?;
+    if let Some(surface) = design.nurbs() {
+        check_width(surface, options)?;
+    }
     let t = match options.layout() {
         Layout::Auto => return auto(design, options),
         Layout::Symmetric => {
@@ -196,6 +199,49 @@ fn check_scale(design: &Design, options: &PanelizeOptions) -> Result<(), Pipelin
             short(size.y),
             short(size.z),
             options.units.symbol()
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses a patch too narrow for panels of the edge length: across a strip narrower than
+/// `edge × tan(min_angle)` every panel of that length has a corner under the shape limit, and
+/// such slivers also turn over on the surface (a NURBS net of a few mm by hundreds of km, found
+/// by the `nurbs_structured` fuzz target, was "left broken", exit 1). The width is the shorter
+/// of the median lengths of five iso-curves each way.
+fn check_width(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Result<(), PipelineError> {
+    let Density::EdgeLength { mm } = options.grid.density else { return Ok(()) };
+    const STEPS: usize = 32;
+    let d = surface.domain();
+    let length = |a: DVec2, b: DVec2| -> f64 {
+        let p = |i: usize| surface.point(a.lerp(b, i as f64 / STEPS as f64));
+        (0..STEPS).map(|i| p(i).distance(p(i + 1))).sum()
+    };
+    let median = |along_u: bool| -> f64 {
+        let mut lengths: Vec<f64> = (1..=5)
+            .map(|k| {
+                let t = k as f64 / 6.0;
+                if along_u {
+                    let v = d.min.y + t * d.size().y;
+                    length(DVec2::new(d.min.x, v), DVec2::new(d.max.x, v))
+                } else {
+                    let u = d.min.x + t * d.size().x;
+                    length(DVec2::new(u, d.min.y), DVec2::new(u, d.max.y))
+                }
+            })
+            .collect();
+        lengths.sort_by(f64::total_cmp);
+        lengths[2]
+    };
+    let across = median(true).min(median(false));
+    let tan = options.min_angle_deg.to_radians().tan();
+    if across.is_finite() && across < mm * tan {
+        return Err(PipelineError::Options(format!(
+            "the surface is {} mm across at its narrowest and panels of {mm} mm would have corners under the {}° \
+             limit (--min-angle): give an --edge-length of at most {} mm",
+            short(across),
+            options.min_angle_deg,
+            short(across / tan.max(1e-12))
         )));
     }
     Ok(())

@@ -718,6 +718,12 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("f").to_str().unwrap()], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("the surface folds over itself near (u, v)"), "{}", stderr(&o));
+    // found by `nurbs_structured`: a strip a few mm wide and hundreds of km long made panels with
+    // corners of 0° that turned over (exit 1); a strip narrower than panels of the edge length can
+    // be without corners under the limit is refused with the edge length that would do
+    let strip = serde_json::json!([[[0, 0, 0], [0, 200, 0]], [[10000, 0, 0], [10000, 200, 0]]]);
+    let e = write("strip", strip, None);
+    assert!(e.contains("the surface is 200 mm across at its narrowest") && e.contains("at most 746 mm"), "{e}");
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(

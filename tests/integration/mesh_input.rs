@@ -356,3 +356,68 @@ fn a_gltf_node_reached_twice_is_refused_not_walked_once_per_path() {
     std::fs::write(&path, doc.to_string()).unwrap();
     read_gltf_file(&path, 1e-3).unwrap();
 }
+
+/// Issue 21, item 3: PLY files, ASCII and binary, written by trimesh from the roof fixture, read
+/// with the counts trimesh gives and panelise; a PLY of tessera's own (panels.ply) reads back.
+#[test]
+fn ply_files_in_both_encodings_read_with_trimeshs_counts() {
+    let python = std::env::var_os("TESSERA_PYTHON")
+        .expect("TESSERA_PYTHON is not set: run the tests with scripts/test.sh, which installs trimesh");
+    let dir = tempfile::tempdir().unwrap();
+    let script = r#"
+import sys, json, trimesh
+m = trimesh.load(sys.argv[1], force="mesh", process=False)
+out = {}
+for enc in ("ascii", "binary"):
+    path = f"{sys.argv[2]}/roof-{enc}.ply"
+    with open(path, "wb") as f:
+        f.write(trimesh.exchange.ply.export_ply(m, encoding=enc))
+    back = trimesh.load(path, force="mesh", process=False)
+    out[enc] = [len(back.vertices), len(back.faces)]
+print(json.dumps(out))
+"#;
+    let o = std::process::Command::new(python)
+        .args(["-c", script, fixture("roof.obj").to_str().unwrap(), dir.path().to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let counts: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let tessera =
+        |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_tessera")).args(args).output().unwrap();
+    for enc in ["ascii", "binary"] {
+        let file = dir.path().join(format!("roof-{enc}.ply"));
+        let head = std::fs::read(&file).unwrap();
+        let header = String::from_utf8_lossy(&head[..200]);
+        assert!(
+            header.contains(if enc == "ascii" { "format ascii" } else { "format binary_little_endian" }),
+            "{header}"
+        );
+        let o = tessera(&["info", file.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{enc}: {}", String::from_utf8_lossy(&o.stderr));
+        let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(info["format"], "PLY");
+        assert_eq!([&info["vertices"], &info["triangles"]], [&counts[enc][0], &counts[enc][1]], "{enc}: {info}");
+        let mesh = load_design(&file, LengthUnit::Mm, 0).unwrap();
+        assert!(matches!(mesh, Design::Mesh { .. }), "{enc}");
+    }
+    // a whole run from the binary file, and tessera's own PLY read back with the same mesh
+    let out = dir.path().join("out");
+    let bin = dir.path().join("roof-binary.ply");
+    let o = tessera(&[
+        "panelize",
+        bin.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--ply",
+        "--no-schedule",
+        "--no-placement",
+        "--no-cut",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let o = tessera(&["info", out.join("panels.ply").to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["triangles"], report["panels"]);
+}

@@ -7,6 +7,7 @@ pub mod json_path;
 pub mod limits;
 pub mod nurbs_json;
 pub mod obj;
+pub mod ply;
 mod weld;
 
 use std::path::{Path, PathBuf};

@@ -20,7 +20,7 @@ use crate::geometry::{LengthUnit, Mesh};
 /// Vertices closer than this (mm) are welded into one (default).
 pub const DEFAULT_WELD_MM: f64 = 1e-3;
 
-/// A mesh read from an OBJ file, in mm.
+/// A polygon mesh read from an OBJ (or a PLY) file, in mm.
 #[derive(Debug, Clone)]
 pub struct ObjMesh {
     pub mesh: Mesh,
@@ -382,7 +382,7 @@ fn constrained_delaunay(ring: &[usize], flat: &[DVec2], out: &mut Vec<[usize; 3]
 
 /// Ear clipping of a polygon (vertex ids into `positions`) in its best-fit (Newell) plane, keeping
 /// the polygon's winding.
-fn triangulate(ring: &[usize], positions: &[DVec3], out: &mut Vec<[usize; 3]>) {
+pub(super) fn triangulate(ring: &[usize], positions: &[DVec3], out: &mut Vec<[usize; 3]>) {
     if ring.len() == 3 {
         out.push([ring[0], ring[1], ring[2]]);
         return;
