@@ -13,7 +13,7 @@
 # outside the repository's tracked files. What a target learns is kept in
 # target/fuzz-corpus/TARGET between runs; a crash lands in fuzz/artifacts/TARGET (and fails the
 # script); so does one in fuzz/regressions/TARGET, replayed first. Every run is capped at 2 GB
-# of memory and 10 s per input (30 s for the whole-design targets, which the coverage
+# of memory and 10 s per input (60 s for the whole-design targets, which the coverage
 # instrumentation slows about fivefold). RUNS=0 replays the seeds once (what CI does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -79,7 +79,7 @@ for t in "${TARGETS[@]}"; do
   # the inputs earlier runs found crashing, kept in the repository, are replayed first
   [ -d "fuzz/regressions/$t" ] && for f in fuzz/regressions/"$t"/*; do ln -sf "$ROOT/$f" "target/fuzz-seeds/$t/"; done
   # a whole design run is slower under the coverage instrumentation (about 5× the plain build)
-  case "$t" in pipeline | nurbs_structured) timeout=30 ;; *) timeout=10 ;; esac
+  case "$t" in pipeline | nurbs_structured) timeout=60 ;; *) timeout=10 ;; esac
   echo "fuzz $t: ${RUNS:-$SECONDS_EACH s} ..." >&2
   # (MAX_LEN=N caps an input's size: the large seeds, truncated, run faster)
   extra=()

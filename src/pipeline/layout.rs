@@ -123,6 +123,17 @@ fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), Pip
             sides.extent()
         )));
     }
+    // a quarter of the domain or more collapsed to points or lines (where control points repeat)
+    // has no surface to lay panels on; a pole collapses one side only, a row of cells
+    let largest = normals.iter().map(|n| n.length()).fold(0.0, f64::max);
+    let collapsed = normals.iter().filter(|n| n.length() <= 1e-9 * largest).count();
+    if 4 * collapsed >= normals.len() {
+        return Err(PipelineError::Options(format!(
+            "{}% of the surface's domain collapses to points or lines (its control points repeat there), so it has \
+             no surface to panel; check the control net",
+            100 * collapsed / normals.len()
+        )));
+    }
     check_fold(&normals, cells, &|i, j| (centre(i, j), surface.point(centre(i, j))))?;
     let Some(k) = sides.collapsed.iter().position(Option::is_some) else {
         return Ok(());

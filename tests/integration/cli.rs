@@ -718,6 +718,20 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("f").to_str().unwrap()], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("the surface folds over itself near (u, v)"), "{}", stderr(&o));
+    // found by `nurbs_structured`: a net whose points mostly repeat one point (with spikes of
+    // 1.7e9 mm) collapses most of its domain; the layouts' panels turned over (exit 1)
+    let (p, far) = ([25.0, 25.0, 25.0], |i: usize, j: usize| [i as f64 * 1e4, j as f64 * 1e4, 0.0]);
+    let net: Vec<Vec<[f64; 3]>> =
+        (0..4).map(|i| (0..4).map(|j| if i < 3 && j < 3 { p } else { far(i, j) }).collect()).collect();
+    let collapsed = serde_json::json!({
+        "name": "collapsed", "units": "mm", "degree_u": 1, "degree_v": 1,
+        "knots_u": [0, 0, 1, 2, 3, 3], "knots_v": [0, 0, 1, 2, 3, 3], "control_points": net,
+    });
+    let file = dir.path().join("collapsed.json");
+    std::fs::write(&file, collapsed.to_string()).unwrap();
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", dir.path().join("c").to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("of the surface's domain collapses to points or lines"), "{}", stderr(&o));
     // found by `nurbs_structured`: a strip a few mm wide and hundreds of km long made panels with
     // corners of 0° that turned over (exit 1); a strip narrower than panels of the edge length can
     // be without corners under the limit is refused with the edge length that would do
