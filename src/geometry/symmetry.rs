@@ -228,6 +228,10 @@ fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
     }
 }
 
+/// Mirror normals closer than this (the cosine of 10°, more than the fan's 7.5° step) are one
+/// plane.
+const SAME_PLANE_COS: f64 = 0.984_807_753_012_208;
+
 /// Two moments this close (relative) are treated as equal: the axes in their plane are not
 /// determined by the moments, so more directions are tried.
 const EQUAL_MOMENTS: f64 = 0.05;
@@ -255,7 +259,15 @@ pub fn detect(surface: &dyn ReferenceSurface, tolerance_mm: f64) -> SymmetryRepo
             }
         }
     }
+    // a plane seen twice (a fan's direction next to one found, or a refinement converging on
+    // one found) is the same mirror: skipped, which also spares its refinement
+    let near = |found: &[Symmetry], n: DVec3, cos: f64| {
+        found.iter().any(|m| matches!(m, Symmetry::Mirror { normal, .. } if normal.dot(n).abs() >= cos))
+    };
     for normal in normals {
+        if near(&report.mirrors, normal, SAME_PLANE_COS) {
+            continue;
+        }
         // the principal frame of a sample is only nearly the true one: a candidate close enough
         // to pass at a looser tolerance is refined on its sample pairs, then checked
         let mut plane = (centroid, normal);
@@ -263,8 +275,17 @@ pub fn detect(surface: &dyn ReferenceSurface, tolerance_mm: f64) -> SymmetryRepo
         if image_error(surface, &samples, mirror(plane), REFINE_FROM * tolerance_mm.max(1e-3)).is_none() {
             continue;
         }
+        // a candidate that already holds to a tenth of the tolerance needs no refinement (an
+        // exactly symmetric design's principal axes are exact)
+        if let Some(e) = image_error(surface, &samples, mirror(plane), 0.1 * tolerance_mm) {
+            report.mirrors.push(Symmetry::Mirror { point: plane.0, normal: plane.1, max_error_mm: e });
+            continue;
+        }
         for _ in 0..REFINEMENTS {
             plane = refine_mirror(surface, &samples, plane);
+        }
+        if near(&report.mirrors, plane.1, SAME_PLANE_COS) {
+            continue;
         }
         if let Some(e) = image_error(surface, &samples, mirror(plane), tolerance_mm) {
             report.mirrors.push(Symmetry::Mirror { point: plane.0, normal: plane.1, max_error_mm: e });
@@ -393,6 +414,36 @@ mod tests {
         let m = uv_mirror(&dome, &r.mirrors[0], 1.0).expect("the dome's parametrisation carries its mirror");
         // the fixed line is an iso-line of the parameter along the turn
         assert!(m.line_normal.x.abs() > 0.999 || m.line_normal.y.abs() > 0.999, "{m:?}");
+    }
+
+    #[test]
+    fn a_flat_square_has_its_five_mirror_planes_each_once() {
+        // four in its plane (two axes, two diagonals) and the plane it lies in; the fan of trial
+        // directions around the equal moments found neighbours of each and refined them into
+        // duplicates (6 were reported)
+        let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+        let square = crate::geometry::NurbsSurface::new(
+            1,
+            1,
+            vec![0.0, 0.0, 1.0, 1.0],
+            vec![0.0, 0.0, 1.0, 1.0],
+            &[vec![p(0.0, 0.0), p(0.0, 1000.0)], vec![p(1000.0, 0.0), p(1000.0, 1000.0)]],
+            None,
+        )
+        .unwrap();
+        let r = detect(&square, 1.0);
+        assert_eq!(r.mirrors.len(), 5, "{}", r.summary());
+        let normals: Vec<DVec3> = r
+            .mirrors
+            .iter()
+            .map(|m| if let Symmetry::Mirror { normal, .. } = m { *normal } else { DVec3::ZERO })
+            .collect();
+        for (k, a) in normals.iter().enumerate() {
+            for b in &normals[k + 1..] {
+                assert!(a.dot(*b).abs() < 0.99, "two mirrors {a} and {b} are one plane");
+            }
+        }
+        assert!(matches!(r.rotation, Some(Symmetry::Rotation { order: 4, .. })), "{}", r.summary());
     }
 
     #[test]
