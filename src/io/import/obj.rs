@@ -182,15 +182,10 @@ fn read_obj_bytes(
                 triangles.clear();
                 triangulate(&ring, positions, &mut triangles);
                 let g = p.name.map_or(*carried, |k| ids[k]);
-                for &[a, b, c] in &triangles {
-                    let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
-                    if a == b || b == c || a == c || area == 0.0 {
-                        dropped += 1;
-                    } else {
-                        faces.push([a as u32, b as u32, c as u32]);
-                        groups.push(g);
-                    }
-                }
+                dropped += keep_sound(&triangles, positions, |f| {
+                    faces.push(f);
+                    groups.push(g);
+                });
             }
             (faces, groups, dropped)
         })
@@ -212,6 +207,21 @@ fn read_obj_bytes(
         degenerate_dropped,
         lines_and_points,
     })
+}
+
+/// Passes each of `triangles` that is not degenerate (a repeated corner, or no area after
+/// welding) to `keep`; returns how many were dropped.
+pub(super) fn keep_sound(triangles: &[[usize; 3]], positions: &[DVec3], mut keep: impl FnMut([u32; 3])) -> usize {
+    let mut dropped = 0;
+    for &[a, b, c] in triangles {
+        let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
+        if a == b || b == c || a == c || area == 0.0 {
+            dropped += 1;
+        } else {
+            keep([a as u32, b as u32, c as u32]);
+        }
+    }
+    dropped
 }
 
 /// `bytes` cut into pieces of about `size` bytes, each ending after a line break (the last at

@@ -12,7 +12,7 @@ use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{Encoding, Property, PropertyAccess, PropertyAccessResult};
 
 use super::limits::{MAX_TRIANGLES, MAX_VERTICES};
-use super::obj::{triangulate, ObjMesh};
+use super::obj::{keep_sound, triangulate, ObjMesh};
 use super::weld::{weld, NonFinite};
 use super::ImportError;
 use crate::geometry::{LengthUnit, Mesh};
@@ -192,14 +192,7 @@ pub fn read_ply(bytes: &[u8], file: &Path, units: LengthUnit, weld_mm: f64) -> R
         } else {
             dropped += 1;
         }
-        for &[a, b, c] in &triangles {
-            let area = (positions[b] - positions[a]).cross(positions[c] - positions[a]).length();
-            if a == b || b == c || a == c || area == 0.0 {
-                dropped += 1;
-            } else {
-                faces.push([a as u32, b as u32, c as u32]);
-            }
-        }
+        dropped += keep_sound(&triangles, positions, |f| faces.push(f));
         if faces.len() > MAX_TRIANGLES {
             return Err(ImportError::unsupported(file, format!("more than {MAX_TRIANGLES} triangles")));
         }
