@@ -59,12 +59,9 @@ pub struct LayoutCandidate {
 /// not is an error ([`PipelineError::Unsound`]); `auto` refuses it and keeps the best of the others.
 pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, PipelineError> {
     if let Some(surface) = design.nurbs() {
-        check_sides(surface, options.layout())?;
+        check_sides(surface, options)?;
     }
     check_scale(design, options)?;
-    if let Some(surface) = design.nurbs() {
-        check_width(surface, options)?;
-    }
     let t = match options.layout() {
         Layout::Auto => return auto(design, options),
         Layout::Symmetric => {
@@ -85,7 +82,8 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
 /// latitude has) for the layouts that triangulate the (u, v) domain freely: those squash the
 /// panels at the pole to slivers or to nothing. The grid and the lattice close a pole in a fan
 /// ([`grid`]).
-fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), PipelineError> {
+fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Result<(), PipelineError> {
+    let layout = options.layout();
     let sides = DomainSides::of(surface);
     if !sides.extent().is_finite() {
         let hi = sides.hi;
@@ -135,6 +133,24 @@ fn check_sides(surface: &dyn ReferenceSurface, layout: Layout) -> Result<(), Pip
         )));
     }
     check_fold(&normals, cells, &|i, j| (centre(i, j), surface.point(centre(i, j))))?;
+    // a patch narrower than panels of the edge length can be without a corner under the shape
+    // limit (across a strip narrower than `edge × tan(min_angle)`): its width taken as its area
+    // over its length, which also sees a needle lying across the parameter directions (fuzz
+    // findings: a net of a few mm by hundreds of km, a bilinear patch folded into a 57 mm sliver;
+    // their slivers turned over, exit 1)
+    if let Density::EdgeLength { mm } = options.grid.density {
+        let width = area / sides.extent();
+        let tan = options.min_angle_deg.to_radians().tan();
+        if width < mm * tan {
+            return Err(PipelineError::Options(format!(
+                "the surface is about {} mm wide (its area over its length) and panels of {mm} mm would have corners \
+                 under the {}° limit (--min-angle): give an --edge-length of at most {} mm",
+                short(width),
+                options.min_angle_deg,
+                short(width / tan.max(1e-12))
+            )));
+        }
+    }
     let Some(k) = sides.collapsed.iter().position(Option::is_some) else {
         return Ok(());
     };
@@ -210,49 +226,6 @@ fn check_scale(design: &Design, options: &PanelizeOptions) -> Result<(), Pipelin
             short(size.y),
             short(size.z),
             options.units.symbol()
-        )));
-    }
-    Ok(())
-}
-
-/// Refuses a patch too narrow for panels of the edge length: across a strip narrower than
-/// `edge × tan(min_angle)` every panel of that length has a corner under the shape limit, and
-/// such slivers also turn over on the surface (a NURBS net of a few mm by hundreds of km, found
-/// by the `nurbs_structured` fuzz target, was "left broken", exit 1). The width is the shorter
-/// of the median lengths of five iso-curves each way.
-fn check_width(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Result<(), PipelineError> {
-    let Density::EdgeLength { mm } = options.grid.density else { return Ok(()) };
-    const STEPS: usize = 32;
-    let d = surface.domain();
-    let length = |a: DVec2, b: DVec2| -> f64 {
-        let p = |i: usize| surface.point(a.lerp(b, i as f64 / STEPS as f64));
-        (0..STEPS).map(|i| p(i).distance(p(i + 1))).sum()
-    };
-    let median = |along_u: bool| -> f64 {
-        let mut lengths: Vec<f64> = (1..=5)
-            .map(|k| {
-                let t = k as f64 / 6.0;
-                if along_u {
-                    let v = d.min.y + t * d.size().y;
-                    length(DVec2::new(d.min.x, v), DVec2::new(d.max.x, v))
-                } else {
-                    let u = d.min.x + t * d.size().x;
-                    length(DVec2::new(u, d.min.y), DVec2::new(u, d.max.y))
-                }
-            })
-            .collect();
-        lengths.sort_by(f64::total_cmp);
-        lengths[2]
-    };
-    let across = median(true).min(median(false));
-    let tan = options.min_angle_deg.to_radians().tan();
-    if across.is_finite() && across < mm * tan {
-        return Err(PipelineError::Options(format!(
-            "the surface is {} mm across at its narrowest and panels of {mm} mm would have corners under the {}° \
-             limit (--min-angle): give an --edge-length of at most {} mm",
-            short(across),
-            options.min_angle_deg,
-            short(across / tan.max(1e-12))
         )));
     }
     Ok(())

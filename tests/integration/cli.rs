@@ -737,7 +737,20 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     // be without corners under the limit is refused with the edge length that would do
     let strip = serde_json::json!([[[0, 0, 0], [0, 200, 0]], [[10000, 0, 0], [10000, 200, 0]]]);
     let e = write("strip", strip, None);
-    assert!(e.contains("the surface is 200 mm across at its narrowest") && e.contains("at most 746 mm"), "{e}");
+    assert!(e.contains("the surface is about 200 mm wide") && e.contains("at most 746 mm"), "{e}");
+    // and a bilinear patch whose corners meet in a 57 mm sliver lying across its parameter
+    // directions (found by `nurbs_structured`: every layout's panels had corners of 1°, exit 1)
+    let sliver = serde_json::json!([[[1.0, 1.0, 1.0], [1.0, 1.0, 57.0]], [[2.23e-30, 0.0, 0.0], [1.0, 1.0, 1.0]]]);
+    let file = dir.path().join("sliver.json");
+    let doc = serde_json::json!({"name": "sliver", "units": "mm", "degree_u": 1, "degree_v": 1,
+        "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1], "control_points": sliver});
+    std::fs::write(&file, doc.to_string()).unwrap();
+    let o = tessera(
+        &["panelize", file.to_str().unwrap(), "-o", dir.path().join("s").to_str().unwrap(), "--edge-length", "19"],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("mm wide (its area over its length)"), "{}", stderr(&o));
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(
