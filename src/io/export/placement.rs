@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use super::atomic::WriteError;
 use super::palette::type_colour;
 use super::png::{render_png, rgb};
-use super::title::{draw_title_block, fit_scale, title_lines, PX_PER_PAPER_MM};
+use super::title::{draw_title_block, fit_scale, title_lines, PX_PER_PAPER_MM, SCALES};
 use crate::pipeline::RunResult;
 
 /// A3 landscape at 300 dpi, px.
@@ -88,7 +88,7 @@ pub fn write_placement(result: &RunResult, dir: &Path) -> Result<Vec<PathBuf>, W
     // the largest 1:N (smallest drawing) that still gives that many px per mm
     let fit_one = fit_scale(size.x.max(size.y * aw as f64 / ah as f64), aw as f64);
     let mut scale = fit_one.0;
-    for n in [1.0, 2.0, 5.0, 10.0, 20.0, 25.0, 50.0, 100.0, 200.0, 250.0, 500.0, 1e3, 2e3, 2.5e3, 5e3, 1e4] {
+    for n in SCALES {
         if PX_PER_PAPER_MM / n >= wanted_px_per_mm && n <= fit_one.0 {
             scale = n;
         }

@@ -16,7 +16,7 @@ pub const DPI: f64 = 300.0;
 pub const PX_PER_PAPER_MM: f64 = DPI / 25.4;
 
 /// The scales a drawing is offered at (1:N), from large to small.
-const SCALES: [f64; 16] =
+pub const SCALES: [f64; 16] =
     [1.0, 2.0, 5.0, 10.0, 20.0, 25.0, 50.0, 100.0, 200.0, 250.0, 500.0, 1e3, 2e3, 2.5e3, 5e3, 1e4];
 
 /// The largest standard scale 1:N at which `length_mm` fits into `paper_px` pixels of a sheet,
