@@ -181,27 +181,43 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
 /// normal turns by more than 120°, which no smooth surface does (a sphere's turns by 6°). Such a
 /// patch doubles back on a crease where its Jacobian vanishes (a control point far out of line
 /// with its neighbours), and every panel on one side of the crease would face the other way.
+///
+/// The crease may run exactly through a row or a diagonal of samples (a bilinear patch with two
+/// opposite corners at one point creases along u + v = 1), where the normals are rounding noise:
+/// such samples are skipped, and samples are compared with their neighbours along the rows,
+/// columns and both diagonals, one and two steps away, so a crease is straddled whichever way it
+/// runs.
 fn check_fold(
     normals: &[DVec3],
     cells: usize,
     at: &dyn Fn(usize, usize) -> (DVec2, DVec3),
 ) -> Result<(), PipelineError> {
-    let unit = |k: usize| normals[k].try_normalize();
-    for k in 0..normals.len() {
-        let (i, j) = (k % cells, k / cells);
-        let neighbours = [(i + 1 < cells).then_some(k + 1), (j + 1 < cells).then_some(k + cells)];
-        for m in neighbours.into_iter().flatten() {
-            let (Some(a), Some(b)) = (unit(k), unit(m)) else { continue };
-            let turn = a.dot(b).clamp(-1.0, 1.0).acos().to_degrees();
-            if turn > 120.0 {
-                let (uv, p) = at(i, j);
-                return Err(PipelineError::Options(format!(
-                    "the surface folds over itself near (u, v) = ({:.4}, {:.4}), at ({:.1}, {:.1}, {:.1}) mm: its \
-                     normal turns by {turn:.0}° between neighbouring samples, so panels on one side of the fold \
-                     would face the other way; check the control points there (one far out of line with its \
-                     neighbours makes such a crease)",
-                    uv.x, uv.y, p.x, p.y, p.z
-                )));
+    let largest = normals.iter().map(|n| n.length()).fold(0.0, f64::max);
+    let unit = |i: usize, j: usize| {
+        let n = normals[j * cells + i];
+        (n.length() > 1e-6 * largest).then(|| n.normalize())
+    };
+    const STEPS: [(isize, isize); 8] = [(1, 0), (0, 1), (1, 1), (1, -1), (2, 0), (0, 2), (2, 2), (2, -2)];
+    for j in 0..cells {
+        for i in 0..cells {
+            let Some(a) = unit(i, j) else { continue };
+            for (di, dj) in STEPS {
+                let (Some(m), Some(n)) = (i.checked_add_signed(di), j.checked_add_signed(dj)) else { continue };
+                if m >= cells || n >= cells {
+                    continue;
+                }
+                let Some(b) = unit(m, n) else { continue };
+                let turn = a.dot(b).clamp(-1.0, 1.0).acos().to_degrees();
+                if turn > 120.0 {
+                    let (uv, p) = at(i, j);
+                    return Err(PipelineError::Options(format!(
+                        "the surface folds over itself near (u, v) = ({:.4}, {:.4}), at ({:.1}, {:.1}, {:.1}) mm: \
+                         its normal turns by {turn:.0}° between neighbouring samples, so panels on one side of the \
+                         fold would face the other way; check the control points there (one far out of line with \
+                         its neighbours, or two corners of the net at one point, makes such a crease)",
+                        uv.x, uv.y, p.x, p.y, p.z
+                    )));
+                }
             }
         }
     }

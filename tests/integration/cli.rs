@@ -738,19 +738,22 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let strip = serde_json::json!([[[0, 0, 0], [0, 200, 0]], [[10000, 0, 0], [10000, 200, 0]]]);
     let e = write("strip", strip, None);
     assert!(e.contains("the surface is about 200 mm wide") && e.contains("at most 746 mm"), "{e}");
-    // and a bilinear patch whose corners meet in a 57 mm sliver lying across its parameter
-    // directions (found by `nurbs_structured`: every layout's panels had corners of 1°, exit 1)
-    let sliver = serde_json::json!([[[1.0, 1.0, 1.0], [1.0, 1.0, 57.0]], [[2.23e-30, 0.0, 0.0], [1.0, 1.0, 1.0]]]);
-    let file = dir.path().join("sliver.json");
-    let doc = serde_json::json!({"name": "sliver", "units": "mm", "degree_u": 1, "degree_v": 1,
-        "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1], "control_points": sliver});
-    std::fs::write(&file, doc.to_string()).unwrap();
-    let o = tessera(
-        &["panelize", file.to_str().unwrap(), "-o", dir.path().join("s").to_str().unwrap(), "--edge-length", "19"],
-        None,
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("mm wide (its area over its length)"), "{}", stderr(&o));
+    // bilinear patches with two opposite corners at one point crease along u + v = 1, where the
+    // grid's samples lie, and fold back over themselves (found by `nurbs_structured`: a 57 mm
+    // sliver, whose panels had corners of 1°, and a patch of 80 mm wide enough on average but a
+    // needle along the crease, "every layout left the layout broken"; both exit 1)
+    for (name, corner) in [("sliver", 2.23e-30), ("pinched", -79.0)] {
+        let net = serde_json::json!([[[1.0, 1.0, 1.0], [1.0, 1.0, 57.0]], [[corner, 0.0, 0.0], [1.0, 1.0, 1.0]]]);
+        let file = dir.path().join(format!("{name}.json"));
+        let doc = serde_json::json!({"name": name, "units": "mm", "degree_u": 1, "degree_v": 1,
+            "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1], "control_points": net});
+        std::fs::write(&file, doc.to_string()).unwrap();
+        let out = dir.path().join(name);
+        let o =
+            tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "19"], None);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains("the surface folds over itself near (u, v)"), "{name}: {}", stderr(&o));
+    }
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(
