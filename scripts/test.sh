@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 
 # Python oracle environment (pinned), created on first use.
 VENV="${TESSERA_VENV:-$PWD/.venv}"
-if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import geomdl, trimesh, pymeshlab, pygltflib, numpy, Pynite" 2>/dev/null; then
+if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import geomdl, trimesh, pymeshlab, pygltflib, numpy, Pynite, ezdxf, rtree" 2>/dev/null; then
   python3 -m venv "$VENV"
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r scripts/requirements.txt
 fi

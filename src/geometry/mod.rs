@@ -1,6 +1,7 @@
 //! Geometry: NURBS surfaces, meshes, parameter-plane regions and the reference-surface
 //! abstraction. Depends on nothing else in the crate.
 
+mod bijective;
 pub mod curve;
 pub mod knots;
 pub mod mesh;

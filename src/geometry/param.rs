@@ -15,6 +15,7 @@ use glam::{DVec2, DVec3};
 use serde::Serialize;
 use thiserror::Error;
 
+use super::bijective;
 use super::mesh::{Mesh, MeshDefect, Topology};
 use super::region::{RegionError, UvRegion};
 
@@ -26,6 +27,8 @@ pub enum ParametrisationMethod {
     Plane,
     /// Least-squares conformal map.
     Lscm,
+    /// Tutte embedding relaxed by one-to-one ARAP steps (when the conformal map folds).
+    TutteArap,
 }
 
 /// What the parametrisation found.
@@ -34,12 +37,22 @@ pub struct ParametrisationReport {
     pub method: ParametrisationMethod,
     /// Triangles the plane projection turned over (the reason for falling back to LSCM).
     pub plane_flipped_triangles: usize,
+    /// Triangles the conformal map turned over, and whether its boundary crossed itself (the
+    /// reasons for falling back to the Tutte–ARAP map); 0 and false when it was not tried.
+    pub lscm_flipped_triangles: usize,
+    pub lscm_boundary_crossed: bool,
+    /// ARAP steps of the Tutte–ARAP map (0 for the other methods).
+    pub arap_steps: usize,
     /// Triangles turned over in the parametrisation used (always 0: more are refused).
     pub flipped_triangles: usize,
     pub holes: usize,
     /// Largest and smallest ratio of 3D to (u, v) area over the triangles (1 = no distortion).
     pub area_ratio_max: f64,
     pub area_ratio_min: f64,
+    /// Angle distortion: the ratio of the larger to the smaller principal stretch of a triangle's
+    /// map (1 = angles kept), the largest over the triangles and the area-weighted mean.
+    pub angle_distortion_max: f64,
+    pub angle_distortion_mean: f64,
 }
 
 /// Why a mesh cannot be flattened.
@@ -57,10 +70,20 @@ pub enum ParametrisationError {
         "the mesh has {0} handle(s) (genus {0}): only discs and discs with holes can be flattened; cut the handles open"
     )]
     Handles(usize),
-    #[error("the mesh cannot be flattened one-to-one: {flipped} of {faces} triangles turn over in the conformal map")]
+    #[error(
+        "the mesh cannot be flattened one-to-one: {flipped} of {faces} triangles turn over even in the Tutte \
+         embedding, which shrinks them below the precision of the numbers (a long, thin part of the mesh); split \
+         the mesh there"
+    )]
     Flipped { flipped: usize, faces: usize },
     #[error("the flattened boundary is not simple: {0}")]
     Boundary(RegionError),
+    #[error(
+        "the mesh's surface meets itself at a single vertex, ({:.1}, {:.1}, {:.1}) mm (vertex {vertex} lies on its \
+         boundary more than once: a non-manifold vertex), so it is no disc; split the mesh there and panelise the \
+         parts one by one", at[0], at[1], at[2]
+    )]
+    Pinched { vertex: u32, at: [f64; 3] },
     #[error("the conformal-map solve failed: {0}")]
     Solver(String),
 }
@@ -103,10 +126,24 @@ pub fn parametrise(mesh: &Mesh) -> Result<Parametrisation, ParametrisationError>
 
     let plane = project_to_plane(mesh);
     let plane_flipped = count_flipped(mesh, &plane);
+    let (mut lscm_flipped, mut lscm_crossed, mut arap_steps) = (0, false, 0);
     let (method, uvs) = if plane_flipped == 0 && region_of(&topo, &plane).is_ok() {
         (ParametrisationMethod::Plane, plane)
     } else {
-        (ParametrisationMethod::Lscm, lscm(mesh, &topo)?)
+        // the conformal map where it is one-to-one, else the map that always is
+        let conformal = lscm(mesh, &topo);
+        if let Ok(uvs) = &conformal {
+            lscm_flipped = count_flipped(mesh, uvs);
+            lscm_crossed = lscm_flipped == 0 && region_of(&topo, uvs).is_err();
+        }
+        match conformal {
+            Ok(uvs) if lscm_flipped == 0 && !lscm_crossed => (ParametrisationMethod::Lscm, uvs),
+            _ => {
+                let (uvs, steps) = bijective::flatten(mesh, &topo)?;
+                arap_steps = steps;
+                (ParametrisationMethod::TutteArap, uvs)
+            }
+        }
     };
     let flipped = count_flipped(mesh, &uvs);
     if flipped > 0 {
@@ -114,22 +151,49 @@ pub fn parametrise(mesh: &Mesh) -> Result<Parametrisation, ParametrisationError>
     }
     let region = region_of(&topo, &uvs).map_err(ParametrisationError::Boundary)?;
     let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
+    let (mut angle_max, mut angle_sum, mut area_sum) = (1.0_f64, 0.0, 0.0);
     for f in 0..mesh.faces.len() {
         let a3 = 0.5 * mesh.face_area_vector(f).length();
         let auv = uv_area(&uvs, mesh.faces[f]);
         let r = a3 / auv;
         lo = lo.min(r);
         hi = hi.max(r);
+        if let Some(d) = angle_distortion(mesh, f, &uvs) {
+            angle_max = angle_max.max(d);
+            angle_sum += a3 * d;
+            area_sum += a3;
+        }
     }
     let report = ParametrisationReport {
         method,
         plane_flipped_triangles: plane_flipped,
+        lscm_flipped_triangles: lscm_flipped,
+        lscm_boundary_crossed: lscm_crossed,
+        arap_steps,
         flipped_triangles: flipped,
         holes: region.hole_count(),
         area_ratio_max: hi,
         area_ratio_min: lo,
+        angle_distortion_max: angle_max,
+        angle_distortion_mean: if area_sum > 0.0 { angle_sum / area_sum } else { 1.0 },
     };
     Ok(Parametrisation { uvs, region, report })
+}
+
+/// The ratio of the larger to the smaller singular value of triangle `f`'s map from 3D into
+/// (u, v) (`None` for a triangle of no area).
+fn angle_distortion(mesh: &Mesh, f: usize, uvs: &[DVec2]) -> Option<f64> {
+    let (_, g) = triangle_gradients(mesh, f)?;
+    let (mut c0, mut c1) = (DVec2::ZERO, DVec2::ZERO);
+    for (k, v) in mesh.faces[f].iter().enumerate() {
+        c0 += uvs[*v as usize] * g[k].x;
+        c1 += uvs[*v as usize] * g[k].y;
+    }
+    // singular values of [c0 c1]: from its Frobenius norm and determinant
+    let (frob, det) = (c0.length_squared() + c1.length_squared(), c0.perp_dot(c1).abs());
+    let root = (frob * frob - 4.0 * det * det).max(0.0).sqrt();
+    let (s1, s2) = (((frob + root) / 2.0).sqrt(), ((frob - root) / 2.0).max(0.0).sqrt());
+    (s2 > 0.0).then(|| s1 / s2)
 }
 
 /// Refuses closed meshes, several pieces and handles (Euler characteristic V − E + F = 2 − b for
@@ -146,6 +210,13 @@ fn check_disc_with_holes(mesh: &Mesh, topo: &Topology) -> Result<(), Parametrisa
     let pieces = components(mesh);
     if pieces > 1 {
         return Err(ParametrisationError::Pieces(pieces));
+    }
+    // a vertex the boundary passes twice joins parts of the surface at one point (a bow tie)
+    let mut seen = vec![false; mesh.vertex_count()];
+    for &v in topo.boundary_loops.iter().flatten() {
+        if std::mem::replace(&mut seen[v as usize], true) {
+            return Err(ParametrisationError::Pinched { vertex: v, at: mesh.positions[v as usize].to_array() });
+        }
     }
     let v = used.iter().filter(|u| **u).count() as i64;
     let chi = v - topo.edges.len() as i64 + mesh.faces.len() as i64;
@@ -208,7 +279,26 @@ fn project_to_plane(mesh: &Mesh) -> Vec<DVec2> {
     flat.iter().map(|q| DVec2::new(c * q.x + s * q.y, -s * q.x + c * q.y)).collect()
 }
 
-fn uv_area(uvs: &[DVec2], f: [u32; 3]) -> f64 {
+/// A triangle's area and the gradients of its three barycentric functions in an isometric frame
+/// of its plane (the first axis along its first edge); `None` for a triangle of no area.
+pub(super) fn triangle_gradients(mesh: &Mesh, f: usize) -> Option<(f64, [DVec2; 3])> {
+    let [x0, x1, x2] = mesh.triangle(f);
+    let e1 = (x1 - x0).normalize_or_zero();
+    let normal = (x1 - x0).cross(x2 - x0);
+    let area = 0.5 * normal.length();
+    if area.is_nan() || area <= 0.0 {
+        return None;
+    }
+    let e2 = normal.normalize().cross(e1);
+    let q = [DVec2::ZERO, DVec2::new((x1 - x0).dot(e1), 0.0), DVec2::new((x2 - x0).dot(e1), (x2 - x0).dot(e2))];
+    let g = std::array::from_fn(|i| {
+        let e = q[(i + 2) % 3] - q[(i + 1) % 3];
+        DVec2::new(-e.y, e.x) / (2.0 * area)
+    });
+    Some((area, g))
+}
+
+pub(super) fn uv_area(uvs: &[DVec2], f: [u32; 3]) -> f64 {
     let [a, b, c] = f.map(|v| uvs[v as usize]);
     0.5 * (b - a).perp_dot(c - a)
 }
@@ -218,7 +308,7 @@ fn count_flipped(mesh: &Mesh, uvs: &[DVec2]) -> usize {
     mesh.faces.iter().filter(|f| uv_area(uvs, **f) <= 0.0).count()
 }
 
-fn region_of(topo: &Topology, uvs: &[DVec2]) -> Result<UvRegion, RegionError> {
+pub(super) fn region_of(topo: &Topology, uvs: &[DVec2]) -> Result<UvRegion, RegionError> {
     UvRegion::new(topo.boundary_loops.iter().map(|l| l.iter().map(|v| uvs[*v as usize]).collect()).collect())
 }
 
@@ -253,20 +343,7 @@ fn lscm(mesh: &Mesh, topo: &Topology) -> Result<Vec<DVec2>, ParametrisationError
     let mut triplets = Vec::with_capacity(mesh.faces.len() * 72);
     let mut rhs = Mat::<f64>::zeros(dim, 1);
     for (f, face) in mesh.faces.iter().enumerate() {
-        let [x0, x1, x2] = mesh.triangle(f);
-        let e1 = (x1 - x0).normalize_or_zero();
-        let normal = (x1 - x0).cross(x2 - x0);
-        let area = 0.5 * normal.length();
-        if area <= 0.0 {
-            continue;
-        }
-        let e2 = normal.normalize().cross(e1);
-        let q = [DVec2::ZERO, DVec2::new((x1 - x0).dot(e1), 0.0), DVec2::new((x2 - x0).dot(e1), (x2 - x0).dot(e2))];
-        // gradients of the barycentric functions
-        let g: [DVec2; 3] = std::array::from_fn(|i| {
-            let e = q[(i + 2) % 3] - q[(i + 1) % 3];
-            DVec2::new(-e.y, e.x) / (2.0 * area)
-        });
+        let Some((area, g)) = triangle_gradients(mesh, f) else { continue };
         let w = area.sqrt();
         // residual rows: ∂v/∂x + ∂u/∂y and ∂v/∂y − ∂u/∂x, coefficients on (u_i, v_i)
         let rows: [[(usize, f64); 6]; 2] = [
@@ -388,6 +465,13 @@ mod tests {
             faces: vec![[0, 1, 2], [3, 4, 5]],
         };
         assert_eq!(parametrise(&two).unwrap_err(), ParametrisationError::Pieces(2));
+        // two triangles meeting at a vertex (glTF's SimpleMeshes, instanced side by side)
+        let bow_tie = Mesh {
+            positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, 2.0 * DVec3::X, DVec3::X + DVec3::Y],
+            uvs: None,
+            faces: vec![[0, 1, 2], [1, 3, 4]],
+        };
+        assert!(matches!(parametrise(&bow_tie).unwrap_err(), ParametrisationError::Pinched { vertex: 1, .. }));
         // an open cylinder is an annulus (two boundary loops, genus 0): fine topologically, and a
         // torus with a hole punched in it has a handle
         let torus = grid(24, 12, |u, v| {

@@ -65,6 +65,9 @@ pub enum Defect {
     TurnedInUv { panel: usize, at: DVec3 },
     /// A panel whose normal points away from the surface's normal under it.
     TurnedOnSurface { panel: usize, at: DVec3 },
+    /// A panel facing away from the surface where the surface turns by more than a right angle
+    /// between the panel's corners: too long a panel for the surface's curvature there.
+    Coarse { panel: usize, at: DVec3, turn_deg: f64 },
     /// A corner below the limit.
     Sliver { panel: usize, at: DVec3, angle_deg: f64, limit_deg: f64 },
     /// An edge past the limit.
@@ -78,7 +81,10 @@ impl Defect {
     /// Whether the defect is a panel outside the shape limits (which a user's limits can ask
     /// too much of), rather than a layout that is not whole or a panel turned over.
     pub fn is_shape(&self) -> bool {
-        matches!(self, Self::Sliver { .. } | Self::LongEdge { .. } | Self::More { shape: true, .. })
+        matches!(
+            self,
+            Self::Coarse { .. } | Self::Sliver { .. } | Self::LongEdge { .. } | Self::More { shape: true, .. }
+        )
     }
 }
 
@@ -100,6 +106,12 @@ impl std::fmt::Display for Defect {
             Self::TurnedOnSurface { panel, at: p } => {
                 write!(f, "panel {panel} at {} faces away from the design surface", at(p))
             }
+            Self::Coarse { panel, at: p, turn_deg } => write!(
+                f,
+                "panel {panel} at {} faces away from the design surface, which turns by {turn_deg:.0}° between its \
+                 corners: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
+                at(p)
+            ),
             Self::Sliver { panel, at: p, angle_deg, limit_deg } => {
                 write!(f, "panel {panel} at {} has a corner of {angle_deg:.2} deg (the limit is {limit_deg:.2})", at(p))
             }
@@ -243,9 +255,15 @@ fn shape_defects(
         .flat_map_iter(|f| {
             let mut out = Vec::new();
             if let Some(uvs) = mesh.uvs.as_deref() {
-                let uv = mesh.faces[f].iter().map(|v| uvs[*v as usize]).sum::<DVec2>() / 3.0;
+                let corners = mesh.faces[f].map(|v| uvs[v as usize]);
+                let uv = corners.iter().sum::<DVec2>() / 3.0;
                 if mesh.face_area_vector(f).dot(surface.normal(uv)) <= 0.0 {
-                    out.push((f, 0, 0.0, 0.0));
+                    // the largest turn of the surface's normal between the corners
+                    let n = corners.map(|c| surface.normal(c));
+                    let turn = (0..3)
+                        .map(|k| n[k].angle_between(n[(k + 1) % 3]).to_degrees())
+                        .fold(0.0, |a: f64, t| if t.is_nan() { a } else { a.max(t) });
+                    out.push(if turn > 90.0 { (f, 3, turn, 0.0) } else { (f, 0, 0.0, 0.0) });
                 }
             }
             let (angle, edge) = panel_shape(mesh.triangle(f));
@@ -267,18 +285,19 @@ fn shape_defects(
         })
         .collect();
     let mut defects = Vec::new();
-    for kind in 0..3u8 {
+    for kind in [0, 3, 1, 2u8] {
         let of_kind: Vec<_> = found.iter().filter(|d| d.1 == kind).collect();
         for &&(f, _, value, limit) in of_kind.iter().take(LISTED) {
             let at = centroid(f);
             defects.push(match kind {
                 0 => Defect::TurnedOnSurface { panel: f, at },
+                3 => Defect::Coarse { panel: f, at, turn_deg: value },
                 1 => Defect::Sliver { panel: f, at, angle_deg: value, limit_deg: limit },
                 _ => Defect::LongEdge { panel: f, at, length_mm: value, limit_mm: limit },
             });
         }
         if of_kind.len() > LISTED {
-            defects.push(Defect::More { count: of_kind.len() - LISTED, shape: kind > 0 });
+            defects.push(Defect::More { count: of_kind.len() - LISTED, shape: kind != 0 });
         }
     }
     defects

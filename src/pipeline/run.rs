@@ -57,7 +57,9 @@ pub enum PipelineError {
     #[error("{stage} left the layout broken: {defects}")]
     Unsound { stage: String, defects: String },
     /// A layout whose panels cannot meet the shape limits the options ask for.
-    #[error("{stage} cannot meet the panel shape limits (--min-angle, --max-edge-factor): {defects}")]
+    #[error(
+        "{stage} cannot meet the panel shape limits (--min-angle, --max-edge-factor) at this --edge-length: {defects}"
+    )]
     ShapeLimits { stage: String, defects: String },
     #[error(transparent)]
     Write(#[from] crate::io::export::WriteError),

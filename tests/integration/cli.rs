@@ -754,6 +754,31 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
         assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains("the surface folds over itself near (u, v)"), "{name}: {}", stderr(&o));
     }
+    // found by `nurbs_structured`: a crumpled net (control points repeating, in feet) on which a
+    // lattice panel of 7.3 m spans a turn of the surface of 140° and faces away from it (was "left
+    // the layout broken", exit 1): the edge length is too long for the surface there
+    let crumpled = serde_json::json!({"name": "crumpled", "units": "ft", "degree_u": 3, "degree_v": 1,
+        "knots_u": [0, 0, 0, 0, 1, 1, 1, 1], "knots_v": [0, 0, 1, 1],
+        "control_points": [[[0, 33, 0], [0, 0, 0]], [[0, 0, 0], [0, 49, 49]], [[49, 49, 49], [0, 49, 49]],
+            [[49, 49, 0], [49, 14, 49]]]});
+    let file = dir.path().join("crumpled.json");
+    std::fs::write(&file, crumpled.to_string()).unwrap();
+    let out = dir.path().join("crumpled");
+    let o = tessera(
+        &[
+            "panelize",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--layout",
+            "lattice",
+            "--edge-length",
+            "7300",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the surface curves too sharply there for panels this long"), "{}", stderr(&o));
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(

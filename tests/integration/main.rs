@@ -4,6 +4,7 @@ mod cli;
 mod congruence;
 mod corpus;
 mod fabrication;
+mod flattening;
 mod geomdl_oracle;
 mod mesh_input;
 mod nurbs_import;

@@ -91,6 +91,20 @@ pub fn shell_with_oculi() -> Mesh {
     mesh
 }
 
+/// A patch of Enneper's minimal surface over the parameter disc of radius `reach` (dimensionless;
+/// past √3 the surface passes through itself), scaled by `scale_mm`, about 40 edges across the
+/// parameter disc. Its curvature is concentrated at the centre and its rim waves up and down
+/// three times a turn.
+pub fn enneper(reach: f64, scale_mm: f64) -> Mesh {
+    let outline = polar_loop(200, DVec2::ZERO, |_| reach * scale_mm);
+    let mut mesh = plan_mesh(vec![outline], reach * scale_mm / 20.0, reach * scale_mm / 100.0);
+    for p in &mut mesh.positions {
+        let (u, v) = (p.x / scale_mm, p.y / scale_mm);
+        *p = scale_mm * DVec3::new(u - u * u * u / 3.0 + u * v * v, v - v * v * v / 3.0 + v * u * u, u * u - v * v);
+    }
+    mesh
+}
+
 /// Every shell by name.
 pub fn all() -> Vec<(&'static str, Mesh)> {
     vec![

@@ -66,7 +66,7 @@ fn segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
 }
 
 /// Checks a run's panels.obj against its source mesh; `edge_mm` is the target edge length.
-fn check_whole(name: &str, source: &Mesh, out: &Path, report: &Value, edge_mm: f64) {
+pub fn check_whole(name: &str, source: &Mesh, out: &Path, report: &Value, edge_mm: f64) {
     let (positions, grouped) = read_obj(&out.join("panels.obj"));
     let faces: Vec<[usize; 3]> = grouped.iter().map(|(_, f)| *f).collect();
     let src_faces: Vec<[usize; 3]> = source.faces.iter().map(|f| f.map(|v| v as usize)).collect();
