@@ -230,8 +230,16 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     if let Some(m) = &r.mesh_input {
         let p = &m.parametrisation;
         eprintln!(
-            "  mesh           {} vertices, {} triangles ({} welded, {} degenerate dropped); flattened by {:?}, {} hole(s), area ratio {:.3}..{:.3}",
-            m.vertices, m.triangles, m.vertices_welded, m.degenerate_faces_dropped, p.method, p.holes, p.area_ratio_min, p.area_ratio_max
+            "  mesh           {} vertices, {} triangles ({} welded, {} degenerate dropped); flattened by {}, {} hole(s), area ratio {:.3}..{:.3}, angle distortion {:.3} at most",
+            m.vertices,
+            m.triangles,
+            m.vertices_welded,
+            m.degenerate_faces_dropped,
+            p.method.describe(),
+            p.holes,
+            p.area_ratio_min,
+            p.area_ratio_max,
+            p.angle_distortion_max
         );
     }
     let t = &r.tessellation;

@@ -31,6 +31,17 @@ pub enum ParametrisationMethod {
     TutteArap,
 }
 
+impl ParametrisationMethod {
+    /// The method in words, for a summary.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Plane => "projection onto its plane",
+            Self::Lscm => "conformal map (LSCM)",
+            Self::TutteArap => "Tutte embedding relaxed by ARAP (the conformal map folded)",
+        }
+    }
+}
+
 /// What the parametrisation found.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ParametrisationReport {
