@@ -68,6 +68,9 @@ pub enum Defect {
     /// A panel facing away from the surface where the surface turns by more than a right angle
     /// between the panel's corners: too long a panel for the surface's curvature there.
     Coarse { panel: usize, at: DVec3, turn_deg: f64 },
+    /// A panel facing away from the surface that is also a sliver (a corner below the limit):
+    /// the sliver is the fault, of a layout too coarse for the surface's metric there.
+    TurnedSliver { panel: usize, at: DVec3, angle_deg: f64 },
     /// A corner below the limit.
     Sliver { panel: usize, at: DVec3, angle_deg: f64, limit_deg: f64 },
     /// An edge past the limit.
@@ -83,7 +86,11 @@ impl Defect {
     pub fn is_shape(&self) -> bool {
         matches!(
             self,
-            Self::Coarse { .. } | Self::Sliver { .. } | Self::LongEdge { .. } | Self::More { shape: true, .. }
+            Self::Coarse { .. }
+                | Self::TurnedSliver { .. }
+                | Self::Sliver { .. }
+                | Self::LongEdge { .. }
+                | Self::More { shape: true, .. }
         )
     }
 }
@@ -110,6 +117,12 @@ impl std::fmt::Display for Defect {
                 f,
                 "panel {panel} at {} faces away from the design surface, which turns by {turn_deg:.0}° between its \
                  corners: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
+                at(p)
+            ),
+            Self::TurnedSliver { panel, at: p, angle_deg } => write!(
+                f,
+                "panel {panel} at {} is a sliver (a corner of {angle_deg:.2} deg) facing away from the design surface: \
+                 the layout cannot follow the surface there at this edge length (give a shorter --edge-length)",
                 at(p)
             ),
             Self::Sliver { panel, at: p, angle_deg, limit_deg } => {
@@ -254,6 +267,14 @@ fn shape_defects(
         .into_par_iter()
         .flat_map_iter(|f| {
             let mut out = Vec::new();
+            let (angle, edge) = panel_shape(mesh.triangle(f));
+            let (floor, ceiling) = match start {
+                Some(s) => {
+                    let (a0, e0) = panel_shape(s.triangle(f));
+                    (limits.min_angle_deg.min(a0), limits.max_edge_mm.max(e0))
+                }
+                None => (limits.min_angle_deg, limits.max_edge_mm),
+            };
             if let Some(uvs) = mesh.uvs.as_deref() {
                 let corners = mesh.faces[f].map(|v| uvs[v as usize]);
                 let uv = corners.iter().sum::<DVec2>() / 3.0;
@@ -263,17 +284,15 @@ fn shape_defects(
                     let turn = (0..3)
                         .map(|k| n[k].angle_between(n[(k + 1) % 3]).to_degrees())
                         .fold(0.0, |a: f64, t| if t.is_nan() { a } else { a.max(t) });
-                    out.push(if turn > 90.0 { (f, 3, turn, 0.0) } else { (f, 0, 0.0, 0.0) });
+                    out.push(if turn > 90.0 {
+                        (f, 3, turn, 0.0)
+                    } else if angle < floor - 1e-9 {
+                        (f, 4, angle, 0.0)
+                    } else {
+                        (f, 0, 0.0, 0.0)
+                    });
                 }
             }
-            let (angle, edge) = panel_shape(mesh.triangle(f));
-            let (floor, ceiling) = match start {
-                Some(s) => {
-                    let (a0, e0) = panel_shape(s.triangle(f));
-                    (limits.min_angle_deg.min(a0), limits.max_edge_mm.max(e0))
-                }
-                None => (limits.min_angle_deg, limits.max_edge_mm),
-            };
             // a hair of slack: a panel the stage did not touch is not refused for rounding
             if angle < floor - 1e-9 {
                 out.push((f, 1, angle, floor));
@@ -285,13 +304,14 @@ fn shape_defects(
         })
         .collect();
     let mut defects = Vec::new();
-    for kind in [0, 3, 1, 2u8] {
+    for kind in [0, 3, 4, 1, 2u8] {
         let of_kind: Vec<_> = found.iter().filter(|d| d.1 == kind).collect();
         for &&(f, _, value, limit) in of_kind.iter().take(LISTED) {
             let at = centroid(f);
             defects.push(match kind {
                 0 => Defect::TurnedOnSurface { panel: f, at },
                 3 => Defect::Coarse { panel: f, at, turn_deg: value },
+                4 => Defect::TurnedSliver { panel: f, at, angle_deg: value },
                 1 => Defect::Sliver { panel: f, at, angle_deg: value, limit_deg: limit },
                 _ => Defect::LongEdge { panel: f, at, length_mm: value, limit_mm: limit },
             });

@@ -779,6 +779,19 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("the surface curves too sharply there for panels this long"), "{}", stderr(&o));
+    // found by `nurbs_structured`: a net whose control points repeat near one corner and that
+    // curls over by 180°; near that corner the Delaunay and Chebyshev panels are slivers facing
+    // away from the surface (was "left the layout broken", exit 1): the slivers are the fault
+    let curled = serde_json::json!({"name": "curled", "units": "mm", "degree_u": 3, "degree_v": 1,
+        "knots_u": [0, 0, 0, 0, 1, 1, 1, 1], "knots_v": [0, 0, 1, 1],
+        "control_points": [[[2, 1e-308, 1e-308], [1e-308, 1e-308, 1e-308]], [[1e-308, 1e-308, 1e-308], [1e-308, 49, 49]],
+            [[49, 49, 55], [52, 52, 1e-308]], [[119, 9, 0], [2, 1e-308, 1e-308]]]});
+    let file = dir.path().join("curled.json");
+    std::fs::write(&file, curled.to_string()).unwrap();
+    let out = dir.path().join("curled");
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "10"], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is a sliver (a corner of"), "{}", stderr(&o));
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(
