@@ -65,8 +65,8 @@ pub enum Defect {
     TurnedInUv { panel: usize, at: DVec3 },
     /// A panel whose normal points away from the surface's normal under it.
     TurnedOnSurface { panel: usize, at: DVec3 },
-    /// A panel facing away from the surface where the surface turns by more than a right angle
-    /// between the panel's corners: too long a panel for the surface's curvature there.
+    /// A panel facing away from the surface where the surface turns by more than
+    /// [`COARSE_TURN_DEG`] over the panel: too long a panel for the surface's curvature there.
     Coarse { panel: usize, at: DVec3, turn_deg: f64 },
     /// A panel facing away from the surface that is also a sliver (a corner below the limit):
     /// the sliver is the fault, of a layout too coarse for the surface's metric there.
@@ -115,8 +115,8 @@ impl std::fmt::Display for Defect {
             }
             Self::Coarse { panel, at: p, turn_deg } => write!(
                 f,
-                "panel {panel} at {} faces away from the design surface, which turns by {turn_deg:.0}° between its \
-                 corners: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
+                "panel {panel} at {} faces away from the design surface, which turns by {turn_deg:.0}° within the \
+                 panel: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
                 at(p)
             ),
             Self::TurnedSliver { panel, at: p, angle_deg } => write!(
@@ -135,6 +135,12 @@ impl std::fmt::Display for Defect {
         }
     }
 }
+
+/// A panel facing away from the surface is the edge length's fault, not the layout's, when the
+/// surface's normal turns by more than this over the panel (between its corners, edge midpoints
+/// and centre): a surface that curves that sharply within one panel (a radius of curvature under
+/// the panel's size) can put a flat triangle through its corners facing either way.
+const COARSE_TURN_DEG: f64 = 45.0;
 
 /// Most panels a check lists of each kind (the count of the rest is what matters then).
 const LISTED: usize = 3;
@@ -279,12 +285,20 @@ fn shape_defects(
                 let corners = mesh.faces[f].map(|v| uvs[v as usize]);
                 let uv = corners.iter().sum::<DVec2>() / 3.0;
                 if mesh.face_area_vector(f).dot(surface.normal(uv)) <= 0.0 {
-                    // the largest turn of the surface's normal between the corners
-                    let n = corners.map(|c| surface.normal(c));
-                    let turn = (0..3)
-                        .map(|k| n[k].angle_between(n[(k + 1) % 3]).to_degrees())
-                        .fold(0.0, |a: f64, t| if t.is_nan() { a } else { a.max(t) });
-                    out.push(if turn > 90.0 {
+                    // the largest turn of the surface's normal over the panel (between its
+                    // corners, edge midpoints and centre)
+                    let [a, b, c] = corners;
+                    let normals = [a, b, c, 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a), uv].map(|q| surface.normal(q));
+                    let mut turn = 0.0_f64;
+                    for i in 0..normals.len() {
+                        for j in 0..i {
+                            let t = normals[i].angle_between(normals[j]).to_degrees();
+                            if t.is_finite() {
+                                turn = turn.max(t);
+                            }
+                        }
+                    }
+                    out.push(if turn > COARSE_TURN_DEG {
                         (f, 3, turn, 0.0)
                     } else if angle < floor - 1e-9 {
                         (f, 4, angle, 0.0)
