@@ -145,6 +145,9 @@ fn tutte(mesh: &Mesh, topo: &Topology) -> Result<Vec<DVec2>, ParametrisationErro
                 }
             }
         }
+        // a vertex in no face (parametrise allows unused ones) would leave its row empty
+        let largest = triplets.iter().map(|t| t.val).fold(0.0, f64::max);
+        triplets.extend((0..free).map(|i| Triplet::new(i, i, 1e-12 * largest)));
         let x = solve_spd(free, &triplets, &rhs)?;
         for v in 0..all {
             if index[v] != usize::MAX {
