@@ -133,6 +133,7 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
         )));
     }
     check_fold(&normals, cells, &|i, j| (centre(i, j), surface.point(centre(i, j))))?;
+    check_stops(surface, cells, &centre)?;
     // a patch narrower than panels of the edge length can be without a corner under the shape
     // limit (across a strip narrower than `edge × tan(min_angle)`): its width taken as its area
     // over its length, which also sees a needle lying across the parameter directions (fuzz
@@ -218,6 +219,49 @@ fn check_fold(
                         uv.x, uv.y, p.x, p.y, p.z
                     )));
                 }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a surface whose parametrisation stops along a line inside its domain: ∂S/∂u vanishes
+/// all along a line of constant u (or ∂S/∂v along one of constant v), as where control points
+/// repeat (a cubic through P0, P1, P0, P1 moves at a speed (1 − 2u)² and stands still at
+/// u = ½). The surface may be whole there, but the (u, v) domain squashes to nothing across the
+/// line, and the panels laid in it turn over (found by `nurbs_structured`). A line counts as
+/// stopped when the speed along it stays under a hundredth of the median speed; the domain's own
+/// sides are left to the pole checks.
+fn check_stops(
+    surface: &dyn ReferenceSurface,
+    cells: usize,
+    centre: &dyn Fn(usize, usize) -> DVec2,
+) -> Result<(), PipelineError> {
+    let speeds: Vec<(f64, f64)> = (0..cells * cells)
+        .map(|k| {
+            let (_, du, dv) = surface.jacobian(centre(k % cells, k / cells));
+            (du.length(), dv.length())
+        })
+        .collect();
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (mu, mv) = (median(speeds.iter().map(|s| s.0).collect()), median(speeds.iter().map(|s| s.1).collect()));
+    for line in 1..cells - 1 {
+        // the column of constant u, and the row of constant v
+        let column = (0..cells).map(|j| speeds[j * cells + line].0).fold(0.0, f64::max);
+        let row = (0..cells).map(|i| speeds[line * cells + i].1).fold(0.0, f64::max);
+        for (top, median, name) in [(column, mu, "u"), (row, mv, "v")] {
+            if top < 1e-2 * median {
+                let uv = centre(line, line);
+                let at = if name == "u" { uv.x } else { uv.y };
+                return Err(PipelineError::Options(format!(
+                    "the surface's parametrisation stops along the line {name} = {at:.4} inside its domain (∂S/∂{name} \
+                     is under a hundredth of its usual size all along it, where control points repeat), so the \
+                     panels across it would be squashed flat or turned over; remove the repeated control points or \
+                     split the surface there"
+                )));
             }
         }
     }

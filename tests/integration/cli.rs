@@ -792,6 +792,19 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "10"], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a sliver (a corner of"), "{}", stderr(&o));
+    // found by `nurbs_structured`: rows of control points P0, P1, P0, P1 make a cubic that stands
+    // still at u = ½ (its speed is (1 − 2u)²); the Delaunay panels across that line turned over in
+    // (u, v) (exit 1)
+    let stopped = serde_json::json!({"name": "stopped", "units": "mm", "degree_u": 3, "degree_v": 1,
+        "knots_u": [0, 0, 0, 0, 1, 1, 1, 1], "knots_v": [0, 0, 1, 1],
+        "control_points": [[[0, 0, -12], [49, 49, 0]], [[0, 0, 0], [0, -1, 0]], [[0, 0, -12], [49, 49, 0]],
+            [[0, 0, 0], [0, -1, 0]]]});
+    let file = dir.path().join("stopped.json");
+    std::fs::write(&file, stopped.to_string()).unwrap();
+    let out = dir.path().join("stopped");
+    let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "10"], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the surface's parametrisation stops along the line u = 0.48"), "{}", stderr(&o));
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(
