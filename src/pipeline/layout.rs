@@ -107,12 +107,13 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
     let cells = 32;
     let cell = d.size() / cells as f64;
     let centre = |i: usize, j: usize| d.min + cell * DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
-    let normals: Vec<DVec3> = (0..cells * cells)
+    let frames: Vec<(DVec3, DVec3)> = (0..cells * cells)
         .map(|k| {
             let (_, du, dv) = surface.jacobian(centre(k % cells, k / cells));
-            du.cross(dv)
+            (du, dv)
         })
         .collect();
+    let normals: Vec<DVec3> = frames.iter().map(|(du, dv)| du.cross(*dv)).collect();
     let area: f64 = normals.iter().map(|n| n.length()).sum::<f64>() * cell.x * cell.y;
     if area.is_nan() || area <= 1e-9 * sides.extent() * sides.extent() {
         return Err(PipelineError::Options(format!(
@@ -133,7 +134,7 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
         )));
     }
     check_fold(&normals, cells, &|i, j| (centre(i, j), surface.point(centre(i, j))))?;
-    check_stops(surface, cells, &centre)?;
+    check_stops(&frames, cells, &centre)?;
     // a patch narrower than panels of the edge length can be without a corner under the shape
     // limit (across a strip narrower than `edge × tan(min_angle)`): its width taken as its area
     // over its length, which also sees a needle lying across the parameter directions (fuzz
@@ -231,18 +232,14 @@ fn check_fold(
 /// u = ½). The surface may be whole there, but the (u, v) domain squashes to nothing across the
 /// line, and the panels laid in it turn over (found by `nurbs_structured`). A line counts as
 /// stopped when the speed along it stays under a hundredth of the median speed; the domain's own
-/// sides are left to the pole checks.
+/// sides are left to the pole checks. `frames`: ∂S/∂u and ∂S/∂v at the centres of `cells` ×
+/// `cells` cells, row by row.
 fn check_stops(
-    surface: &dyn ReferenceSurface,
+    frames: &[(DVec3, DVec3)],
     cells: usize,
     centre: &dyn Fn(usize, usize) -> DVec2,
 ) -> Result<(), PipelineError> {
-    let speeds: Vec<(f64, f64)> = (0..cells * cells)
-        .map(|k| {
-            let (_, du, dv) = surface.jacobian(centre(k % cells, k / cells));
-            (du.length(), dv.length())
-        })
-        .collect();
+    let speeds: Vec<(f64, f64)> = frames.iter().map(|(du, dv)| (du.length(), dv.length())).collect();
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
