@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use serde_json::json;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
+use tessera::geometry::cut::CutMode;
 use tessera::geometry::LengthUnit;
 use tessera::io::export::gltf::{write_glb, Group};
 use tessera::io::import::gltf::read_gltf_file;
@@ -57,7 +58,7 @@ fn main() -> anyhow::Result<()> {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "target/compare".into()));
     std::fs::create_dir_all(&out)?;
     let roof = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/roof.obj");
-    let design = load_design(&roof, LengthUnit::Mm, 0)?;
+    let design = load_design(&roof, LengthUnit::Mm, 0, CutMode::None)?;
     let options = PanelizeOptions {
         grid: GridOptions { density: Density::EdgeLength { mm: 150.0 }, ..Default::default() },
         ..Default::default()

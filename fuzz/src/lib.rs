@@ -14,6 +14,7 @@ use std::sync::OnceLock;
 
 use arbitrary::{Arbitrary, Unstructured};
 use serde_json::{json, Value};
+use tessera::geometry::cut::CutMode;
 use tessera::geometry::{LengthUnit, Mesh};
 use tessera::pipeline::{self, Design, InputInfo, Layout, Method, NoProgress, PanelizeOptions};
 use tessera::tessellation::Density;
@@ -467,7 +468,7 @@ fn glam_mid(a: glam::DVec2, b: glam::DVec2) -> glam::DVec2 {
 /// Reads `path` as a design and lays it out (and, with `method`, panelises it) at about
 /// `1 / (2 + edge_divisor % 6)` of its extent.
 fn design_run(path: &Path, layout: u8, edge_divisor: u8, method: Option<Method>) {
-    let design = match pipeline::load_design(path, LengthUnit::Mm, 0) {
+    let design = match pipeline::load_design(path, LengthUnit::Mm, 0, CutMode::None) {
         Ok(d) => d,
         Err(e) => return names_the_input(&e),
     };

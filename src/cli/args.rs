@@ -66,6 +66,11 @@ pub struct StageArgs {
     /// Diagonal pattern of the grid: alternating or uniform.
     #[arg(long, default_value = "alternating")]
     pub pattern: DiagonalPattern,
+    /// For a closed mesh or one with handles: cut it open along a seam found from the mesh
+    /// (auto), panelise it and weld the panels back across the seam; or refuse it (none). A disc
+    /// is left as it is.
+    #[arg(long, default_value = "none", value_name = "none|auto")]
+    pub cut: crate::geometry::cut::CutMode,
     /// Mirror images: one panel type for both hands (same), or a type per hand (distinct, for
     /// glass that cannot be turned over and is ordered per hand).
     #[arg(long, default_value = "same", value_name = "same|distinct")]
@@ -408,6 +413,9 @@ impl StageArgs {
         }
         if g("keep_topology") {
             o.keep_topology = self.keep_topology;
+        }
+        if g("cut") {
+            o.cut = self.cut;
         }
         if g("layout") && self.layout.is_some() {
             o.layout = self.layout;

@@ -175,7 +175,7 @@ fn run_one(
     if let Err(e) = refuse_overwriting_input(path, dir) {
         return vec![failed(options.surface_index, dir, e.to_string(), t)];
     }
-    let first = match load_design(path, options.units, options.surface_index) {
+    let first = match load_design(path, options.units, options.surface_index, options.cut) {
         Ok(d) => d,
         Err(e) => return vec![failed(options.surface_index, dir, e.to_string(), t)],
     };
@@ -193,7 +193,7 @@ fn run_one(
         };
         let design = match first.take().filter(|_| k == options.surface_index) {
             Some(d) => d,
-            None => match load_design(path, options.units, k) {
+            None => match load_design(path, options.units, k, options.cut) {
                 Ok(d) => d,
                 Err(e) => {
                     rows.push(failed(k, &out, e.to_string(), t));

@@ -140,7 +140,7 @@ pub fn panelize_command(args: &PanelizeArgs, given: &Given) -> Result<(), CliErr
         return Err(CliError::Usage("panelize takes one --max-deviation (tessera sweep takes several)".into()));
     }
     let options = resolve_options(&args.stages, given, args.tolerance, args.variations)?;
-    let design = load_design(&args.input, options.units, options.surface_index)?;
+    let design = load_design(&args.input, options.units, options.surface_index, options.cut)?;
     let count = design.surface_count();
     if args.stages.surface.is_some() || count == 1 {
         prepare_output(&args.output).map_err(CliError::Usage)?;
@@ -157,7 +157,7 @@ pub fn panelize_command(args: &PanelizeArgs, given: &Given) -> Result<(), CliErr
     );
     panelize_one(args, &design, &options, &args.output.join("surface-0"))?;
     for k in 1..count {
-        let design = load_design(&args.input, options.units, k)?;
+        let design = load_design(&args.input, options.units, k, options.cut)?;
         panelize_one(args, &design, &options, &args.output.join(format!("surface-{k}")))?;
     }
     Ok(())
@@ -392,7 +392,7 @@ pub fn sweep_command(args: &SweepArgs, given: &Given) -> Result<(), CliError> {
     for &t in &args.tolerances {
         check_tolerance(t)?;
     }
-    let design = load_design(&args.input, options.units, options.surface_index)?;
+    let design = load_design(&args.input, options.units, options.surface_index, options.cut)?;
     eprintln!(
         "tessera: sweeping {} variation counts x {} tolerances on {}",
         args.variations.len(),
@@ -434,7 +434,7 @@ fn congruence_sweep_command(args: &SweepArgs, options: &PanelizeOptions) -> Resu
     for &t in &args.tolerances {
         check_tolerance(t)?;
     }
-    let design = load_design(&args.input, options.units, options.surface_index)?;
+    let design = load_design(&args.input, options.units, options.surface_index, options.cut)?;
     eprintln!(
         "tessera: congruence over {} budgets x {} tolerances on {}",
         budgets.len(),

@@ -49,6 +49,15 @@ pub fn flatten(mesh: &Mesh, topo: &Topology) -> Result<(Vec<DVec2>, usize), Para
     Ok((uvs, steps))
 }
 
+/// Relaxes a one-to-one flattening `uvs` of a disc (with holes) towards an isometry by the same
+/// one-to-one ARAP steps as [`flatten`]; returns the number of steps.
+///
+/// # Errors
+/// [`ParametrisationError::Solver`] when the sparse factorisation fails.
+pub fn relax_map(mesh: &Mesh, topo: &Topology, uvs: &mut [DVec2]) -> Result<usize, ParametrisationError> {
+    arap(mesh, topo, uvs)
+}
+
 /// The loop of `topo` taken as the outer boundary: the longest in 3D.
 fn outer_loop(mesh: &Mesh, topo: &Topology) -> usize {
     let length = |lp: &[u32]| -> f64 {

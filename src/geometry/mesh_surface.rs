@@ -8,12 +8,16 @@
 //! (parry's `TriMesh`), mapped back to (u, v) through the same barycentric coordinates.
 
 use glam::{DVec2, DVec3};
+use parry3d_f64::query::PointQuery;
 use parry3d_f64::query::PointQueryWithLocation;
-use parry3d_f64::shape::TriMesh;
+use parry3d_f64::shape::{TriMesh, Triangle};
 
+use std::collections::HashMap;
+
+use super::cut::{CutMode, CutReport, SeamRole};
 use super::mesh::Mesh;
 use super::nurbs::ClosestPoint;
-use super::param::{parametrise, ParametrisationError, ParametrisationReport};
+use super::param::{cut_to_disc, parametrise_with, ParametrisationError, ParametrisationReport};
 use super::region::UvRegion;
 use super::surface::{ReferenceSurface, UvRect};
 use super::uv_grid::UvGrid;
@@ -28,6 +32,12 @@ pub struct MeshSurface {
     locator: UvGrid,
     bvh: TriMesh,
     report: ParametrisationReport,
+    /// The seam the mesh was cut open along (`--cut auto`), and the seam role of each boundary
+    /// vertex by its exact (u, v).
+    seam: Option<(CutReport, HashMap<[u64; 2], SeamRole>)>,
+    /// With a seam: each face's neighbours across its edges (`u32::MAX` on the boundary), and the
+    /// (u, v) distance within which a closest point counts as near its hint.
+    faces_around: Option<(Vec<[u32; 3]>, f64)>,
 }
 
 impl std::fmt::Debug for MeshSurface {
@@ -46,8 +56,33 @@ impl MeshSurface {
     /// # Errors
     /// [`ParametrisationError`] when the mesh is not a disc (with holes) or cannot be flattened.
     pub fn new(mesh: Mesh) -> Result<Self, ParametrisationError> {
+        Self::with_cut(mesh, CutMode::None)
+    }
+
+    /// As [`Self::new`]; with [`CutMode::Auto`] a closed mesh, or one with handles, is first cut
+    /// open into a disc along a seam ([`cut_to_disc`]).
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn with_cut(mesh: Mesh, mode: CutMode) -> Result<Self, ParametrisationError> {
         let mesh = without_unused_vertices(mesh);
-        let p = parametrise(&mesh)?;
+        let (mesh, cut) = match mode {
+            CutMode::None => (mesh, None),
+            CutMode::Auto => match cut_to_disc(&mesh)? {
+                Some(cut) => (cut.mesh.clone(), Some(cut)),
+                None => (mesh, None),
+            },
+        };
+        let p = parametrise_with(&mesh, cut.is_some())?;
+        let seam = cut.map(|c| {
+            let roles = c
+                .roles
+                .iter()
+                .enumerate()
+                .filter_map(|(v, r)| r.map(|r| ([p.uvs[v].x.to_bits(), p.uvs[v].y.to_bits()], r)))
+                .collect();
+            (c.report, roles)
+        });
         let frames = mesh
             .faces
             .iter()
@@ -75,7 +110,32 @@ impl MeshSurface {
         let locator = UvGrid::with_cell_count(p.region.bounds(), mesh.faces.len(), &boxes);
         let bvh = TriMesh::new(mesh.positions.clone(), mesh.faces.clone())
             .map_err(|e| ParametrisationError::Defects(format!("{e:?}")))?;
-        Ok(Self { mesh, uvs: p.uvs, region: p.region, frames, locator, bvh, report: p.report })
+        // with a seam, closest points follow their hints across the faces (see closest_point)
+        let faces_around = seam.as_ref().map(|_| {
+            let t = mesh.topology();
+            let around = t
+                .face_edges
+                .iter()
+                .enumerate()
+                .map(|(f, es)| {
+                    es.map(|e| {
+                        let [a, b] = t.edge_faces[e as usize];
+                        if a as usize == f {
+                            b
+                        } else {
+                            a
+                        }
+                    })
+                })
+                .collect();
+            let reach = mesh
+                .faces
+                .iter()
+                .flat_map(|f| (0..3).map(|k| p.uvs[f[k] as usize].distance(p.uvs[f[(k + 1) % 3] as usize])))
+                .fold(0.0, f64::max);
+            (around, 2.0 * reach)
+        });
+        Ok(Self { mesh, uvs: p.uvs, region: p.region, frames, locator, bvh, report: p.report, seam, faces_around })
     }
 
     /// The source mesh (without parameters).
@@ -91,6 +151,11 @@ impl MeshSurface {
     /// How the mesh was flattened.
     pub fn report(&self) -> &ParametrisationReport {
         &self.report
+    }
+
+    /// The seam the mesh was cut open along, when it was.
+    pub fn cut_report(&self) -> Option<&CutReport> {
+        self.seam.as_ref().map(|s| &s.0)
     }
 
     /// The source mesh with its (u, v) parameters, for keeping the designer's triangulation.
@@ -182,18 +247,72 @@ impl ReferenceSurface for MeshSurface {
         self.clamp_to_domain(uv)
     }
 
-    fn closest_point(&self, target: DVec3, _hint: Option<DVec2>) -> ClosestPoint {
+    /// The closest point of the whole mesh (a BVH query). On a mesh cut open along a seam, a
+    /// point near the seam may be closest to a triangle on its far side, whose (u, v) lie across
+    /// the domain: given a hint farther than a couple of triangles from the closest point in
+    /// (u, v), the point is instead the closest within the basin of the hint — triangles visited
+    /// from the hint's across their edges (never across the seam), nearest first, until none
+    /// left to visit is nearer than the best found.
+    fn closest_point(&self, target: DVec3, hint: Option<DVec2>) -> ClosestPoint {
         let (proj, (f, _)) = self.bvh.project_local_point_and_get_location(target, false);
-        let f = f as usize;
-        let [p, q, r] = self.mesh.faces[f].map(|v| self.mesh.positions[v as usize]);
-        let b = barycentric_3d([p, q, r], proj.point);
-        let [a, bb, c] = self.mesh.faces[f].map(|v| self.uvs[v as usize]);
-        let uv = a * b[0] + bb * b[1] + c * b[2];
-        ClosestPoint { uv, point: proj.point, distance: proj.point.distance(target) }
+        let global = self.on_face(f as usize, proj.point, target);
+        match (hint, &self.faces_around) {
+            (Some(hint), Some((around, reach))) if global.uv.distance(hint) > *reach => {
+                self.closest_near(target, self.locate(hint).0, around)
+            }
+            _ => global,
+        }
     }
 
     fn region(&self) -> Option<&UvRegion> {
         Some(&self.region)
+    }
+
+    fn seam_role(&self, uv: DVec2) -> Option<SeamRole> {
+        self.seam.as_ref().and_then(|(_, roles)| roles.get(&[uv.x.to_bits(), uv.y.to_bits()]).copied())
+    }
+}
+
+impl MeshSurface {
+    /// The closest point of a point `point` on face `f` to `target`.
+    fn on_face(&self, f: usize, point: DVec3, target: DVec3) -> ClosestPoint {
+        let [p, q, r] = self.mesh.faces[f].map(|v| self.mesh.positions[v as usize]);
+        let b = barycentric_3d([p, q, r], point);
+        let [a, bb, c] = self.mesh.faces[f].map(|v| self.uvs[v as usize]);
+        let uv = a * b[0] + bb * b[1] + c * b[2];
+        ClosestPoint { uv, point, distance: point.distance(target) }
+    }
+
+    /// The closest point to `target` in the basin of face `start`: faces visited across their
+    /// edges nearest first, until every face left to visit is farther than the best found.
+    fn closest_near(&self, target: DVec3, start: usize, around: &[[u32; 3]]) -> ClosestPoint {
+        use std::cmp::Reverse;
+        use std::collections::{BinaryHeap, HashSet};
+        let project = |f: usize| {
+            let [p, q, r] = self.mesh.faces[f].map(|v| self.mesh.positions[v as usize]);
+            let point = Triangle::new(p, q, r).project_local_point(target, false).point;
+            (point.distance(target), point)
+        };
+        let (d0, p0) = project(start);
+        let mut best = (d0, start, p0);
+        let mut seen = HashSet::from([start]);
+        let mut heap = BinaryHeap::from([Reverse((d0.to_bits(), start))]);
+        while let Some(Reverse((bits, f))) = heap.pop() {
+            if f64::from_bits(bits) > best.0 {
+                break;
+            }
+            for &g in &around[f] {
+                if g == u32::MAX || !seen.insert(g as usize) {
+                    continue;
+                }
+                let (d, point) = project(g as usize);
+                if d < best.0 || (d == best.0 && (g as usize) < best.1) {
+                    best = (d, g as usize, point);
+                }
+                heap.push(Reverse((d.to_bits(), g as usize)));
+            }
+        }
+        self.on_face(best.1, best.2, target)
     }
 }
 

@@ -3,6 +3,7 @@
 
 mod bijective;
 pub mod curve;
+pub mod cut;
 pub mod knots;
 pub mod mesh;
 pub mod mesh_surface;

@@ -16,6 +16,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::bijective;
+use super::cut::{cut_open, Cut};
 use super::mesh::{Mesh, MeshDefect, Topology};
 use super::region::{RegionError, UvRegion};
 
@@ -29,6 +30,9 @@ pub enum ParametrisationMethod {
     Lscm,
     /// Tutte embedding relaxed by one-to-one ARAP steps (when the conformal map folds).
     TutteArap,
+    /// The conformal map relaxed by one-to-one ARAP steps (a mesh cut open along a seam, whose
+    /// conformal map shrinks and swells its area too much for panels of one edge length).
+    LscmArap,
 }
 
 impl ParametrisationMethod {
@@ -38,6 +42,7 @@ impl ParametrisationMethod {
             Self::Plane => "projection onto its plane",
             Self::Lscm => "conformal map (LSCM)",
             Self::TutteArap => "Tutte embedding relaxed by ARAP (the conformal map folded)",
+            Self::LscmArap => "conformal map (LSCM) relaxed by ARAP (cut open along a seam)",
         }
     }
 }
@@ -73,12 +78,16 @@ pub enum ParametrisationError {
     Empty,
     #[error("the mesh is not a clean surface: {0}")]
     Defects(String),
-    #[error("the mesh is closed (no boundary edge): tessera panelises open surfaces; cut it open along a seam")]
+    #[error(
+        "the mesh is closed (no boundary edge): tessera panelises open surfaces; `--cut auto` opens it along a seam \
+         and welds the panels back across it"
+    )]
     Closed,
     #[error("the mesh has {0} separate pieces: panelise each piece on its own")]
     Pieces(usize),
     #[error(
-        "the mesh has {0} handle(s) (genus {0}): only discs and discs with holes can be flattened; cut the handles open"
+        "the mesh has {0} handle(s) (genus {0}): only discs and discs with holes can be flattened; `--cut auto` cuts \
+         the handles open along a seam and welds the panels back across it"
     )]
     Handles(usize),
     #[error(
@@ -95,6 +104,8 @@ pub enum ParametrisationError {
          parts one by one", at[0], at[1], at[2]
     )]
     Pinched { vertex: u32, at: [f64; 3] },
+    #[error("the seam cutting the mesh open failed: {0}")]
+    Cut(String),
     #[error("the conformal-map solve failed: {0}")]
     Solver(String),
 }
@@ -117,28 +128,28 @@ pub struct Parametrisation {
 /// O(V + F) for the projection; the LSCM fallback is one sparse factorisation of a 2V × 2V
 /// system of the mesh's (planar-graph) sparsity.
 pub fn parametrise(mesh: &Mesh) -> Result<Parametrisation, ParametrisationError> {
+    parametrise_with(mesh, false)
+}
+
+/// As [`parametrise`]; with `isometric`, the plane projection is not tried and a one-to-one
+/// conformal map is relaxed by ARAP steps towards an isometry (for a mesh cut open along a seam:
+/// a closed or handled surface opened into a disc has no plane to project on, and its conformal
+/// map varies the area scale tenfold and more, where the panels of one edge length need it even).
+///
+/// # Errors
+/// As [`parametrise`].
+pub fn parametrise_with(mesh: &Mesh, isometric: bool) -> Result<Parametrisation, ParametrisationError> {
     if mesh.faces.is_empty() {
         return Err(ParametrisationError::Empty);
     }
-    let defects: Vec<MeshDefect> = mesh
-        .validate()
-        .into_iter()
-        .filter(|d| !matches!(d, MeshDefect::UnusedVertex { .. } | MeshDefect::UvCountMismatch { .. }))
-        .collect();
-    if !defects.is_empty() {
-        let mut list: Vec<String> = defects.iter().take(5).map(ToString::to_string).collect();
-        if defects.len() > 5 {
-            list.push(format!("and {} more", defects.len() - 5));
-        }
-        return Err(ParametrisationError::Defects(list.join("; ")));
-    }
+    check_clean(mesh)?;
     let topo = mesh.topology();
     check_disc_with_holes(mesh, &topo)?;
 
     let plane = project_to_plane(mesh);
     let plane_flipped = count_flipped(mesh, &plane);
     let (mut lscm_flipped, mut lscm_crossed, mut arap_steps) = (0, false, 0);
-    let (method, uvs) = if plane_flipped == 0 && region_of(&topo, &plane).is_ok() {
+    let (method, uvs) = if !isometric && plane_flipped == 0 && region_of(&topo, &plane).is_ok() {
         (ParametrisationMethod::Plane, plane)
     } else {
         // the conformal map where it is one-to-one, else the map that always is
@@ -148,6 +159,10 @@ pub fn parametrise(mesh: &Mesh) -> Result<Parametrisation, ParametrisationError>
             lscm_crossed = lscm_flipped == 0 && region_of(&topo, uvs).is_err();
         }
         match conformal {
+            Ok(mut uvs) if lscm_flipped == 0 && !lscm_crossed && isometric => {
+                arap_steps = bijective::relax_map(mesh, &topo, &mut uvs)?;
+                (ParametrisationMethod::LscmArap, uvs)
+            }
             Ok(uvs) if lscm_flipped == 0 && !lscm_crossed => (ParametrisationMethod::Lscm, uvs),
             _ => {
                 let (uvs, steps) = bijective::flatten(mesh, &topo)?;
@@ -210,9 +225,36 @@ fn angle_distortion(mesh: &Mesh, f: usize, uvs: &[DVec2]) -> Option<f64> {
 /// Refuses closed meshes, several pieces and handles (Euler characteristic V − E + F = 2 − b for
 /// a connected orientable surface of genus 0 with b boundary loops).
 fn check_disc_with_holes(mesh: &Mesh, topo: &Topology) -> Result<(), ParametrisationError> {
+    let genus = genus_of(mesh, topo)?;
     if topo.boundary_loops.is_empty() {
         return Err(ParametrisationError::Closed);
     }
+    if genus > 0 {
+        return Err(ParametrisationError::Handles(genus));
+    }
+    Ok(())
+}
+
+/// Refuses a mesh with defects (unused vertices and missing parameters aside).
+fn check_clean(mesh: &Mesh) -> Result<(), ParametrisationError> {
+    let defects: Vec<MeshDefect> = mesh
+        .validate()
+        .into_iter()
+        .filter(|d| !matches!(d, MeshDefect::UnusedVertex { .. } | MeshDefect::UvCountMismatch { .. }))
+        .collect();
+    if defects.is_empty() {
+        return Ok(());
+    }
+    let mut list: Vec<String> = defects.iter().take(5).map(ToString::to_string).collect();
+    if defects.len() > 5 {
+        list.push(format!("and {} more", defects.len() - 5));
+    }
+    Err(ParametrisationError::Defects(list.join("; ")))
+}
+
+/// The genus of a connected surface without pinched vertices; several pieces and pinched
+/// vertices are refused.
+fn genus_of(mesh: &Mesh, topo: &Topology) -> Result<usize, ParametrisationError> {
     let used: Vec<bool> = {
         let mut u = vec![false; mesh.vertex_count()];
         mesh.faces.iter().flatten().for_each(|&v| u[v as usize] = true);
@@ -232,11 +274,23 @@ fn check_disc_with_holes(mesh: &Mesh, topo: &Topology) -> Result<(), Parametrisa
     let v = used.iter().filter(|u| **u).count() as i64;
     let chi = v - topo.edges.len() as i64 + mesh.faces.len() as i64;
     let b = topo.boundary_loops.len() as i64;
-    let genus = (2 - b - chi) / 2;
-    if genus > 0 {
-        return Err(ParametrisationError::Handles(genus as usize));
+    Ok(((2 - b - chi) / 2).max(0) as usize)
+}
+
+/// Cuts `mesh` open into a disc when it is closed or has handles (`None` when it is a disc,
+/// with holes or not, already).
+///
+/// # Errors
+/// As [`parametrise`], for a mesh that is not clean, in several pieces or pinched; and
+/// [`ParametrisationError::Cut`] when the seam does not give one disc.
+pub fn cut_to_disc(mesh: &Mesh) -> Result<Option<Cut>, ParametrisationError> {
+    if mesh.faces.is_empty() {
+        return Err(ParametrisationError::Empty);
     }
-    Ok(())
+    check_clean(mesh)?;
+    let topo = mesh.topology();
+    let genus = genus_of(mesh, &topo)?;
+    cut_open(mesh, &topo, genus).map_err(ParametrisationError::Cut)
 }
 
 /// Connected components of the faces (union–find over shared vertices).

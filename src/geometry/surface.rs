@@ -7,6 +7,7 @@
 
 use glam::{DVec2, DVec3};
 
+use super::cut::SeamRole;
 use super::nurbs::{ClosestPoint, NurbsSurface};
 use super::region::UvRegion;
 
@@ -153,6 +154,12 @@ pub trait ReferenceSurface: Sync {
     /// The domain as a polygonal region, when it is not the whole rectangle [`Self::domain`]
     /// (trimmed surfaces, flattened meshes).
     fn region(&self) -> Option<&UvRegion> {
+        None
+    }
+
+    /// Where a point of the domain's boundary (one of [`Self::region`]'s loop points, by its
+    /// exact (u, v)) lies on a seam the surface was cut open along (`None`: on no seam).
+    fn seam_role(&self, _uv: DVec2) -> Option<SeamRole> {
         None
     }
 }

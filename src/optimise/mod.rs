@@ -10,5 +10,5 @@ pub mod relax;
 pub mod release;
 
 pub use congruence::{congruence, congruence_from, CongruenceError, CongruenceOptions, CongruenceReport};
-pub use relax::{relax, Damping, RelaxError, RelaxOptions, RelaxReport};
-pub use release::{release, BoundaryMode, ReleaseBudget, ReleaseError, ReleaseOptions, ReleaseReport};
+pub use relax::{relax, relax_pinned, Damping, RelaxError, RelaxOptions, RelaxReport};
+pub use release::{release, release_pinned, BoundaryMode, ReleaseBudget, ReleaseError, ReleaseOptions, ReleaseReport};

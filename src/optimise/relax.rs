@@ -141,6 +141,22 @@ pub fn relax(
     options: &RelaxOptions,
     on_iteration: &mut dyn FnMut(usize, usize),
 ) -> Result<RelaxReport, RelaxError> {
+    relax_pinned(mesh, topo, surface, options, &[], on_iteration)
+}
+
+/// As [`relax`], with the nodes marked in `pinned` (when it is not empty) held where they are
+/// (the nodes on a seam, whose twins on its other side must stay at the same point).
+///
+/// # Errors
+/// As [`relax`].
+pub fn relax_pinned(
+    mesh: &mut Mesh,
+    topo: &Topology,
+    surface: &dyn ReferenceSurface,
+    options: &RelaxOptions,
+    pinned: &[bool],
+    on_iteration: &mut dyn FnMut(usize, usize),
+) -> Result<RelaxReport, RelaxError> {
     let Some(mut uvs) = mesh.uvs.clone() else {
         return Err(RelaxError::NoParameters);
     };
@@ -158,7 +174,10 @@ pub fn relax(
     if !(rest.is_finite() && rest >= 0.0) {
         return Err(RelaxError::BadRestLength(rest));
     }
-    let constraints = boundary_constraints(mesh, topo, &uvs, options.corner_angle_deg);
+    let mut constraints = boundary_constraints(mesh, topo, &uvs, options.corner_angle_deg);
+    for (c, _) in constraints.iter_mut().zip(pinned).filter(|(_, p)| **p) {
+        *c = NodeConstraint::Fixed;
+    }
     let n = mesh.vertex_count();
     let neighbours = Neighbours::of(topo, n);
     let vertex_faces = vertex_faces(mesh);

@@ -210,6 +210,22 @@ pub fn release(
     options: &ReleaseOptions,
     on_iteration: &mut dyn FnMut(usize, usize),
 ) -> Result<ReleaseReport, ReleaseError> {
+    release_pinned(mesh, topo, surface, options, &[], on_iteration)
+}
+
+/// As [`release`], with the nodes marked in `pinned` (when it is not empty) held where they are
+/// whatever the boundary mode (the nodes on a seam, whose twins must stay at the same point).
+///
+/// # Errors
+/// As [`release`].
+pub fn release_pinned(
+    mesh: &mut Mesh,
+    topo: &Topology,
+    surface: &dyn ReferenceSurface,
+    options: &ReleaseOptions,
+    pinned: &[bool],
+    on_iteration: &mut dyn FnMut(usize, usize),
+) -> Result<ReleaseReport, ReleaseError> {
     if options.variations == 0 {
         return Err(ReleaseError::NoVariations(0));
     }
@@ -250,7 +266,8 @@ pub fn release(
     let mut index = vec![usize::MAX; n];
     let mut unknowns = Vec::new();
     for v in 0..n {
-        if options.boundary == BoundaryMode::Free || !topo.is_boundary_vertex[v] {
+        let moves = options.boundary == BoundaryMode::Free || !topo.is_boundary_vertex[v];
+        if moves && !pinned.get(v).copied().unwrap_or(false) {
             index[v] = unknowns.len();
             unknowns.push(v);
         }

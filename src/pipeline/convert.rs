@@ -71,7 +71,7 @@ pub fn convert(
         write_mesh(output, &file.mesh, &file.groups, &file.face_group, output_units)?;
         return Ok(summary("mesh", &file.mesh));
     }
-    let design = load_design(input, options.units, options.surface_index)?;
+    let design = load_design(input, options.units, options.surface_index, options.cut)?;
     if out_ext == "json" {
         let Design::Nurbs { document, index } = &design else {
             return Err(PipelineError::Options(

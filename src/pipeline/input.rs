@@ -6,6 +6,7 @@ use std::path::Path;
 use glam::{DVec2, DVec3};
 use serde::Serialize;
 
+use crate::geometry::cut::{CutMode, CutReport};
 use crate::geometry::{
     LengthUnit, Mesh, MeshSurface, NurbsSurface, ParametrisationReport, ReferenceSurface, TrimmedSurface, UvRegion,
 };
@@ -26,6 +27,8 @@ pub struct MeshInputReport {
     pub groups: Vec<String>,
     pub degenerate_faces_dropped: usize,
     pub vertices_welded: usize,
+    /// The seam a closed mesh, or one with handles, was cut open along (`--cut auto`).
+    pub cut: Option<CutReport>,
     pub parametrisation: ParametrisationReport,
 }
 
@@ -99,7 +102,15 @@ impl Design {
         }
     }
 
-    /// What the mesh reader found, for mesh inputs.
+    /// The seam a mesh design was cut open along (`--cut auto`), when it was.
+    pub fn cut(&self) -> Option<&CutReport> {
+        match self {
+            Self::Mesh { surface, .. } => surface.cut_report(),
+            _ => None,
+        }
+    }
+
+    /// What was read from a mesh file.
     pub fn mesh_input(&self) -> Option<&MeshInputReport> {
         match self {
             Self::Mesh { input, .. } => Some(input),
@@ -170,12 +181,13 @@ pub fn read_mesh(path: &Path, units: LengthUnit) -> Result<MeshFile, ImportError
     }
 }
 
-/// Reads `path` as a design surface: surface `index` of a NURBS file, or a mesh.
+/// Reads `path` as a design surface: surface `index` of a NURBS file, or a mesh (with
+/// [`CutMode::Auto`], a closed one or one with handles cut open along a seam).
 ///
 /// # Errors
 /// [`ImportError`] for an unreadable, malformed or unsupported file, a surface index beyond the
 /// file's, or a mesh that cannot be flattened (closed, several pieces, handles).
-pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Design, ImportError> {
+pub fn load_design(path: &Path, units: LengthUnit, index: usize, cut: CutMode) -> Result<Design, ImportError> {
     match extension(path).as_str() {
         "json" => {
             let document = read_document(path, units)?;
@@ -203,7 +215,7 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
         "obj" | "ply" | "gltf" | "glb" => {
             let file = read_mesh(path, units)?;
             let (vertices, triangles) = (file.mesh.vertex_count(), file.mesh.faces.len());
-            let surface = MeshSurface::new(file.mesh)
+            let surface = MeshSurface::with_cut(file.mesh, cut)
                 .map_err(|e| ImportError::unsupported(path, format!("cannot panelise this mesh: {e}")))?;
             let input = MeshInputReport {
                 vertices,
@@ -211,6 +223,7 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize) -> Result<Desig
                 groups: file.groups,
                 degenerate_faces_dropped: file.degenerate_dropped,
                 vertices_welded: file.welded,
+                cut: surface.cut_report().copied(),
                 parametrisation: *surface.report(),
             };
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();

@@ -435,6 +435,13 @@ fn design_region(design: &Design) -> Result<(&dyn ReferenceSurface, UvRegion), P
 /// One half of the domain, on one side of the best mirror plane, triangulated and mirrored.
 fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> Result<Tessellation, PipelineError> {
     let mm = retriangulation_edge(options, "symmetric")?;
+    if design.cut().is_some() {
+        return Err(PipelineError::Options(
+            "--layout symmetric does not apply to a mesh cut open along a seam (--cut auto): the seam is not mirrored \
+             in its (u, v) domain; use delaunay, chebyshev or auto"
+                .into(),
+        ));
+    }
     let (surface, region) = design_region(design)?;
     let tol = options.symmetry_tolerance_mm;
     // the best mirror the (u, v) parametrisation carries
@@ -497,7 +504,7 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     for layout in layouts {
         consider(plain(design, options, layout)?, layout.name())?;
     }
-    if by_edge_length && !pole && !found.mirrors.is_empty() {
+    if by_edge_length && !pole && !found.mirrors.is_empty() && design.cut().is_none() {
         // a mirror the parametrisation does not carry is not an error here: auto skips it
         if let Ok(t) = symmetric(design, options, found.clone()) {
             consider(t, Layout::Symmetric.name())?;

@@ -9,6 +9,7 @@ pub mod options;
 pub mod progress;
 pub mod report;
 pub mod run;
+pub mod seam;
 pub mod sweep;
 
 pub use config::{default_config_text, load_config, parse_config, ConfigError};

@@ -22,6 +22,9 @@ pub struct PanelizeOptions {
     pub layout: Option<Layout>,
     /// Symmetries are searched within this distance, mm (default 5; `symmetric` and `auto` layouts).
     pub symmetry_tolerance_mm: f64,
+    /// Whether a closed mesh, or one with handles, is cut open along a seam (`auto`) or refused
+    /// (`none`, the default).
+    pub cut: crate::geometry::cut::CutMode,
     /// Keep a mesh input's own triangles and only move its vertices (default false: retriangulate).
     pub keep_topology: bool,
     /// Dynamic relaxation.
@@ -67,6 +70,7 @@ impl Default for PanelizeOptions {
             grid: GridOptions::default(),
             layout: None,
             symmetry_tolerance_mm: 5.0,
+            cut: crate::geometry::cut::CutMode::None,
             keep_topology: false,
             relax: RelaxOptions::default(),
             relax_repeating_layouts: None,

@@ -16,6 +16,7 @@ use super::report::{
     EdgeLengthReport, HandCounts, HeatMapReport, KinkReport, MappingReport, MeshReport, RelaxSection, Report,
     SymmetryError, TessellationReport, Timings,
 };
+use super::seam::LayoutSeam;
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
 use crate::geometry::soundness::{self, Defect, ShapeLimits};
@@ -23,8 +24,8 @@ use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::budget::project_onto_budget;
 use crate::optimise::{
-    congruence, relax, release, CongruenceError, CongruenceReport, RelaxError, ReleaseBudget, ReleaseError,
-    ReleaseOptions, ReleaseReport,
+    congruence, relax_pinned, release_pinned, CongruenceError, CongruenceReport, RelaxError, ReleaseBudget,
+    ReleaseError, ReleaseOptions, ReleaseReport,
 };
 use crate::panels::{bin_triangles, BinError, Handedness, PanelLayout};
 use crate::tessellation::{symmetry_error_mm, DelaunayError, GridError};
@@ -122,6 +123,9 @@ pub struct Prepared {
     /// The panel shape limits every stage is held to.
     pub limits: ShapeLimits,
     pub timings: Timings,
+    /// The nodes on the seam of a design cut open (`--cut auto`): held fixed by every stage, and
+    /// welded to their twins once the panels have moved.
+    pub seam: Option<LayoutSeam>,
 }
 
 impl Prepared {
@@ -133,6 +137,38 @@ impl Prepared {
         } else {
             (vec![&self.initial], vec!["layout".into()])
         }
+    }
+
+    /// The nodes a stage must hold where they are (the seam's; empty without one).
+    pub fn pinned(&self) -> &[bool] {
+        self.seam.as_ref().map_or(&[], |s| s.on_seam.as_slice())
+    }
+
+    /// `mesh` (one of this layout's meshes, moved or not) welded across the seam; as it is
+    /// without one.
+    ///
+    /// # Errors
+    /// [`PipelineError::Unsound`] when twins across the seam moved apart.
+    pub fn weld(&self, mesh: Mesh) -> Result<Mesh, PipelineError> {
+        match &self.seam {
+            Some(seam) => seam.weld(&mesh),
+            None => Ok(mesh),
+        }
+    }
+
+    /// The meshes welded across the seam, with their topology (the prepared meshes as they are
+    /// without a seam): what the measurements and the outputs are made from.
+    ///
+    /// # Errors
+    /// As [`Self::weld`].
+    pub fn welded(&self) -> Result<Self, PipelineError> {
+        if self.seam.is_none() {
+            return Ok(self.clone());
+        }
+        let initial = self.weld(self.initial.clone())?;
+        let relaxed = self.weld(self.relaxed.clone())?;
+        let topology = initial.topology();
+        Ok(Self { initial, relaxed, topology, seam: None, mirror: None, ..self.clone() })
     }
 }
 
@@ -162,6 +198,8 @@ pub fn prepare(
         return Err(PipelineError::InvalidMesh(list.join("; ")));
     }
     let topology = initial.topology();
+    let seam = design.cut().map(|cut| LayoutSeam::find(&initial, &topology, cut)).transpose()?;
+    let pinned = seam.as_ref().map_or(&[][..], |s| s.on_seam.as_slice());
     progress.finish();
     timings.tessellate = t.elapsed().as_secs_f64();
 
@@ -177,7 +215,9 @@ pub fn prepare(
     } else {
         progress.start(Stage::Relax, options.relax.max_iterations);
         let mut relaxed = initial.clone();
-        let report = relax(&mut relaxed, &topology, surface, &options.relax, &mut |done, _| progress.advance(done))?;
+        let report = relax_pinned(&mut relaxed, &topology, surface, &options.relax, pinned, &mut |done, _| {
+            progress.advance(done)
+        })?;
         progress.finish();
         // a relaxation that would open, turn or squash panels is not used
         let defects = check(design, &relaxed, limits, Some(&initial));
@@ -189,7 +229,7 @@ pub fn prepare(
         }
     };
     timings.relax = t.elapsed().as_secs_f64();
-    Ok(Prepared { initial, relaxed, topology, tessellation, mirror, relax: relax_section, limits, timings })
+    Ok(Prepared { initial, relaxed, topology, tessellation, mirror, relax: relax_section, limits, timings, seam })
 }
 
 /// Whether the mesh a moving stage (`stage`) returns is sound against the mesh it started from
@@ -251,12 +291,16 @@ pub fn release_stage(
     let t = Instant::now();
     progress.start(Stage::Release, options.max_iterations);
     let mut mesh = prepared.relaxed.clone();
-    let mut report = release(&mut mesh, &prepared.topology, surface, options, &mut |done, _| progress.advance(done))?;
+    let mut report =
+        release_pinned(&mut mesh, &prepared.topology, surface, options, prepared.pinned(), &mut |done, _| {
+            progress.advance(done)
+        })?;
     let mut unbounded = None;
     if let Some(budget) = options.max_deviation_mm {
         let before = mesh.clone();
         let (deviation, _) = deviations(&mesh, surface);
-        let all = vec![true; mesh.vertex_count()];
+        let all: Vec<bool> =
+            (0..mesh.vertex_count()).map(|v| !prepared.pinned().get(v).copied().unwrap_or(false)).collect();
         let mut uvs = mesh.uvs.clone().unwrap_or_default();
         let projected =
             project_onto_budget(surface, &all, &mut mesh.positions, &mut uvs, budget * RELEASE_BUDGET_MARGIN);
@@ -377,6 +421,9 @@ pub fn panelize(
     }
     let mut timings = prepared.timings;
     timings.release = released.seconds;
+    // a design cut open is measured and written welded back across its seam
+    released.mesh = prepared.weld(released.mesh)?;
+    let prepared = prepared.welded()?;
 
     let t = Instant::now();
     progress.start(Stage::Bin, 0);

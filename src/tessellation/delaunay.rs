@@ -16,6 +16,7 @@ use serde::Serialize;
 use spade::{AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation};
 use thiserror::Error;
 
+use crate::geometry::cut::SeamRole;
 use crate::geometry::{Mesh, ReferenceSurface, RegionError, UvMirror, UvRegion};
 
 /// Options of [`delaunay`].
@@ -158,8 +159,9 @@ fn triangulate_with(
     };
     // boundary loops resampled on the surface: (u, v) on the original loop, and the same points
     // in the flattened plane
+    let corners = loop_corners(surface, &metric, &loops, &forced);
     let resampled: Vec<Vec<(DVec2, DVec2)>> =
-        loops.iter().zip(&forced).map(|(lp, f)| resample_loop(surface, &metric, lp, f, h)).collect();
+        loops.iter().zip(&corners).map(|(lp, c)| resample_loop(surface, &metric, lp, c, h)).collect();
     let boundary = UvRegion::new(resampled.iter().map(|lp| lp.iter().map(|q| q.1).collect()).collect())
         .map_err(DelaunayError::Boundary)?;
     let mut vertices: Vec<Point2<f64>> = Vec::new();
@@ -587,31 +589,68 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     y0 + (y1 - y0) * (x - x0) / (x1 - x0)
 }
 
+/// The points of every loop that are corners: where the loop turns by more than [`CORNER_DEG`]
+/// in the flattened plane, or `forced`. On a seam the surface was cut open along, a strand's
+/// ends are corners, and a point inside a strand is one exactly when its copy on the strand's
+/// other side is (where either turns), so the two sides are resampled alike.
+fn loop_corners(
+    surface: &dyn ReferenceSurface,
+    metric: &Flattening,
+    loops: &[Vec<DVec2>],
+    forced: &[Vec<bool>],
+) -> Vec<Vec<bool>> {
+    let cos_corner = CORNER_DEG.to_radians().cos();
+    let turns = |lp: &[DVec2], k: usize| {
+        let n = lp.len();
+        let (p, q, r) =
+            (metric.to_plane(lp[(k + n - 1) % n]), metric.to_plane(lp[k]), metric.to_plane(lp[(k + 1) % n]));
+        (q - p).normalize_or_zero().dot((r - q).normalize_or_zero()) < cos_corner
+    };
+    let roles: Vec<Vec<Option<SeamRole>>> =
+        loops.iter().map(|lp| lp.iter().map(|uv| surface.seam_role(*uv)).collect()).collect();
+    let mut strand_corners = std::collections::HashSet::new();
+    for (lp, r) in loops.iter().zip(&roles) {
+        for k in 0..lp.len() {
+            if let Some(SeamRole::Run(key)) = r[k] {
+                if turns(lp, k) {
+                    strand_corners.insert(key);
+                }
+            }
+        }
+    }
+    loops
+        .iter()
+        .zip(&roles)
+        .zip(forced)
+        .map(|((lp, r), f)| {
+            (0..lp.len())
+                .map(|k| {
+                    f[k] || match r[k] {
+                        None => turns(lp, k),
+                        Some(SeamRole::End) => true,
+                        Some(SeamRole::Run(key)) => strand_corners.contains(&key),
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Resamples a closed (u, v) polyline at spacing `h` measured on the surface (chords between
-/// lifted loop points), keeping corners; returns each new point in (u, v) — on the original
-/// polyline — and in the flattened plane.
+/// lifted loop points), keeping the `corner` points; returns each new point in (u, v) — on the
+/// original polyline — and in the flattened plane.
 fn resample_loop(
     surface: &dyn ReferenceSurface,
     metric: &Flattening,
     lp: &[DVec2],
-    forced: &[bool],
+    corner: &[bool],
     h: f64,
 ) -> Vec<(DVec2, DVec2)> {
     let n = lp.len();
     let plane: Vec<DVec2> = lp.iter().map(|p| metric.to_plane(*p)).collect();
     let lifted: Vec<DVec3> = lp.iter().map(|p| surface.point(*p)).collect();
     let seg_len: Vec<f64> = (0..n).map(|k| lifted[k].distance(lifted[(k + 1) % n])).collect();
-    let cos_corner = CORNER_DEG.to_radians().cos();
-    let mut corners: Vec<usize> = (0..n)
-        .filter(|&k| {
-            if forced[k] {
-                return true;
-            }
-            let a = (plane[k] - plane[(k + n - 1) % n]).normalize_or_zero();
-            let b = (plane[(k + 1) % n] - plane[k]).normalize_or_zero();
-            a.dot(b) < cos_corner
-        })
-        .collect();
+    let mut corners: Vec<usize> = (0..n).filter(|&k| corner[k]).collect();
     if corners.is_empty() {
         corners.push(0);
     }

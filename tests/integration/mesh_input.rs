@@ -7,6 +7,7 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use glam::DVec3;
+use tessera::geometry::cut::CutMode;
 use tessera::geometry::{LengthUnit, ParametrisationMethod, ReferenceSurface};
 use tessera::io::import::gltf::read_gltf_file;
 use tessera::pipeline::{load_design, Design, PanelizeOptions};
@@ -55,7 +56,7 @@ fn every_corpus_mesh_loads_or_is_refused_by_name_within_a_time_bound() {
         let (tx, rx) = mpsc::channel();
         let path = f.clone();
         let worker = std::thread::spawn(move || {
-            let r = load_design(&path, LengthUnit::Mm, 0).map(|_| ()).map_err(|e| e.to_string());
+            let r = load_design(&path, LengthUnit::Mm, 0, CutMode::None).map(|_| ()).map_err(|e| e.to_string());
             let _ = tx.send(r);
         });
         match rx.recv_timeout(Duration::from_secs(30)) {
@@ -234,7 +235,7 @@ fn gltf_uris_outside_the_folder_are_refused() {
 }
 
 fn roof(name: &str) -> Design {
-    load_design(&fixture(name), LengthUnit::Mm, 0).unwrap_or_else(|e| panic!("{e}"))
+    load_design(&fixture(name), LengthUnit::Mm, 0, CutMode::None).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
@@ -397,7 +398,7 @@ print(json.dumps(out))
         let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(info["format"], "PLY");
         assert_eq!([&info["vertices"], &info["triangles"]], [&counts[enc][0], &counts[enc][1]], "{enc}: {info}");
-        let mesh = load_design(&file, LengthUnit::Mm, 0).unwrap();
+        let mesh = load_design(&file, LengthUnit::Mm, 0, CutMode::None).unwrap();
         assert!(matches!(mesh, Design::Mesh { .. }), "{enc}");
     }
     // a whole run from the binary file, and tessera's own PLY read back with the same mesh

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use glam::DVec2;
+use tessera::geometry::cut::CutMode;
 use tessera::geometry::{LengthUnit, ReferenceSurface};
 use tessera::io::import::read_nurbs_json_file;
 use tessera::pipeline::{load_design, panelize, Design, InputInfo, NoProgress, PanelizeOptions};
@@ -43,7 +44,7 @@ fn every_corpus_brep_reads_its_faces_and_trim_loops() {
                 }
                 // and each face makes a design
                 for k in 0..doc.surfaces.len() {
-                    let d = load_design(f, LengthUnit::M, k).unwrap_or_else(|e| panic!("{e}"));
+                    let d = load_design(f, LengthUnit::M, k, CutMode::None).unwrap_or_else(|e| panic!("{e}"));
                     assert!(matches!(d, Design::Trimmed { .. }));
                 }
             }
@@ -62,7 +63,7 @@ fn corpus_scordelis_lo_panelises_inside_its_trimmed_domain() {
     let file = corpus::file(
         "kratos-examples/iga/validation/geometric_linear_analysis_single_patch_scordelis_lo_roof/source/geometry.cad.json",
     );
-    let design = load_design(&file, LengthUnit::M, 0).unwrap();
+    let design = load_design(&file, LengthUnit::M, 0, CutMode::None).unwrap();
     let Design::Trimmed { surface, .. } = &design else { panic!("not read as a trimmed face") };
     // the trim is the whole 80° × 50 m patch here: its region is the domain rectangle
     assert_eq!(surface.region.loops().len(), 1);
@@ -143,7 +144,7 @@ fn a_trim_with_a_hole_keeps_it() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("holed.cad.json");
     std::fs::write(&path, text).unwrap();
-    let design = load_design(&path, LengthUnit::M, 0).unwrap_or_else(|e| panic!("{e}"));
+    let design = load_design(&path, LengthUnit::M, 0, CutMode::None).unwrap_or_else(|e| panic!("{e}"));
     let Design::Trimmed { surface, .. } = &design else { panic!() };
     assert_eq!(surface.region.hole_count(), 1);
     let expected = 100.0 - std::f64::consts::PI * 4.0;
