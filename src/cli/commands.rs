@@ -241,6 +241,19 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
             p.area_ratio_max,
             p.angle_distortion_max
         );
+        if let Some(c) = &m.cut {
+            let what = match (c.genus, c.boundary_loops) {
+                (0, _) => "closed".to_string(),
+                (g, 0) => format!("closed, {g} handle(s)"),
+                (g, _) => format!("{g} handle(s)"),
+            };
+            eprintln!(
+                "  seam           {what}: cut open along {} edges ({:.1} m), {} seam nodes welded back across it",
+                c.seam_edges,
+                c.seam_length_mm / 1_000.0,
+                r.mesh.seam_nodes_welded
+            );
+        }
     }
     let t = &r.tessellation;
     let how = match (t.quads_u, t.quads_v, &t.pattern, &t.delaunay) {

@@ -139,6 +139,9 @@ pub struct MeshReport {
     pub max_edge_mm: f64,
     pub min_angle_limit_deg: f64,
     pub max_edge_limit_mm: f64,
+    /// Layout nodes merged into their twins across the seam of a design cut open (`--cut
+    /// auto`; 0 without one).
+    pub seam_nodes_welded: usize,
 }
 
 /// Range limits of the heat maps (kink.glb, deviation.glb): per-panel maxima in seven ranges.

@@ -422,6 +422,7 @@ pub fn panelize(
     let mut timings = prepared.timings;
     timings.release = released.seconds;
     // a design cut open is measured and written welded back across its seam
+    let seam_nodes_welded = prepared.seam.as_ref().map_or(0, LayoutSeam::merged);
     released.mesh = prepared.weld(released.mesh)?;
     let prepared = prepared.welded()?;
 
@@ -505,6 +506,7 @@ pub fn panelize(
             max_edge_mm: shapes.iter().map(|s| s.1).fold(0.0, f64::max),
             min_angle_limit_deg: prepared.limits.min_angle_deg,
             max_edge_limit_mm: prepared.limits.max_edge_mm,
+            seam_nodes_welded,
         },
         relax: prepared.relax,
         release: released.report,

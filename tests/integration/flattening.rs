@@ -9,6 +9,8 @@ use std::io::Write;
 use std::path::Path;
 use std::process::Command;
 
+use serde_json::Value;
+
 use tessera::geometry::{Mesh, MeshSurface, ParametrisationMethod, ReferenceSurface};
 use tessera::tessellation::{delaunay, DelaunayOptions};
 
@@ -81,5 +83,77 @@ fn discs_the_conformal_map_folds_flatten_one_to_one_and_panelise_whole() {
         let report = run_with(&src_file, &out, &["--edge-length", &edge.to_string()], None);
         assert_eq!(report["mesh_input"]["parametrisation"]["method"], "tutte_arap");
         check_whole(&name, &mesh, &out, &report, edge);
+    }
+}
+
+/// Counts of `obj` by trimesh (its vertices and faces as written, not merged): vertices, faces, Euler
+/// number, watertight, bodies, and vertices left after merging those at one point.
+fn trimesh_counts(obj: &Path) -> Value {
+    let python = std::env::var_os("TESSERA_PYTHON")
+        .expect("TESSERA_PYTHON is not set: run the tests with scripts/test.sh, which installs trimesh");
+    // (the vertices and face indices as written: trimesh's OBJ loader splits the file into one
+    // mesh per material, each with its own copy of the vertices it uses)
+    let script = r#"
+import sys, json, trimesh
+v, f = [], []
+for line in open(sys.argv[1]):
+    t = line.split()
+    if t and t[0] == "v":
+        v.append([float(x) for x in t[1:4]])
+    elif t and t[0] == "f":
+        f.append([int(x.split("/")[0]) - 1 for x in t[1:]])
+m = trimesh.Trimesh(vertices=v, faces=f, process=False)
+out = {"vertices": len(m.vertices), "faces": len(m.faces), "euler": int(m.euler_number),
+       "watertight": bool(m.is_watertight), "bodies": int(m.body_count)}
+m.merge_vertices(merge_tex=True, merge_norm=True)
+out["merged_vertices"] = len(m.vertices)
+print(json.dumps(out))
+"#;
+    let o = Command::new(python).args(["-c", script]).arg(obj).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// Issue 21, item 2: a closed blob, a closed torus and a torus shell with a window (one handle)
+/// are refused by default with a pointer to `--cut auto`, and with it panelise into one welded
+/// mesh of the design's topology — recounted by trimesh from panels.obj as written — that passes
+/// the wholeness check of the shells (no panel facing away, corners and edges within the limits,
+/// area, types no more than the best start).
+#[test]
+fn closed_and_handled_meshes_panelise_with_cut_auto_into_one_welded_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    // (the blob at a shorter edge: panels of 1.5 m over its 6.4 m radius give up 0.9% of its area)
+    for (name, mesh, genus, loops, edge) in [
+        ("blob", shells::blob(), 0, 0, 1_000.0),
+        ("torus", shells::torus(), 1, 0, 1_500.0),
+        ("torus_shell", shells::torus_shell(), 1, 1, 1_500.0),
+    ] {
+        let input = dir.path().join(format!("{name}.obj"));
+        shells::write_obj(&mesh, &input);
+        let refused = Command::new(env!("CARGO_BIN_EXE_tessera"))
+            .args(["panelize", input.to_str().unwrap(), "-o"])
+            .arg(dir.path().join(format!("{name}-refused")))
+            .output()
+            .unwrap();
+        let message = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{name}: {message}");
+        assert!(message.contains("--cut auto"), "{name}: {message}");
+
+        let out = dir.path().join(name);
+        let report = run_with(&input, &out, &["--edge-length", &edge.to_string(), "--cut", "auto"], None);
+        let cut = &report["mesh_input"]["cut"];
+        assert_eq!(cut["genus"], genus, "{name}: {cut}");
+        assert_eq!(cut["boundary_loops"], loops, "{name}: {cut}");
+        assert!(cut["seam_edges"].as_u64().unwrap() > 0 && cut["seam_length_mm"].as_f64().unwrap() > edge);
+        assert_eq!(report["mesh"]["boundary_loops"], loops, "{name}");
+        assert!(report["mesh"]["seam_nodes_welded"].as_u64().unwrap() > 0, "{name}");
+        // the panels as written: one body of the design's topology, no two vertices at one point
+        let counts = trimesh_counts(&out.join("panels.obj"));
+        assert_eq!(counts["faces"], report["panels"], "{name}: {counts}");
+        assert_eq!(counts["euler"], 2 - 2 * genus - loops, "{name}: {counts}");
+        assert_eq!(counts["bodies"], 1, "{name}: {counts}");
+        assert_eq!(counts["watertight"], loops == 0, "{name}: {counts}");
+        assert_eq!(counts["merged_vertices"], counts["vertices"], "{name}: vertices left unwelded: {counts}");
+        check_whole(name, &mesh, &out, &report, edge);
     }
 }

@@ -105,6 +105,89 @@ pub fn enneper(reach: f64, scale_mm: f64) -> Mesh {
     mesh
 }
 
+/// A torus of `m` × `n` quads with alternating diagonals, radii 12 m and 5 m, standing on the
+/// ground; with `window`, the quads (i, j) it marks are left open.
+fn torus_mesh(m: usize, n: usize, window: impl Fn(usize, usize) -> bool) -> Mesh {
+    let (big, small) = (12_000.0, 5_000.0);
+    let mut positions = Vec::with_capacity(m * n);
+    for i in 0..m {
+        for j in 0..n {
+            let (a, b) = (TAU * i as f64 / m as f64, TAU * j as f64 / n as f64);
+            let r = big + small * b.cos();
+            positions.push(DVec3::new(r * a.cos(), r * a.sin(), small * b.sin() + small));
+        }
+    }
+    let id = |i: usize, j: usize| ((i % m) * n + j % n) as u32;
+    let mut faces = Vec::new();
+    for i in 0..m {
+        for j in 0..n {
+            if window(i, j) {
+                continue;
+            }
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            if (i + j) % 2 == 0 {
+                faces.extend([[a, b, c], [a, c, d]]);
+            } else {
+                faces.extend([[a, b, d], [b, c, d]]);
+            }
+        }
+    }
+    let mut mesh = Mesh { positions, uvs: None, faces };
+    // (a window leaves the vertices inside it unused)
+    let mut used = vec![false; mesh.positions.len()];
+    mesh.faces.iter().flatten().for_each(|v| used[*v as usize] = true);
+    let mut index = vec![u32::MAX; used.len()];
+    let mut kept = Vec::new();
+    for (v, p) in mesh.positions.iter().enumerate().filter(|(v, _)| used[*v]) {
+        index[v] = kept.len() as u32;
+        kept.push(*p);
+    }
+    mesh.positions = kept;
+    mesh.faces.iter_mut().for_each(|f| *f = f.map(|v| index[v as usize]));
+    mesh
+}
+
+/// A closed torus, 72 × 36 quads (about 1 m edges on the outside): genus 1, no boundary.
+pub fn torus() -> Mesh {
+    torus_mesh(72, 36, |_, _| false)
+}
+
+/// The torus with a 6 × 6-quad window on its inner flank: a shell with one handle and one
+/// boundary loop.
+pub fn torus_shell() -> Mesh {
+    torus_mesh(72, 36, |i, j| i < 6 && (6..12).contains(&j))
+}
+
+/// A closed blob: an octahedron subdivided five times onto a sphere, then stretched into an
+/// ellipsoid of 10.4 × 8 × 6.4 m half-axes with three lobes around its waist (8,192 triangles,
+/// about 0.5–1 m edges).
+pub fn blob() -> Mesh {
+    let mut positions = vec![DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z];
+    let mut faces: Vec<[u32; 3]> =
+        vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+    for _ in 0..5 {
+        let mut middle = std::collections::HashMap::new();
+        let mut finer = Vec::with_capacity(4 * faces.len());
+        for f in &faces {
+            let mut mid = |a: u32, b: u32| {
+                *middle.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    positions.push(((positions[a as usize] + positions[b as usize]) * 0.5).normalize());
+                    (positions.len() - 1) as u32
+                })
+            };
+            let (ab, bc, ca) = (mid(f[0], f[1]), mid(f[1], f[2]), mid(f[2], f[0]));
+            finer.extend([[f[0], ab, ca], [ab, f[1], bc], [ca, bc, f[2]], [ab, bc, ca]]);
+        }
+        faces = finer;
+    }
+    for p in &mut positions {
+        let (theta, phi) = (p.y.atan2(p.x), p.z.clamp(-1.0, 1.0).acos());
+        let s = 8_000.0 * (1.0 + 0.12 * (3.0 * theta).sin() * phi.sin().powi(2) + 0.1 * (2.0 * phi).cos());
+        *p = DVec3::new(1.3 * s * p.x, s * p.y, 0.8 * s * p.z);
+    }
+    Mesh { positions, uvs: None, faces }
+}
+
 /// Every shell by name.
 pub fn all() -> Vec<(&'static str, Mesh)> {
     vec![
