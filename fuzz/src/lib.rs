@@ -467,13 +467,14 @@ fn glam_mid(a: glam::DVec2, b: glam::DVec2) -> glam::DVec2 {
 
 /// Reads `path` as a design and lays it out (and, with `method`, panelises it) at about
 /// `1 / (2 + edge_divisor % 6)` of its extent.
-fn design_run(path: &Path, layout: u8, edge_divisor: u8, method: Option<Method>) {
-    let design = match pipeline::load_design(path, LengthUnit::Mm, 0, CutMode::None) {
+fn design_run(path: &Path, layout: u8, edge_divisor: u8, method: Option<Method>, cut: CutMode) {
+    let design = match pipeline::load_design(path, LengthUnit::Mm, 0, cut) {
         Ok(d) => d,
         Err(e) => return names_the_input(&e),
     };
     let Some(size) = extent(&design) else { return };
     let mut options = small_options(layout, method.unwrap_or(Method::Congruence));
+    options.cut = cut;
     options.grid.density = Density::EdgeLength { mm: size / f64::from(2 + edge_divisor % 6) };
     let result = match method {
         None => pipeline::tessellate(&design, &options).map(|_| ()),
@@ -498,7 +499,7 @@ pub fn nurbs_structured(data: &[u8]) {
     let path = input_path("json");
     std::fs::write(&path, serde_json::to_vec(&spec.document()).expect("a JSON value serialises"))
         .expect("the scratch folder is writable");
-    design_run(&path, spec.layout, spec.edge_divisor, None);
+    design_run(&path, spec.layout, spec.edge_divisor, None, CutMode::None);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -510,6 +511,67 @@ enum TinyDesign {
     Net { degree: u8, heights: Vec<i8>, size: u8 },
     /// A mesh of up to 40 vertices and 60 triangles with coordinates on a 100 mm grid.
     Mesh { vertices: Vec<(i8, i8, i8)>, faces: Vec<(u8, u8, u8)> },
+    /// A closed mesh: a torus (genus 1) or a sphere with poles, `m` × `n` quads (3–10 each, or
+    /// fewer where it closes), radii about 2 m, each vertex pushed out by up to ±127 × 10 mm.
+    Closed { torus: bool, m: u8, n: u8, bumps: Vec<i8> },
+}
+
+/// The OBJ text of a closed torus or sphere of `m` × `n` quads with its vertices pushed out.
+fn closed_obj(torus: bool, m: u8, n: u8, bumps: &[i8]) -> String {
+    let (m, n) = (usize::from(m % 8) + 3, usize::from(n % 8) + 3);
+    let mut bump = bumps.iter().cycle();
+    let mut push = |p: [f64; 3], outward: [f64; 3]| {
+        let b = f64::from(*bump.next().unwrap_or(&0)) * 10.0;
+        [p[0] + b * outward[0], p[1] + b * outward[1], p[2] + b * outward[2]]
+    };
+    let mut text = String::new();
+    let mut faces: Vec<[usize; 3]> = Vec::new();
+    let tau = std::f64::consts::TAU;
+    if torus {
+        for i in 0..m {
+            for j in 0..n {
+                let (a, b) = (tau * i as f64 / m as f64, tau * j as f64 / n as f64);
+                let r = 2_000.0 + 800.0 * b.cos();
+                let p = push([r * a.cos(), r * a.sin(), 800.0 * b.sin()], [b.cos() * a.cos(), b.cos() * a.sin(), b.sin()]);
+                text += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+            }
+        }
+        let id = |i: usize, j: usize| (i % m) * n + j % n;
+        for i in 0..m {
+            for j in 0..n {
+                faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+    } else {
+        // rings 1..n of m vertices between two poles
+        let ring = |j: usize| std::f64::consts::PI * j as f64 / (n + 1) as f64;
+        for (p, o) in [([0.0, 0.0, 2_000.0], [0.0, 0.0, 1.0]), ([0.0, 0.0, -2_000.0], [0.0, 0.0, -1.0])] {
+            let q = push(p, o);
+            text += &format!("v {} {} {}\n", q[0], q[1], q[2]);
+        }
+        for j in 1..=n {
+            for i in 0..m {
+                let (a, t) = (tau * i as f64 / m as f64, ring(j));
+                let o = [t.sin() * a.cos(), t.sin() * a.sin(), t.cos()];
+                let q = push([2_000.0 * o[0], 2_000.0 * o[1], 2_000.0 * o[2]], o);
+                text += &format!("v {} {} {}\n", q[0], q[1], q[2]);
+            }
+        }
+        let id = |i: usize, j: usize| 2 + (j - 1) * m + i % m;
+        for i in 0..m {
+            faces.push([0, id(i, 1), id(i + 1, 1)]);
+            faces.push([1, id(i + 1, n), id(i, n)]);
+            for j in 1..n {
+                faces.push([id(i, j), id(i, j + 1), id(i + 1, j + 1)]);
+                faces.push([id(i, j), id(i + 1, j + 1), id(i + 1, j)]);
+            }
+        }
+    }
+    for [a, b, c] in faces {
+        text += &format!("f {} {} {}\n", a + 1, b + 1, c + 1);
+    }
+    text
 }
 
 #[derive(Arbitrary, Debug)]
@@ -518,6 +580,8 @@ struct PipelineSpec {
     release: bool,
     layout: u8,
     edge_divisor: u8,
+    /// `--cut auto`: a closed mesh or one with handles is cut open and welded back.
+    cut: bool,
 }
 
 pub fn pipeline(data: &[u8]) {
@@ -555,7 +619,13 @@ pub fn pipeline(data: &[u8]) {
             std::fs::write(&path, text).expect("the scratch folder is writable");
             path
         }
+        TinyDesign::Closed { torus, m, n, bumps } => {
+            let path = input_path("obj");
+            std::fs::write(&path, closed_obj(*torus, *m, *n, bumps)).expect("the scratch folder is writable");
+            path
+        }
     };
     let method = if spec.release { Method::Release } else { Method::Congruence };
-    design_run(&path, spec.layout, spec.edge_divisor, Some(method));
+    let cut = if spec.cut { CutMode::Auto } else { CutMode::None };
+    design_run(&path, spec.layout, spec.edge_divisor, Some(method), cut);
 }

@@ -248,9 +248,13 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
                 (g, _) => format!("{g} handle(s)"),
             };
             eprintln!(
-                "  seam           {what}: cut open along {} edges ({:.1} m), {} seam nodes welded back across it",
+                "  seam           {what}: cut open along {} edges ({}), {} seam nodes welded back across it",
                 c.seam_edges,
-                c.seam_length_mm / 1_000.0,
+                if c.seam_length_mm >= 1_000.0 {
+                    format!("{:.1} m", c.seam_length_mm / 1_000.0)
+                } else {
+                    format!("{:.1} mm", c.seam_length_mm)
+                },
                 r.mesh.seam_nodes_welded
             );
         }

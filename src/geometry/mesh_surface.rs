@@ -35,9 +35,68 @@ pub struct MeshSurface {
     /// The seam the mesh was cut open along (`--cut auto`), and the seam role of each boundary
     /// vertex by its exact (u, v).
     seam: Option<(CutReport, HashMap<[u64; 2], SeamRole>)>,
-    /// With a seam: each face's neighbours across its edges (`u32::MAX` on the boundary), and the
-    /// (u, v) distance within which a closest point counts as near its hint.
-    faces_around: Option<(Vec<[u32; 3]>, f64)>,
+    /// With a seam: each face's neighbours across its edges (`u32::MAX` on the boundary).
+    faces_around: Option<Vec<[u32; 3]>>,
+    /// The mesh's creases (interior edges whose faces meet at more than [`CREASE_DEG`]) as
+    /// (u, v) polylines, and a grid of their segments for [`ReferenceSurface::on_crease`].
+    creases: Vec<Vec<DVec2>>,
+    crease_grid: Option<UvGrid>,
+    crease_segments: Vec<[DVec2; 2]>,
+}
+
+/// An interior edge whose faces meet at more than this (degrees) is a crease the layouts follow:
+/// a designer's smooth surface is faceted at a few degrees an edge, a ridge or a fold is sharp.
+pub const CREASE_DEG: f64 = 30.0;
+
+/// The creases of `mesh`: chains of interior edges sharper than [`CREASE_DEG`], each from a
+/// vertex where creases end, branch or meet the boundary to the next (a closed loop of creases
+/// from its lowest vertex round to it again), as vertex lists.
+fn crease_chains(mesh: &Mesh) -> Vec<Vec<u32>> {
+    let topo = mesh.topology();
+    let cos_crease = CREASE_DEG.to_radians().cos();
+    let sharp: Vec<bool> = (0..topo.edges.len())
+        .map(|e| {
+            let [f, g] = topo.edge_faces[e];
+            g != crate::geometry::NO_FACE && mesh.face_normal(f as usize).dot(mesh.face_normal(g as usize)) < cos_crease
+        })
+        .collect();
+    let degree: Vec<usize> =
+        (0..mesh.vertex_count()).map(|v| topo.vertex_edges(v).iter().filter(|e| sharp[**e as usize]).count()).collect();
+    let is_end = |v: usize| degree[v] != 2 || topo.is_boundary_vertex[v];
+    let mut used = vec![false; topo.edges.len()];
+    let mut chains = Vec::new();
+    let walk = |start: usize, first: u32, used: &mut Vec<bool>| {
+        let mut chain = vec![start as u32];
+        let (mut v, mut e) = (start, first);
+        loop {
+            used[e as usize] = true;
+            let w = topo.other(e, v as u32) as usize;
+            chain.push(w as u32);
+            if is_end(w) || w == start {
+                break;
+            }
+            let Some(&next) = topo.vertex_edges(w).iter().find(|x| sharp[**x as usize] && !used[**x as usize]) else {
+                break;
+            };
+            (v, e) = (w, next);
+        }
+        chain
+    };
+    for v in (0..mesh.vertex_count()).filter(|v| degree[*v] > 0 && is_end(*v)) {
+        for &e in topo.vertex_edges(v) {
+            if sharp[e as usize] && !used[e as usize] {
+                chains.push(walk(v, e, &mut used));
+            }
+        }
+    }
+    // closed loops of creases
+    for e in 0..topo.edges.len() {
+        if sharp[e] && !used[e] {
+            let v = topo.edges[e][0] as usize;
+            chains.push(walk(v, e as u32, &mut used));
+        }
+    }
+    chains
 }
 
 impl std::fmt::Debug for MeshSurface {
@@ -128,14 +187,30 @@ impl MeshSurface {
                     })
                 })
                 .collect();
-            let reach = mesh
-                .faces
-                .iter()
-                .flat_map(|f| (0..3).map(|k| p.uvs[f[k] as usize].distance(p.uvs[f[(k + 1) % 3] as usize])))
-                .fold(0.0, f64::max);
-            (around, 2.0 * reach)
+            around
         });
-        Ok(Self { mesh, uvs: p.uvs, region: p.region, frames, locator, bvh, report: p.report, seam, faces_around })
+        let creases: Vec<Vec<DVec2>> =
+            crease_chains(&mesh).iter().map(|chain| chain.iter().map(|v| p.uvs[*v as usize]).collect()).collect();
+        let crease_segments: Vec<[DVec2; 2]> =
+            creases.iter().flat_map(|c| c.windows(2).map(|w| [w[0], w[1]])).collect();
+        let crease_grid = (!crease_segments.is_empty()).then(|| {
+            let boxes: Vec<_> = crease_segments.iter().map(|[a, b]| (a.min(*b), a.max(*b))).collect();
+            UvGrid::with_cell_count(p.region.bounds(), crease_segments.len(), &boxes)
+        });
+        Ok(Self {
+            mesh,
+            uvs: p.uvs,
+            region: p.region,
+            frames,
+            locator,
+            bvh,
+            report: p.report,
+            seam,
+            faces_around,
+            creases,
+            crease_grid,
+            crease_segments,
+        })
     }
 
     /// The source mesh (without parameters).
@@ -249,23 +324,40 @@ impl ReferenceSurface for MeshSurface {
 
     /// The closest point of the whole mesh (a BVH query). On a mesh cut open along a seam, a
     /// point near the seam may be closest to a triangle on its far side, whose (u, v) lie across
-    /// the domain: given a hint farther than a couple of triangles from the closest point in
-    /// (u, v), the point is instead the closest within the basin of the hint — triangles visited
-    /// from the hint's across their edges (never across the seam), nearest first, until none
-    /// left to visit is nearer than the best found.
+    /// the domain: given a hint, unless that triangle is the hint's or next to it, the point is
+    /// instead the closest within the basin of the hint — triangles visited from the hint's
+    /// across their edges (never across the seam), nearest first, until none left to visit is
+    /// nearer than the best found. (A node's (u, v) so stays on its side of the seam.)
     fn closest_point(&self, target: DVec3, hint: Option<DVec2>) -> ClosestPoint {
         let (proj, (f, _)) = self.bvh.project_local_point_and_get_location(target, false);
         let global = self.on_face(f as usize, proj.point, target);
-        match (hint, &self.faces_around) {
-            (Some(hint), Some((around, reach))) if global.uv.distance(hint) > *reach => {
-                self.closest_near(target, self.locate(hint).0, around)
-            }
-            _ => global,
+        let (Some(hint), Some(around)) = (hint, &self.faces_around) else { return global };
+        let start = self.locate(hint).0;
+        if start == f as usize || around[start].contains(&f) {
+            global
+        } else {
+            self.closest_near(target, start, around)
         }
     }
 
     fn region(&self) -> Option<&UvRegion> {
         Some(&self.region)
+    }
+
+    fn creases(&self) -> &[Vec<DVec2>] {
+        &self.creases
+    }
+
+    fn on_crease(&self, uv: DVec2) -> bool {
+        let Some(grid) = &self.crease_grid else { return false };
+        let eps = 1e-9 * self.region.bounds().size().max_element();
+        let (i, j) = grid.cell_of(uv);
+        grid.items(i, j).iter().any(|&s| {
+            let [a, b] = self.crease_segments[s as usize];
+            let d = b - a;
+            let t = ((uv - a).dot(d) / d.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+            uv.distance(a + d * t) <= eps
+        })
     }
 
     fn seam_role(&self, uv: DVec2) -> Option<SeamRole> {

@@ -278,27 +278,20 @@ impl NurbsSurface {
     /// # Complexity
     /// O(1) with a hint (a bounded number of Newton steps); O(samples) without.
     pub fn closest_point(&self, target: DVec3, hint: Option<DVec2>) -> ClosestPoint {
-        let start = match hint {
-            Some(uv) => uv,
-            None => self.nearest_seed(target),
-        };
-        let mut best = self.newton_closest(target, start);
-        if hint.is_some() {
-            return best;
+        if let Some(uv) = hint {
+            return self.newton_closest(target, uv);
         }
-        // Without a hint, also polish the second seed family: the nearest seed may sit in a
-        // local minimum on strongly curved surfaces. A few extra starts keep this robust.
-        for uv in self.seed_candidates(target, 3) {
-            let c = self.newton_closest(target, uv);
+        // Without a hint, from the three nearest seeds: the nearest may sit in a local minimum
+        // on strongly curved surfaces. A few extra starts keep this robust.
+        let seeds = self.seed_candidates(target, 3);
+        let mut best = self.newton_closest(target, seeds[0]);
+        for uv in &seeds[1..] {
+            let c = self.newton_closest(target, *uv);
             if c.distance < best.distance {
                 best = c;
             }
         }
         best
-    }
-
-    fn nearest_seed(&self, target: DVec3) -> DVec2 {
-        self.seed_candidates(target, 1)[0]
     }
 
     fn seed_candidates(&self, target: DVec3, k: usize) -> Vec<DVec2> {

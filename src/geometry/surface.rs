@@ -162,6 +162,18 @@ pub trait ReferenceSurface: Sync {
     fn seam_role(&self, _uv: DVec2) -> Option<SeamRole> {
         None
     }
+
+    /// Creases inside the domain that a layout should follow with its edges rather than lay
+    /// panels across (a designer's mesh's sharp edges), as (u, v) polylines from one end to the
+    /// other (a closed crease ends where it starts).
+    fn creases(&self) -> &[Vec<DVec2>] {
+        &[]
+    }
+
+    /// Whether `uv` lies on one of [`Self::creases`] (to rounding).
+    fn on_crease(&self, _uv: DVec2) -> bool {
+        false
+    }
 }
 
 impl ReferenceSurface for NurbsSurface {

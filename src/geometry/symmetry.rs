@@ -248,6 +248,12 @@ pub fn detect(surface: &dyn ReferenceSurface, tolerance_mm: f64) -> SymmetryRepo
         return report;
     }
     let (centroid, axes, moments) = principal_frame(&samples);
+    // candidates are refined from within REFINE_FROM tolerances, but never from farther than a
+    // tenth of the design's size: on a design a few tolerances across every plane through it
+    // would pass, and each be refined for nothing (found by the fuzzer: 0.6 s for a 120 mm net)
+    let (lo, hi) =
+        samples.iter().fold((samples[0].point, samples[0].point), |(lo, hi), s| (lo.min(s.point), hi.max(s.point)));
+    let refine_from = (REFINE_FROM * tolerance_mm.max(1e-3)).min(0.1 * (hi - lo).length()).max(tolerance_mm);
     let equal = |a: f64, b: f64| (a - b).abs() <= EQUAL_MOMENTS * a.abs().max(b.abs());
     // mirror normals: the principal axes, and a fan in any plane of two equal moments
     let mut normals: Vec<DVec3> = axes.to_vec();
@@ -272,7 +278,7 @@ pub fn detect(surface: &dyn ReferenceSurface, tolerance_mm: f64) -> SymmetryRepo
         // to pass at a looser tolerance is refined on its sample pairs, then checked
         let mut plane = (centroid, normal);
         let mirror = |(c, n): (DVec3, DVec3)| move |p: DVec3| p - 2.0 * (p - c).dot(n) * n;
-        if image_error(surface, &samples, mirror(plane), REFINE_FROM * tolerance_mm.max(1e-3)).is_none() {
+        if image_error(surface, &samples, mirror(plane), refine_from).is_none() {
             continue;
         }
         // a candidate that already holds to a tenth of the tolerance needs no refinement (an

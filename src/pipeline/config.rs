@@ -103,7 +103,7 @@ pub fn default_config_text() -> String {
          #\n\
          # [panelize]            units, surface_index, method (release | congruence), layout\n\
          #                       (grid | lattice | delaunay | symmetric | chebyshev | auto; unset: grid for the release,\n\
-         #                       auto for congruence), symmetry_tolerance_mm, keep_topology, tolerance_mm,\n\
+         #                       auto for congruence), symmetry_tolerance_mm, cut (none | auto), keep_topology, tolerance_mm,\n\
          #                       min_angle_deg and max_edge_factor (the panel shape limits every stage is held to),\n\
          #                       relax_repeating_layouts (relax lattice, chebyshev and symmetric layouts too; unset:\n\
          #                       only when [panelize.relax] changes max_iterations or rest_length_factor),\n\

@@ -442,6 +442,18 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
                 .into(),
         ));
     }
+    if let Some(crease) = design.surface().creases().first() {
+        let p = design.surface().point(crease[0]);
+        return Err(PipelineError::Options(format!(
+            "--layout symmetric does not follow the design's creases (edges where its faces meet at more than {}°, \
+             one from ({:.0}, {:.0}, {:.0}) mm), and panels laid across a crease lie off the design inside; use \
+             delaunay, chebyshev or auto, which put nodes along the creases",
+            crate::geometry::mesh_surface::CREASE_DEG,
+            p.x,
+            p.y,
+            p.z
+        )));
+    }
     let (surface, region) = design_region(design)?;
     let tol = options.symmetry_tolerance_mm;
     // the best mirror the (u, v) parametrisation carries
@@ -504,7 +516,12 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     for layout in layouts {
         consider(plain(design, options, layout)?, layout.name())?;
     }
-    if by_edge_length && !pole && !found.mirrors.is_empty() && design.cut().is_none() {
+    if by_edge_length
+        && !pole
+        && !found.mirrors.is_empty()
+        && design.cut().is_none()
+        && design.surface().creases().is_empty()
+    {
         // a mirror the parametrisation does not carry is not an error here: auto skips it
         if let Ok(t) = symmetric(design, options, found.clone()) {
             consider(t, Layout::Symmetric.name())?;

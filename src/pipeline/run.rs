@@ -199,7 +199,15 @@ pub fn prepare(
     }
     let topology = initial.topology();
     let seam = design.cut().map(|cut| LayoutSeam::find(&initial, &topology, cut)).transpose()?;
-    let pinned = seam.as_ref().map_or(&[][..], |s| s.on_seam.as_slice());
+    // the relaxation holds the seam's nodes, and the nodes laid on the design's creases
+    let pinned: Vec<bool> = match &initial.uvs {
+        Some(uvs) if seam.is_some() || !surface.creases().is_empty() => uvs
+            .iter()
+            .enumerate()
+            .map(|(v, uv)| seam.as_ref().is_some_and(|s| s.on_seam[v]) || surface.on_crease(*uv))
+            .collect(),
+        _ => Vec::new(),
+    };
     progress.finish();
     timings.tessellate = t.elapsed().as_secs_f64();
 
@@ -215,7 +223,7 @@ pub fn prepare(
     } else {
         progress.start(Stage::Relax, options.relax.max_iterations);
         let mut relaxed = initial.clone();
-        let report = relax_pinned(&mut relaxed, &topology, surface, &options.relax, pinned, &mut |done, _| {
+        let report = relax_pinned(&mut relaxed, &topology, surface, &options.relax, &pinned, &mut |done, _| {
             progress.advance(done)
         })?;
         progress.finish();

@@ -159,6 +159,17 @@ fn triangulate_with(
     };
     // boundary loops resampled on the surface: (u, v) on the original loop, and the same points
     // in the flattened plane
+    // creases of the design the layout follows (not in the symmetric layout's half: its cut line
+    // is the one constraint inside the region there)
+    let creases: &[Vec<DVec2>] = if cut.is_none() { surface.creases() } else { &[] };
+    let bits = |uv: DVec2| [uv.x.to_bits(), uv.y.to_bits()];
+    let crease_ends: std::collections::HashSet<[u64; 2]> =
+        creases.iter().flat_map(|c| [bits(c[0]), bits(c[c.len() - 1])]).collect();
+    let forced: Vec<Vec<bool>> = loops
+        .iter()
+        .zip(forced)
+        .map(|(lp, f)| lp.iter().zip(f).map(|(uv, f)| f || crease_ends.contains(&bits(*uv))).collect())
+        .collect();
     let corners = loop_corners(surface, &metric, &loops, &forced);
     let resampled: Vec<Vec<(DVec2, DVec2)>> =
         loops.iter().zip(&corners).map(|(lp, c)| resample_loop(surface, &metric, lp, c, h)).collect();
@@ -229,10 +240,45 @@ fn triangulate_with(
             edges.push([previous, last]);
         }
     }
+    // the creases, resampled on the surface as constraint lines (their ends shared with the
+    // boundary's corners and with each other)
+    let mut crease_lines = CreaseClearance::new(h);
+    if !creases.is_empty() {
+        let mut vertex_at: std::collections::HashMap<[u64; 2], usize> =
+            (0..vertices.len()).map(|k| (bits(known_uv[k]), k)).collect();
+        for chain in creases {
+            let points = resample_line(surface, chain, h);
+            let mut previous: Option<(usize, DVec2)> = None;
+            for (k, uv) in points.iter().enumerate() {
+                let p = metric.to_plane(*uv);
+                let end = k == 0 || k + 1 == points.len();
+                let index = match vertex_at.get(&bits(*uv)) {
+                    Some(&i) if end => i,
+                    _ => {
+                        vertices.push(Point2::new(p.x, p.y));
+                        known_uv.push(*uv);
+                        if end {
+                            vertex_at.insert(bits(*uv), vertices.len() - 1);
+                        }
+                        vertices.len() - 1
+                    }
+                };
+                if let Some((a, q)) = previous {
+                    edges.push([a, index]);
+                    crease_lines.add(q, p);
+                }
+                previous = Some((index, p));
+            }
+        }
+    }
     let boundary_vertices = vertices.len();
-    // the inside: a lattice or the given net, clear of the boundary (and of the cut line)
+    // the inside: a lattice or the given net, clear of the boundary (and of the cut line and the
+    // creases)
     let clear = |p: DVec2, uv: DVec2| -> bool {
-        if !boundary.contains(p) || boundary.is_within_of_boundary(p, CLEARANCE * h) {
+        if !boundary.contains(p)
+            || boundary.is_within_of_boundary(p, CLEARANCE * h)
+            || crease_lines.near(p, CLEARANCE * h)
+        {
             return false;
         }
         match cut {
@@ -246,7 +292,7 @@ fn triangulate_with(
     // with a net, constraint edges also run inside the region, so spade's parity rule for outer
     // faces marks some net faces as outer: that only spares them the refinement (they are sound),
     // and faces are kept by whether their centroid is inside
-    let with_net = net.is_some();
+    let with_net = net.is_some() || !crease_lines.is_empty();
     // the net's points (clear of the boundary) with its edges between kept points as constraints
     let mut net_cells: std::collections::HashMap<(i64, i64), Vec<DVec2>> = std::collections::HashMap::new();
     let cell = |p: DVec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
@@ -589,6 +635,83 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     y0 + (y1 - y0) * (x - x0) / (x1 - x0)
 }
 
+/// Resamples an open (u, v) polyline (a closed one ends where it starts) at about spacing `h`
+/// measured on the surface (chords between its lifted points), ends kept: the points in (u, v),
+/// on the polyline.
+fn resample_line(surface: &dyn ReferenceSurface, line: &[DVec2], h: f64) -> Vec<DVec2> {
+    let lifted: Vec<DVec3> = line.iter().map(|uv| surface.point(*uv)).collect();
+    let seg_len: Vec<f64> = lifted.windows(2).map(|w| w[0].distance(w[1])).collect();
+    let length: f64 = seg_len.iter().sum();
+    let closed = line.len() > 2 && line[0] == line[line.len() - 1];
+    let pieces = ((length / h).round() as usize).max(if closed { 3 } else { 1 });
+    let step = length / pieces as f64;
+    let mut out = vec![line[0]];
+    let (mut next, mut walked) = (step, 0.0);
+    for (i, l) in seg_len.iter().enumerate() {
+        while next < walked + l && next < length - 0.5 * step {
+            let t = if *l > 0.0 { (next - walked) / l } else { 0.0 };
+            out.push(line[i].lerp(line[i + 1], t));
+            next += step;
+        }
+        walked += l;
+    }
+    out.push(line[line.len() - 1]);
+    out
+}
+
+/// The crease lines' segments in the flattened plane, in a hash of cells of the edge length, for
+/// keeping the filling clear of them.
+struct CreaseClearance {
+    cell: f64,
+    segments: Vec<[DVec2; 2]>,
+    cells: std::collections::HashMap<(i64, i64), Vec<u32>>,
+}
+
+impl CreaseClearance {
+    fn new(h: f64) -> Self {
+        Self { cell: h, segments: Vec::new(), cells: std::collections::HashMap::new() }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.segments.is_empty()
+    }
+
+    fn key(&self, p: DVec2) -> (i64, i64) {
+        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+    }
+
+    fn add(&mut self, a: DVec2, b: DVec2) {
+        let k = self.segments.len() as u32;
+        self.segments.push([a, b]);
+        let (lo, hi) = (self.key(a.min(b)), self.key(a.max(b)));
+        for i in lo.0..=hi.0 {
+            for j in lo.1..=hi.1 {
+                self.cells.entry((i, j)).or_default().push(k);
+            }
+        }
+    }
+
+    /// Whether `p` is within `radius` (at most the cell size) of a segment.
+    fn near(&self, p: DVec2, radius: f64) -> bool {
+        if self.segments.is_empty() {
+            return false;
+        }
+        let (i, j) = self.key(p);
+        (-1..=1).any(|di| {
+            (-1..=1).any(|dj| {
+                self.cells.get(&(i + di, j + dj)).is_some_and(|list| {
+                    list.iter().any(|s| {
+                        let [a, b] = self.segments[*s as usize];
+                        let d = b - a;
+                        let t = ((p - a).dot(d) / d.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                        p.distance(a + d * t) < radius
+                    })
+                })
+            })
+        })
+    }
+}
+
 /// The points of every loop that are corners: where the loop turns by more than [`CORNER_DEG`]
 /// in the flattened plane, or `forced`. On a seam the surface was cut open along, a strand's
 /// ends are corners, and a point inside a strand is one exactly when its copy on the strand's
@@ -609,10 +732,11 @@ fn loop_corners(
     let roles: Vec<Vec<Option<SeamRole>>> =
         loops.iter().map(|lp| lp.iter().map(|uv| surface.seam_role(*uv)).collect()).collect();
     let mut strand_corners = std::collections::HashSet::new();
-    for (lp, r) in loops.iter().zip(&roles) {
+    for ((lp, r), f) in loops.iter().zip(&roles).zip(forced) {
+        let forced_at = |k: usize| f[k];
         for k in 0..lp.len() {
             if let Some(SeamRole::Run(key)) = r[k] {
-                if turns(lp, k) {
+                if forced_at(k) || turns(lp, k) {
                     strand_corners.insert(key);
                 }
             }

@@ -11,6 +11,7 @@ use std::process::Command;
 
 use serde_json::Value;
 
+use tessera::geometry::cut::CutMode;
 use tessera::geometry::{Mesh, MeshSurface, ParametrisationMethod, ReferenceSurface};
 use tessera::tessellation::{delaunay, DelaunayOptions};
 
@@ -115,7 +116,9 @@ print(json.dumps(out))
 }
 
 /// Issue 21, item 2: a closed blob, a closed torus and a torus shell with a window (one handle)
-/// are refused by default with a pointer to `--cut auto`, and with it panelise into one welded
+/// are cut open into discs that flatten one-to-one, whose retriangulation lies on the source mesh
+/// (trimesh's closest points, under 1e-6 mm); they are refused by default with a pointer to
+/// `--cut auto`, and with it panelise into one welded
 /// mesh of the design's topology — recounted by trimesh from panels.obj as written — that passes
 /// the wholeness check of the shells (no panel facing away, corners and edges within the limits,
 /// area, types no more than the best start).
@@ -130,6 +133,24 @@ fn closed_and_handled_meshes_panelise_with_cut_auto_into_one_welded_mesh() {
     ] {
         let input = dir.path().join(format!("{name}.obj"));
         shells::write_obj(&mesh, &input);
+        // the cut disc flattens one-to-one and its retriangulation lies on the source mesh
+        let surface = MeshSurface::with_cut(mesh.clone(), CutMode::Auto).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(surface.report().method, ParametrisationMethod::LscmArap, "{name}");
+        let (source, uvs) = (surface.source(), surface.source_uvs());
+        assert!(source.faces.iter().all(|f| {
+            let [a, b, c] = f.map(|v| uvs[v as usize]);
+            (b - a).perp_dot(c - a) > 0.0
+        }));
+        let region = surface.region().expect("a mesh surface has a region").clone();
+        let options = DelaunayOptions { edge_length_mm: edge, ..Default::default() };
+        let (tessellated, _) = delaunay(&surface, &region, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (src_file, tri_file) =
+            (dir.path().join(format!("{name}-src.obj")), dir.path().join(format!("{name}-tri.obj")));
+        write_precise_obj(&mesh, &src_file);
+        write_precise_obj(&tessellated, &tri_file);
+        let distance = trimesh_distance(&src_file, &tri_file);
+        assert!(distance < 1e-6, "{name}: a retriangulated node is {distance} mm off the source mesh");
+
         let refused = Command::new(env!("CARGO_BIN_EXE_tessera"))
             .args(["panelize", input.to_str().unwrap(), "-o"])
             .arg(dir.path().join(format!("{name}-refused")))

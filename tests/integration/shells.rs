@@ -188,6 +188,30 @@ pub fn blob() -> Mesh {
     Mesh { positions, uvs: None, faces }
 }
 
+/// A folded-plate roof, 20 × 10 m: ridges and valleys 2 m apart along y, 2.4 m high, sagging by
+/// up to 0.5 m across; a regular grid of 500 mm quads whose edges run along the folds.
+pub fn folded_plate() -> Mesh {
+    let (nx, ny) = (40usize, 20usize);
+    let mut positions = Vec::with_capacity((nx + 1) * (ny + 1));
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let (x, y) = (i as f64 * 500.0, j as f64 * 500.0);
+            let k = (i % 8) as f64;
+            let fold = if k <= 4.0 { k } else { 8.0 - k } * 600.0;
+            positions.push(DVec3::new(x, y, fold + 2e-5 * (y - 5_000.0).powi(2)));
+        }
+    }
+    let id = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
+    let mut faces = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    Mesh { positions, uvs: None, faces }
+}
+
 /// Every shell by name.
 pub fn all() -> Vec<(&'static str, Mesh)> {
     vec![

@@ -182,3 +182,64 @@ fn a_repeating_layout_is_not_relaxed_unless_asked() {
         if report["relax"]["used"] == true { 2 } else { 1 }
     );
 }
+
+/// The largest distance from points across each panel of `panels` (the OBJ tessera wrote, in m
+/// and +Y up) to the design mesh `source` (mm, +Z up), by trimesh: 15 points a panel.
+fn interior_deviation(source: &Path, panels: &Path) -> f64 {
+    let python = std::env::var_os("TESSERA_PYTHON")
+        .expect("TESSERA_PYTHON is not set: run the tests with scripts/test.sh, which installs trimesh");
+    let script = r#"
+import sys, numpy as np, trimesh
+src = trimesh.load(sys.argv[1], force="mesh", process=False)
+v, f = [], []
+for line in open(sys.argv[2]):
+    t = line.split()
+    if t and t[0] == "v":
+        x, y, z = map(float, t[1:4])
+        v.append([1000 * x, -1000 * z, 1000 * y])
+    elif t and t[0] == "f":
+        f.append([int(a.split("/")[0]) - 1 for a in t[1:]])
+v, f = np.array(v), np.array(f)
+w = [(a / 4, b / 4, (4 - a - b) / 4) for a in range(5) for b in range(5 - a)]
+p = np.concatenate([v[f[:, 0]] * a + v[f[:, 1]] * b + v[f[:, 2]] * c for (a, b, c) in w])
+_, d, _ = trimesh.proximity.closest_point(src, p)
+print(float(d.max()))
+"#;
+    let o = Command::new(python).args(["-c", script]).arg(source).arg(panels).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).trim().parse().unwrap()
+}
+
+/// A designer's folded plate: the layouts put nodes along its ridges and valleys (edges whose
+/// faces meet at more than 30°) instead of laying panels across them, which left panels whose
+/// nodes lay on the design 450 mm off it inside. Measured by trimesh across every panel; the
+/// symmetric layout, which does not follow creases, is refused by name.
+#[test]
+fn panels_follow_the_creases_of_a_folded_plate() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = shells::folded_plate();
+    let input = dir.path().join("folded_plate.obj");
+    shells::write_obj(&mesh, &input);
+    for layout in ["auto", "delaunay", "chebyshev"] {
+        let out = dir.path().join(layout);
+        let report = run_with(&input, &out, &["--edge-length", "1500", "--layout", layout], None);
+        let budget = report["max_deviation_mm"].as_f64().unwrap();
+        // the budget binds the nodes; inside, a flat panel also sags from the plate's curvature
+        // across (radius 25 m: 11 mm under a 1.5 m chord)
+        let off = interior_deviation(&input, &out.join("panels.obj"));
+        assert!(
+            off <= budget + 15.0,
+            "{layout}: a point of a panel is {off:.1} mm off the design (budget {budget} mm)"
+        );
+        check_whole(&format!("folded plate ({layout})"), &mesh, &out, &report, 1_500.0);
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", input.to_str().unwrap(), "-o"])
+        .arg(dir.path().join("symmetric"))
+        .args(["--edge-length", "1500", "--layout", "symmetric"])
+        .output()
+        .unwrap();
+    let message = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{message}");
+    assert!(message.contains("does not follow the design's creases"), "{message}");
+}
