@@ -71,6 +71,11 @@ pub enum Defect {
     /// A panel facing away from the surface that is also a sliver (a corner below the limit):
     /// the sliver is the fault, of a layout too coarse for the surface's metric there.
     TurnedSliver { panel: usize, at: DVec3, angle_deg: f64 },
+    /// A panel facing away from the surface whose (u, v) triangle the surface maps so far from
+    /// flat (an edge's (u, v) midpoint lands more than [`WARP_FRACTION`] of the panel's longest
+    /// edge off the chord's midpoint, as where a crumpled net's parametrisation swirls) that the
+    /// panel cannot follow it: too long a panel for the surface there.
+    Warped { panel: usize, at: DVec3, fraction: f64 },
     /// A corner below the limit.
     Sliver { panel: usize, at: DVec3, angle_deg: f64, limit_deg: f64 },
     /// An edge past the limit.
@@ -88,6 +93,7 @@ impl Defect {
             self,
             Self::Coarse { .. }
                 | Self::TurnedSliver { .. }
+                | Self::Warped { .. }
                 | Self::Sliver { .. }
                 | Self::LongEdge { .. }
                 | Self::More { shape: true, .. }
@@ -125,6 +131,14 @@ impl std::fmt::Display for Defect {
                  the layout cannot follow the surface there at this edge length (give a shorter --edge-length)",
                 at(p)
             ),
+            Self::Warped { panel, at: p, fraction } => write!(
+                f,
+                "panel {panel} at {} faces away from the design surface, which bends so far within the panel (over the \
+                 middle of one of its edges it lies {:.0}% of the panel's longest edge from the edge) that panels this \
+                 long cannot follow it (give a shorter --edge-length)",
+                at(p),
+                100.0 * fraction
+            ),
             Self::Sliver { panel, at: p, angle_deg, limit_deg } => {
                 write!(f, "panel {panel} at {} has a corner of {angle_deg:.2} deg (the limit is {limit_deg:.2})", at(p))
             }
@@ -141,6 +155,10 @@ impl std::fmt::Display for Defect {
 /// and centre): a surface that curves that sharply within one panel (a radius of curvature under
 /// the panel's size) can put a flat triangle through its corners facing either way.
 const COARSE_TURN_DEG: f64 = 45.0;
+
+/// A panel facing away from the surface is the edge length's fault when the surface over one of
+/// its (u, v) edges lies farther than this fraction of its longest edge from the edge's chord.
+const WARP_FRACTION: f64 = 0.25;
 
 /// Most panels a check lists of each kind (the count of the rest is what matters then).
 const LISTED: usize = 3;
@@ -298,10 +316,21 @@ fn shape_defects(
                             }
                         }
                     }
+                    // how far the surface over the panel's (u, v) edges lies from its chords
+                    let t = mesh.triangle(f);
+                    let warp = (0..3)
+                        .map(|k| {
+                            let (i, j) = (k, (k + 1) % 3);
+                            surface.point(0.5 * (corners[i] + corners[j])).distance(0.5 * (t[i] + t[j]))
+                        })
+                        .fold(0.0, f64::max)
+                        / edge;
                     out.push(if turn > COARSE_TURN_DEG {
                         (f, 3, turn, 0.0)
                     } else if angle < floor - 1e-9 {
                         (f, 4, angle, 0.0)
+                    } else if warp > WARP_FRACTION {
+                        (f, 5, warp, 0.0)
                     } else {
                         (f, 0, 0.0, 0.0)
                     });
@@ -318,7 +347,7 @@ fn shape_defects(
         })
         .collect();
     let mut defects = Vec::new();
-    for kind in [0, 3, 4, 1, 2u8] {
+    for kind in [0, 3, 4, 5, 1, 2u8] {
         let of_kind: Vec<_> = found.iter().filter(|d| d.1 == kind).collect();
         for &&(f, _, value, limit) in of_kind.iter().take(LISTED) {
             let at = centroid(f);
@@ -326,6 +355,7 @@ fn shape_defects(
                 0 => Defect::TurnedOnSurface { panel: f, at },
                 3 => Defect::Coarse { panel: f, at, turn_deg: value },
                 4 => Defect::TurnedSliver { panel: f, at, angle_deg: value },
+                5 => Defect::Warped { panel: f, at, fraction: value },
                 1 => Defect::Sliver { panel: f, at, angle_deg: value, limit_deg: limit },
                 _ => Defect::LongEdge { panel: f, at, length_mm: value, limit_mm: limit },
             });

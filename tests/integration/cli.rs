@@ -792,6 +792,32 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "10"], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a sliver (a corner of"), "{}", stderr(&o));
+    // found by `nurbs_structured` (first session of 2026-12-18): the curled net with one control
+    // point moved; a Chebyshev panel, well shaped and under a surface turning by less than 45°,
+    // faced away from it (exit 1): the net's parametrisation swirls within the panel, the surface
+    // over the middle of one of its edges lying 56% of its longest edge from the edge
+    let swirled = serde_json::json!({"name": "swirled", "units": "mm", "degree_u": 3, "degree_v": 1,
+        "knots_u": [0, 0, 0, 0, 1, 1, 1, 1], "knots_v": [0, 0, 1, 1],
+        "control_points": [[[2, 1e-308, 1e-308], [1e-308, 1e-308, 1e-308]], [[1e-308, 1e-308, 1e-308], [1e-308, 49, 49]],
+            [[49, 49, 55], [52, 46, 1e-308]], [[119, -247, 0], [2, 1e-308, 1e-308]]]});
+    let file = dir.path().join("swirled.json");
+    std::fs::write(&file, swirled.to_string()).unwrap();
+    let out = dir.path().join("swirled");
+    let o = tessera(
+        &[
+            "panelize",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--layout",
+            "chebyshev",
+            "--edge-length",
+            "40",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("which bends so far within the panel"), "{}", stderr(&o));
     // found by `nurbs_structured`: rows of control points P0, P1, P0, P1 make a cubic that stands
     // still at u = ½ (its speed is (1 − 2u)²); the Delaunay panels across that line turned over in
     // (u, v) (exit 1)
