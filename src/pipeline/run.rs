@@ -325,7 +325,17 @@ pub fn release_stage(
         unbounded = Some(before);
     }
     progress.finish();
-    check_stage("the release", &mesh, &prepared.relaxed, surface, prepared.limits, options.max_deviation_mm.is_some())?;
+    // the paper's release holds no panel to the shape limits (only against folding): a result
+    // outside them, and only that, is the method's limit and the user's to change, not a broken
+    // layout (found by the `pipeline` target on a closed torus opened with `--cut auto`)
+    let defects =
+        soundness::check_moved(&mesh, surface, prepared.limits, &prepared.relaxed, options.max_deviation_mm.is_some());
+    if !defects.is_empty() {
+        let stage =
+            "the release (the paper's method, which holds panels to no shape limit; the congruence method, the \
+                     default, does)";
+        return Err(PipelineError::of_defects(stage.into(), &defects));
+    }
     Ok(Released { mesh, report: Some(report), congruence: None, unbounded, seconds: t.elapsed().as_secs_f64() })
 }
 

@@ -792,6 +792,56 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "10"], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a sliver (a corner of"), "{}", stderr(&o));
+    // found by `pipeline` (first session of 2026-12-18): the paper's release on a closed torus of
+    // 10 x 10 quads opened with --cut auto left panels with corners of 12° (exit 1, "left the
+    // layout broken"); the release holds no panel to the shape limits, so that is the limits'
+    // and the method's to change (exit 2)
+    let mut torus = String::new();
+    for i in 0..10 {
+        for j in 0..10 {
+            let (a, b) = (std::f64::consts::TAU * f64::from(i) / 10.0, std::f64::consts::TAU * f64::from(j) / 10.0);
+            let r = 2_000.0 + 800.0 * b.cos();
+            torus += &format!("v {} {} {}\n", r * a.cos(), r * a.sin(), 800.0 * b.sin());
+        }
+    }
+    let id = |i: i32, j: i32| (i % 10) * 10 + j % 10 + 1;
+    for i in 0..10 {
+        for j in 0..10 {
+            torus += &format!(
+                "f {} {} {}\nf {} {} {}\n",
+                id(i, j),
+                id(i + 1, j),
+                id(i + 1, j + 1),
+                id(i, j),
+                id(i + 1, j + 1),
+                id(i, j + 1)
+            );
+        }
+    }
+    let file = dir.path().join("torus.obj");
+    std::fs::write(&file, torus).unwrap();
+    let out = dir.path().join("torus");
+    let o = tessera(
+        &[
+            "panelize",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--cut",
+            "auto",
+            "--method",
+            "release",
+            "--edge-length",
+            "1114",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the release (the paper's method, which holds panels to no shape limit"),
+        "{}",
+        stderr(&o)
+    );
     // found by `nurbs_structured` (first session of 2026-12-18): the curled net with one control
     // point moved; a Chebyshev panel, well shaped and under a surface turning by less than 45°,
     // faced away from it (exit 1): the net's parametrisation swirls within the panel, the surface
