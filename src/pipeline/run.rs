@@ -161,14 +161,12 @@ impl Prepared {
     ///
     /// # Errors
     /// As [`Self::weld`].
-    pub fn welded(&self) -> Result<Self, PipelineError> {
-        if self.seam.is_none() {
-            return Ok(self.clone());
-        }
-        let initial = self.weld(self.initial.clone())?;
-        let relaxed = self.weld(self.relaxed.clone())?;
+    pub fn welded(self) -> Result<Self, PipelineError> {
+        let Some(seam) = &self.seam else { return Ok(self) };
+        let initial = seam.weld(&self.initial)?;
+        let relaxed = seam.weld(&self.relaxed)?;
         let topology = initial.topology();
-        Ok(Self { initial, relaxed, topology, seam: None, mirror: None, ..self.clone() })
+        Ok(Self { initial, relaxed, topology, seam: None, mirror: None, ..self })
     }
 }
 

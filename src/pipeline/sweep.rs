@@ -57,14 +57,15 @@ pub fn sweep(
         .map(|t| type_count(&prepared.initial, *t, options.handedness))
         .collect::<Result<_, _>>()?;
     // (a design cut open is measured welded back across its seam)
-    let welded = prepared.welded()?;
+    let welded_copy = if prepared.seam.is_some() { Some(prepared.clone().welded()?) } else { None };
+    let welded = welded_copy.as_ref().unwrap_or(&prepared);
     let per_variation: Vec<Result<Vec<SweepRow>, PipelineError>> = variations
         .par_iter()
         .map(|&n| {
             let opts = ReleaseOptions { variations: n, ..options.release };
             let mut released = release_stage(&prepared, surface, &opts, &mut NoProgress)?;
             released.mesh = prepared.weld(released.mesh)?;
-            let c = costs(&welded, &released.mesh, surface);
+            let c = costs(welded, &released.mesh, surface);
             let dev = Summary::of(&c.deviation);
             let stress = match &options.structure {
                 Some(f) => Some(structure_check(&released.mesh, &welded.topology, f)?.0),
@@ -143,7 +144,8 @@ pub fn congruence_sweep(
     tolerances.dedup();
     let surface = design.surface();
     let prepared = prepare(design, options, &mut NoProgress)?;
-    let welded = prepared.welded()?;
+    let welded_copy = if prepared.seam.is_some() { Some(prepared.clone().welded()?) } else { None };
+    let welded = welded_copy.as_ref().unwrap_or(&prepared);
     let per_tolerance: Vec<Result<Vec<CongruenceRow>, PipelineError>> = tolerances
         .par_iter()
         .map(|&tol| {
@@ -165,7 +167,7 @@ pub fn congruence_sweep(
                 let start = starts[report.chosen.map_or(0, |c| c.start)];
                 check_stage("the congruence method", &mesh, start, surface, prepared.limits, true)?;
                 let layout = PanelLayout::build(prepared.weld(mesh.clone())?, tol, options.handedness)?;
-                let c = costs(&welded, &layout.mesh, surface);
+                let c = costs(welded, &layout.mesh, surface);
                 let dev = Summary::of(&c.deviation);
                 rows.push(CongruenceRow {
                     tolerance_mm: tol,
