@@ -195,8 +195,11 @@ const REFINEMENTS: usize = 2;
 const REFINE_SAMPLES: usize = 400;
 const COARSE_SAMPLES: usize = 100;
 
-/// Golden-section steps per parameter and round.
+/// Golden-section steps per parameter and round, at most: the search stops earlier once its
+/// bracket moves an image by less than the tolerance over [`BRACKET_SHARE`] (a design a few
+/// tolerances across needs a handful of steps, a building all of them).
 const GOLDEN_STEPS: usize = 24;
+const BRACKET_SHARE: f64 = 50.0;
 
 /// One refinement of the mirror plane `(point, normal)`: the normal is turned toward each of two
 /// directions across it and the plane shifted along it, one parameter at a time, each by a
@@ -207,6 +210,7 @@ fn refine_mirror(
     samples: &[Sample],
     (point, normal): (DVec3, DVec3),
     subset_size: usize,
+    tolerance_mm: f64,
 ) -> (DVec3, DVec3) {
     let step = (samples.len() / subset_size).max(1);
     let subset: Vec<&Sample> = samples.iter().step_by(step).collect();
@@ -230,22 +234,29 @@ fn refine_mirror(
     let t2 = normal.cross(t1);
     let mut plane = (point, normal);
     let max_turn = 0.02;
+    // a turn by x moves an image by up to 2·x·size, a shift by 2·x
+    let shift_precision = tolerance_mm.max(1e-9) / BRACKET_SHARE;
+    let turn_precision = shift_precision / size;
     for t in [t1, t2] {
         let base = plane;
         let at = |x: f64| (base.0, (base.1 + t * x.tan()).normalize());
-        plane = at(golden(|x| cost(at(x)), -max_turn, max_turn));
+        plane = at(golden(|x| cost(at(x)), -max_turn, max_turn, turn_precision));
     }
     let base = plane;
     let at = |x: f64| (base.0 + base.1 * x, base.1);
-    at(golden(|x| cost(at(x)), -max_turn * size, max_turn * size))
+    at(golden(|x| cost(at(x)), -max_turn * size, max_turn * size, shift_precision))
 }
 
-/// The minimiser of `f` over `[lo, hi]` by golden-section search (the midpoint when `f` is flat).
-fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+/// The minimiser of `f` over `[lo, hi]` by golden-section search, to a bracket of `precision`
+/// or [`GOLDEN_STEPS`] steps (zero when `f` is as low there: a flat cost does not move).
+fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, precision: f64) -> f64 {
     let r = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (hi - r * (hi - lo), lo + r * (hi - lo));
     let (mut fa, mut fb) = (f(a), f(b));
     for _ in 0..GOLDEN_STEPS {
+        if hi - lo <= precision {
+            break;
+        }
         if fa <= fb {
             hi = b;
             b = a;
@@ -366,7 +377,7 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
             report.mirrors.push(Symmetry::Mirror { point: plane.0, normal: plane.1, max_error_mm: e });
             continue;
         }
-        let coarse = refine_mirror(surface, &samples, plane, COARSE_SAMPLES);
+        let coarse = refine_mirror(surface, &samples, plane, COARSE_SAMPLES, tolerance_mm);
         if image_error(surface, &samples, mirror(coarse), 2.0 * tolerance_mm).is_none() {
             continue;
         }
@@ -375,7 +386,7 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
         plane = coarse;
         let mut held = None;
         for _ in 0..REFINEMENTS {
-            plane = refine_mirror(surface, &samples, plane, REFINE_SAMPLES);
+            plane = refine_mirror(surface, &samples, plane, REFINE_SAMPLES, tolerance_mm);
             held = image_error(surface, &samples, mirror(plane), tolerance_mm);
             if held.is_some() {
                 break;
