@@ -332,6 +332,13 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
                 if b.flipped_panels > 0 { format!("; {} panels turned over", b.flipped_panels) } else { String::new() }
             );
         }
+        if rel.restored_nodes > 0 {
+            eprintln!(
+                "  restored       {} nodes put back where the release started: panels of theirs faced away from the \
+                 design",
+                rel.restored_nodes
+            );
+        }
     }
     if let Some(c) = &r.congruence {
         let chosen = c.chosen.map_or("earlier result (no trial beat it)".to_string(), |t| {

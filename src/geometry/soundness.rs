@@ -278,6 +278,19 @@ pub fn check_moved(
     defects
 }
 
+/// The panels turned against the surface's normal at the mean of their corners' (u, v), every
+/// one (the check lists a few); none when the mesh has no (u, v).
+pub fn panels_facing_away(mesh: &Mesh, surface: &dyn ReferenceSurface) -> Vec<usize> {
+    let Some(uvs) = mesh.uvs.as_deref() else { return Vec::new() };
+    (0..mesh.faces.len())
+        .into_par_iter()
+        .filter(|&f| {
+            let uv = mesh.faces[f].iter().map(|&v| uvs[v as usize]).sum::<DVec2>() / 3.0;
+            mesh.face_area_vector(f).dot(surface.normal(uv)) <= 0.0
+        })
+        .collect()
+}
+
 /// Panels turned against the surface's normal (at the mean of their corners' (u, v), when the
 /// mesh has them), and panels outside the shape limits (or their shape in `start`).
 fn shape_defects(

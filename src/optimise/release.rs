@@ -145,6 +145,10 @@ pub struct ReleaseReport {
     pub polish_steps: usize,
     /// With a deviation budget: what projecting the released nodes back within it did.
     pub budget: Option<ReleaseBudget>,
+    /// Nodes put back where the release started, because a panel of theirs ended facing away
+    /// from the design surface (the fold guard's normals are those of where the panels started;
+    /// a coarse, strongly curved design can slide a panel over).
+    pub restored_nodes: usize,
     /// Energy `Σ (l − ideal)² + W Σ distance²` (mm²) before and after the release.
     pub energy_before: f64,
     pub energy_after: f64,
@@ -299,6 +303,7 @@ pub fn release_pinned(
         acceleration_rejected: 0,
         polished: false,
         polish_steps: 0,
+        restored_nodes: 0,
         budget: None,
         energy_before: 0.0,
         energy_after: 0.0,

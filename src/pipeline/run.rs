@@ -383,6 +383,7 @@ pub fn release_stage(
         unbounded = Some(before);
     }
     progress.finish();
+    report.restored_nodes = restore_facing_away(&mut mesh, &prepared.relaxed, surface);
     // the paper's release holds no panel to the shape limits (only against folding): a result
     // outside them, and only that, is the method's limit and the user's to change, not a broken
     // layout (found by the `pipeline` target on a closed torus opened with `--cut auto`)
@@ -395,6 +396,39 @@ pub fn release_stage(
         return Err(PipelineError::of_defects(stage.into(), &defects));
     }
     Ok(Released { mesh, report: Some(report), congruence: None, unbounded, seconds: t.elapsed().as_secs_f64() })
+}
+
+/// Rounds of putting back the corners of panels that face away before the whole start is.
+const RESTORE_ROUNDS: usize = 8;
+
+/// Puts the corners of every panel of `mesh` that faces away from `surface` back where they are
+/// in `start` (a sound layout of the same connectivity), round by round until none does (a node
+/// put back can turn a neighbour over); after [`RESTORE_ROUNDS`], the whole of `start`. Returns
+/// how many nodes differ from `mesh` as it came.
+///
+/// # Complexity
+/// O(F) normal evaluations per round, for F panels.
+fn restore_facing_away(mesh: &mut Mesh, start: &Mesh, surface: &dyn ReferenceSurface) -> usize {
+    let mut restored = vec![false; mesh.vertex_count()];
+    for round in 0..=RESTORE_ROUNDS {
+        let away = soundness::panels_facing_away(mesh, surface);
+        if away.is_empty() {
+            break;
+        }
+        let corners: Vec<usize> = if round < RESTORE_ROUNDS {
+            away.iter().flat_map(|&f| mesh.faces[f].map(|v| v as usize)).collect()
+        } else {
+            (0..mesh.vertex_count()).collect()
+        };
+        for v in corners {
+            restored[v] |= mesh.positions[v] != start.positions[v];
+            mesh.positions[v] = start.positions[v];
+            if let (Some(uvs), Some(from)) = (mesh.uvs.as_mut(), start.uvs.as_ref()) {
+                uvs[v] = from[v];
+            }
+        }
+    }
+    restored.iter().filter(|&&r| r).count()
 }
 
 /// A bounded release projects its nodes to this fraction of the budget, so that the closest

@@ -657,6 +657,87 @@ fn a_patch_with_a_pole_is_panelised_with_a_fan_at_the_pole() {
 /// Issue 17, item 12: a control net whose points all coincide, and weights so far apart that the
 /// surface collapses onto a few control points (was exit 1, "panel 0 faces away from the design
 /// surface"), are refused at once with exit 2; the weight is named by its JSON path.
+/// The OBJ text of a closed torus (radii 2,000 and 800 mm) of `m` quads around its axis and `n`
+/// around its tube, each split along the same diagonal.
+fn torus_obj(m: i32, n: i32) -> String {
+    let mut text = String::new();
+    for i in 0..m {
+        for j in 0..n {
+            let (a, b) = (
+                std::f64::consts::TAU * f64::from(i) / f64::from(m),
+                std::f64::consts::TAU * f64::from(j) / f64::from(n),
+            );
+            let r = 2_000.0 + 800.0 * b.cos();
+            text += &format!("v {} {} {}\n", r * a.cos(), r * a.sin(), 800.0 * b.sin());
+        }
+    }
+    let id = |i: i32, j: i32| (i % m) * n + j % n + 1;
+    for i in 0..m {
+        for j in 0..n {
+            let [a, b, c, d] = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+            text += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+    }
+    text
+}
+
+/// Found by `pipeline` (2026-12-18, third session): the paper's release on a closed torus of
+/// 3 × 5 quads opened with `--cut auto` slid a panel over, so that it faced away from the design
+/// (exit 1, "left the layout broken"). The release now puts the corners of such panels back where
+/// it started them: every panel of panels.obj faces the side of the design its nearest design
+/// face does.
+#[test]
+fn the_release_puts_back_the_nodes_of_panels_it_turned_over() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("coarse-torus.obj");
+    std::fs::write(&file, torus_obj(3, 5)).unwrap();
+    let out = dir.path().join("out");
+    let o = tessera(
+        &[
+            "panelize",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--cut",
+            "auto",
+            "--method",
+            "release",
+            "--edge-length",
+            "1200",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let report = read_json(&out.join("report.json"));
+    let restored = report["release"]["restored_nodes"].as_u64().unwrap();
+    assert!(restored > 0, "the case the release turned a panel over in: {restored} nodes put back");
+    assert!(stderr(&o).contains(&format!("{restored} nodes put back where the release started")), "{}", stderr(&o));
+    // the panels' normals against the design's, read from both files
+    let (dv, dfaces) = crate::congruence::read_obj(&file);
+    let design: Vec<[glam::DVec3; 3]> = dfaces.iter().map(|(_, f)| f.map(|i| dv[i])).collect();
+    let (pv, pfaces) = crate::congruence::read_obj(&out.join("panels.obj"));
+    let normal = |t: [glam::DVec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]);
+    let (mut along, mut against) = (0, 0);
+    for (_, f) in &pfaces {
+        let t = f.map(|i| pv[i]);
+        let centre = (t[0] + t[1] + t[2]) / 3.0;
+        let nearest = design
+            .iter()
+            .min_by(|a, b| {
+                let d = |x: &[glam::DVec3; 3]| crate::congruence::point_triangle_distance(centre, *x);
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        if normal(t).dot(normal(*nearest)) > 0.0 {
+            along += 1;
+        } else {
+            against += 1;
+        }
+    }
+    assert!(along.min(against) == 0, "{along} panels face one way and {against} the other");
+    assert_eq!(along + against, pfaces.len());
+}
+
 #[test]
 fn a_coincident_net_and_extreme_weights_are_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -796,28 +877,7 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     // 10 x 10 quads opened with --cut auto left panels with corners of 12° (exit 1, "left the
     // layout broken"); the release holds no panel to the shape limits, so that is the limits'
     // and the method's to change (exit 2)
-    let mut torus = String::new();
-    for i in 0..10 {
-        for j in 0..10 {
-            let (a, b) = (std::f64::consts::TAU * f64::from(i) / 10.0, std::f64::consts::TAU * f64::from(j) / 10.0);
-            let r = 2_000.0 + 800.0 * b.cos();
-            torus += &format!("v {} {} {}\n", r * a.cos(), r * a.sin(), 800.0 * b.sin());
-        }
-    }
-    let id = |i: i32, j: i32| (i % 10) * 10 + j % 10 + 1;
-    for i in 0..10 {
-        for j in 0..10 {
-            torus += &format!(
-                "f {} {} {}\nf {} {} {}\n",
-                id(i, j),
-                id(i + 1, j),
-                id(i + 1, j + 1),
-                id(i, j),
-                id(i + 1, j + 1),
-                id(i, j + 1)
-            );
-        }
-    }
+    let torus = torus_obj(10, 10);
     let file = dir.path().join("torus.obj");
     std::fs::write(&file, torus).unwrap();
     let out = dir.path().join("torus");
