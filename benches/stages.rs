@@ -151,5 +151,39 @@ fn congruence_stages(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, stages, frame, congruence_stages);
+/// The symmetry search (`geometry::symmetry::detect` at 5 mm) on a tiny bicubic bowl of 4 m (four
+/// mirrors and a 4-fold rotation: the fuzz targets' kind of design), on the saddle (none) and on
+/// the dome fixture and the Williams designer's mesh (one mirror each).
+fn symmetry(c: &mut Criterion) {
+    use glam::DVec3;
+    use tessera::geometry::{symmetry, NurbsSurface};
+    let knots = vec![0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 2.0, 2.0, 2.0];
+    let net: Vec<Vec<DVec3>> = (0..5)
+        .map(|i| {
+            (0..5)
+                .map(|j| {
+                    let (x, y) = (f64::from(i), f64::from(j));
+                    DVec3::new(x * 1000.0, y * 1000.0, ((x - 2.0).powi(2) + (y - 2.0).powi(2)) * 60.0)
+                })
+                .collect()
+        })
+        .collect();
+    let bowl = NurbsSurface::new(3, 3, knots.clone(), knots, &net, None).unwrap();
+    let williams = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/williams_mesh.obj");
+    let williams =
+        read_obj(std::fs::File::open(&williams).map(std::io::BufReader::new).unwrap(), &williams, LengthUnit::Mm, 0.01)
+            .unwrap()
+            .mesh;
+    let williams = MeshSurface::new(williams).unwrap();
+    let mut g = c.benchmark_group("symmetry");
+    g.sample_size(10);
+    let designs: [(&str, &dyn ReferenceSurface); 4] =
+        [("bowl_4m", &bowl), ("saddle", &shapes::saddle()), ("dome", &shapes::dome()), ("williams_mesh", &williams)];
+    for (name, surface) in designs {
+        g.bench_function(name, |b| b.iter(|| black_box(symmetry::detect(surface, 5.0))));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, stages, frame, congruence_stages, symmetry);
 criterion_main!(benches);

@@ -15,6 +15,7 @@
 
 use faer::{Mat, Side};
 use glam::{DMat3, DQuat, DVec2, DVec3};
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -167,17 +168,54 @@ fn principal_frame(samples: &[Sample]) -> (DVec3, [DVec3; 3], [f64; 3]) {
 /// after an eighth of the closest points.
 const SCREEN_STRIDE: usize = 8;
 
+/// The samples a symmetry is checked on, with a k-d tree of their points: the image of a sample
+/// under a symmetry that holds lies near another sample, whose (u, v) start its closest point.
+struct SampleSet {
+    samples: Vec<Sample>,
+    tree: ImmutableKdTree<f64, 3>,
+}
+
+impl SampleSet {
+    fn new(samples: Vec<Sample>) -> Self {
+        let points: Vec<[f64; 3]> = samples.iter().map(|s| s.point.to_array()).collect();
+        Self { tree: ImmutableKdTree::new_from_slice(&points), samples }
+    }
+
+    /// The (u, v) of the sample nearest to `p`.
+    fn nearest_uv(&self, p: DVec3) -> DVec2 {
+        self.samples[self.tree.nearest_one::<SquaredEuclidean>(&p.to_array()).item as usize].uv
+    }
+
+    /// The distance of `p` from the surface, exact where it exceeds `tolerance`: first from the
+    /// nearest sample's (u, v) (a few Newton steps, an upper bound of the distance), and, when that
+    /// is farther than `tolerance`, by the surface's full search as well (the start may lie in
+    /// another basin).
+    fn distance(&self, surface: &dyn ReferenceSurface, p: DVec3, tolerance: f64) -> f64 {
+        let near = surface.closest_point(p, Some(self.nearest_uv(p))).distance;
+        if near <= tolerance {
+            return near;
+        }
+        let full = surface.closest_point(p, None).distance;
+        if full <= near || near.is_nan() {
+            full
+        } else {
+            near
+        }
+    }
+}
+
 /// The largest distance of an image to the surface, or `None` once one exceeds `tolerance`.
 fn image_error(
     surface: &dyn ReferenceSurface,
-    samples: &[Sample],
+    set: &SampleSet,
     map: impl Fn(DVec3) -> DVec3 + Sync,
     tolerance: f64,
 ) -> Option<f64> {
     let error = |s: &Sample| {
-        let d = surface.closest_point(map(s.point), None).distance;
+        let d = set.distance(surface, map(s.point), tolerance);
         (d.is_finite() && d <= tolerance).then_some(d)
     };
+    let samples = &set.samples;
     samples.par_iter().step_by(SCREEN_STRIDE).map(error).try_reduce(|| 0.0, |a, b| Some(a.max(b)))?;
     samples.par_iter().map(error).try_reduce(|| 0.0, |a, b| Some(a.max(b)))
 }
@@ -336,7 +374,8 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
     }
     // the frame from every sample, the checks on at most MAX_SAMPLES of them
     let (centroid, axes, moments) = principal_frame(&all);
-    let samples = thinned(all);
+    let set = SampleSet::new(thinned(all));
+    let samples = &set.samples;
     let mut report = SymmetryReport { tolerance_mm, samples: samples.len(), mirrors: Vec::new(), rotation: None };
     // candidates are refined from within REFINE_FROM tolerances, but never from farther than a
     // tenth of the design's size: on a design a few tolerances across every plane through it
@@ -368,17 +407,17 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
         // to pass at a looser tolerance is refined on its sample pairs, then checked
         let mut plane = (centroid, normal);
         let mirror = |(c, n): (DVec3, DVec3)| move |p: DVec3| p - 2.0 * (p - c).dot(n) * n;
-        if image_error(surface, &samples, mirror(plane), refine_from).is_none() {
+        if image_error(surface, &set, mirror(plane), refine_from).is_none() {
             continue;
         }
         // a candidate that already holds to a tenth of the tolerance needs no refinement (an
         // exactly symmetric design's principal axes are exact)
-        if let Some(e) = image_error(surface, &samples, mirror(plane), 0.1 * tolerance_mm) {
+        if let Some(e) = image_error(surface, &set, mirror(plane), 0.1 * tolerance_mm) {
             report.mirrors.push(Symmetry::Mirror { point: plane.0, normal: plane.1, max_error_mm: e });
             continue;
         }
-        let coarse = refine_mirror(surface, &samples, plane, COARSE_SAMPLES, tolerance_mm);
-        if image_error(surface, &samples, mirror(coarse), 2.0 * tolerance_mm).is_none() {
+        let coarse = refine_mirror(surface, samples, plane, COARSE_SAMPLES, tolerance_mm);
+        if image_error(surface, &set, mirror(coarse), 2.0 * tolerance_mm).is_none() {
             continue;
         }
         // the full rounds, from the coarse plane; a round that brings it within the tolerance
@@ -386,8 +425,8 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
         plane = coarse;
         let mut held = None;
         for _ in 0..REFINEMENTS {
-            plane = refine_mirror(surface, &samples, plane, REFINE_SAMPLES, tolerance_mm);
-            held = image_error(surface, &samples, mirror(plane), tolerance_mm);
+            plane = refine_mirror(surface, samples, plane, REFINE_SAMPLES, tolerance_mm);
+            held = image_error(surface, &set, mirror(plane), tolerance_mm);
             if held.is_some() {
                 break;
             }
@@ -405,7 +444,7 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
         let max_order = if equal(others[0], others[1]) { 12 } else { 2 };
         for order in (2..=max_order).rev() {
             let candidate = Symmetry::Rotation { point: centroid, axis: *axis, order, max_error_mm: 0.0 };
-            if let Some(e) = image_error(surface, &samples, |p| candidate.apply(p), tolerance_mm) {
+            if let Some(e) = image_error(surface, &set, |p| candidate.apply(p), tolerance_mm) {
                 let better = match report.rotation {
                     Some(Symmetry::Rotation { order: o, .. }) => order > o,
                     _ => true,
@@ -531,6 +570,31 @@ mod tests {
         let m = uv_mirror(&dome, &r.mirrors[0], 1.0).expect("the dome's parametrisation carries its mirror");
         // the fixed line is an iso-line of the parameter along the turn
         assert!(m.line_normal.x.abs() > 0.999 || m.line_normal.y.abs() > 0.999, "{m:?}");
+    }
+
+    #[test]
+    fn the_nearest_sample_is_found_among_many_coincident_ones() {
+        // a net collapsed onto a few points (the fuzzers' favourite) gives thousands of equal
+        // coordinates on every axis: the tree must still answer, and answer the nearest
+        let samples: Vec<Sample> = (0..5_000)
+            .map(|k| {
+                let point = if k % 1_000 == 999 { DVec3::new(k as f64, 0.0, 0.0) } else { DVec3::ZERO };
+                Sample { uv: DVec2::new(k as f64, 1.0), point, weight: 1.0 }
+            })
+            .collect();
+        let set = SampleSet::new(samples);
+        assert_eq!(set.nearest_uv(DVec3::new(2_990.0, 1.0, 0.0)), DVec2::new(2_999.0, 1.0));
+        assert_eq!(set.nearest_uv(DVec3::new(-3.0, 0.0, 0.0)).y, 1.0);
+        // a flat design's samples all share one height
+        let flat = SampleSet::new(
+            (0..64 * 64)
+                .map(|k| {
+                    let (i, j) = ((k % 64) as f64, (k / 64) as f64);
+                    Sample { uv: DVec2::new(i, j), point: DVec3::new(i * 10.0, j * 10.0, 5.0), weight: 1.0 }
+                })
+                .collect(),
+        );
+        assert_eq!(flat.nearest_uv(DVec3::new(331.0, 119.0, 0.0)), DVec2::new(33.0, 12.0));
     }
 
     #[test]
