@@ -158,7 +158,7 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
         )));
     }
     check_fold(&normals, cells, &|i, j| (centre(i, j), surface.point(centre(i, j))))?;
-    check_stops(&frames, cells, &centre)?;
+    check_stops(surface, &frames, cells, &centre)?;
     // a patch narrower than panels of the edge length can be without a corner under the shape
     // limit (across a strip narrower than `edge × tan(min_angle)`): its width taken as its area
     // over its length, which also sees a needle lying across the parameter directions (fuzz
@@ -259,6 +259,7 @@ fn check_fold(
 /// sides are left to the pole checks. `frames`: ∂S/∂u and ∂S/∂v at the centres of `cells` ×
 /// `cells` cells, row by row.
 fn check_stops(
+    surface: &dyn ReferenceSurface,
     frames: &[(DVec3, DVec3)],
     cells: usize,
     centre: &dyn Fn(usize, usize) -> DVec2,
@@ -269,24 +270,66 @@ fn check_stops(
         v[v.len() / 2]
     };
     let (mu, mv) = (median(speeds.iter().map(|s| s.0).collect()), median(speeds.iter().map(|s| s.1).collect()));
-    for line in 1..cells - 1 {
-        // the column of constant u, and the row of constant v
-        let column = (0..cells).map(|j| speeds[j * cells + line].0).fold(0.0, f64::max);
-        let row = (0..cells).map(|i| speeds[line * cells + i].1).fold(0.0, f64::max);
-        for (top, median, name) in [(column, mu, "u"), (row, mv, "v")] {
-            if top < 1e-2 * median {
-                let uv = centre(line, line);
-                let at = if name == "u" { uv.x } else { uv.y };
-                return Err(PipelineError::Options(format!(
-                    "the surface's parametrisation stops along the line {name} = {at:.4} inside its domain (∂S/∂{name} \
-                     is under a hundredth of its usual size all along it, where control points repeat), so the \
-                     panels across it would be squashed flat or turned over; remove the repeated control points or \
-                     split the surface there"
-                )));
-            }
+    for axis in 0..2 {
+        // the top speed along each interior line of constant u (axis 0) or v (axis 1)
+        let top = |line: usize| {
+            (0..cells)
+                .map(|k| if axis == 0 { speeds[k * cells + line].0 } else { speeds[line * cells + k].1 })
+                .fold(0.0, f64::max)
+        };
+        let Some(slowest) = (1..cells - 1).min_by(|a, b| top(*a).total_cmp(&top(*b))) else { continue };
+        // a stop between the samples (a speed like (1 − 2u)² is small only near u = ½): the
+        // slowest line's neighbourhood is searched for the slowest line of all, each line's speed
+        // taken at `cells` points along it
+        let along = |t: f64| -> f64 {
+            (0..cells)
+                .map(|k| {
+                    let c = centre(k, k);
+                    let uv = if axis == 0 { DVec2::new(t, c.y) } else { DVec2::new(c.x, t) };
+                    let (_, du, dv) = surface.jacobian(uv);
+                    if axis == 0 {
+                        du.length()
+                    } else {
+                        dv.length()
+                    }
+                })
+                .fold(0.0, f64::max)
+        };
+        let at_line = |line: usize| if axis == 0 { centre(line, 0).x } else { centre(0, line).y };
+        let at = golden_min(&along, at_line(slowest - 1), at_line(slowest + 1), STOP_SEARCH_STEPS);
+        let (found, median, name) = (along(at).min(top(slowest)), [mu, mv][axis], ["u", "v"][axis]);
+        if found < 1e-2 * median {
+            return Err(PipelineError::Options(format!(
+                "the surface's parametrisation stops along the line {name} = {at:.4} inside its domain (∂S/∂{name} is \
+                 under a hundredth of its usual size all along it, where control points repeat), so the panels across \
+                 it would be squashed flat or turned over; remove the repeated control points or split the surface \
+                 there"
+            )));
         }
     }
     Ok(())
+}
+
+/// Golden-section steps of the search for a stopped line between two sample lines.
+const STOP_SEARCH_STEPS: usize = 40;
+
+/// The minimiser of `f` over `[lo, hi]` by golden-section search in `steps` steps.
+fn golden_min(f: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64, steps: usize) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut fa, mut fb) = (f(a), f(b));
+    for _ in 0..steps {
+        if fa <= fb {
+            (hi, b, fb) = (b, a, fa);
+            a = hi - r * (hi - lo);
+            fa = f(a);
+        } else {
+            (lo, a, fa) = (a, b, fb);
+            b = lo + r * (hi - lo);
+            fb = f(b);
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// Refuses an edge length longer than half the design's largest dimension: then the design is

@@ -940,7 +940,21 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     let out = dir.path().join("stopped");
     let o = tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "10"], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("the surface's parametrisation stops along the line u = 0.48"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the surface's parametrisation stops along the line u = 0.5000"), "{}", stderr(&o));
+    // found by `nurbs_structured` again: the same kind of net whose speed across the line varies
+    // 40-fold along it, so that the slowest sample line (1/64 of the domain from the stop) was
+    // above a hundredth of the median; the line is now searched for between the samples
+    let stopped = serde_json::json!({"name": "fuzz", "units": "ft", "degree_u": 3, "degree_v": 1,
+        "knots_u": [0, 0, 0, 0, 1, 1, 1, 1], "knots_v": [0, 0, 1, 1],
+        "control_points": [[[-1, 1, 1], [1, 1, 1]], [[1, 1, 56], [0, 0, 0]], [[-1, 1, 1], [1, 1, 1]],
+            [[1, 1, 56], [0, 0, 0]]]});
+    std::fs::write(&file, stopped.to_string()).unwrap();
+    for layout in ["chebyshev", "delaunay", "grid"] {
+        let args = ["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "300"];
+        let o = tessera(&[&args[..], &["--layout", layout]].concat(), None);
+        assert_eq!(o.status.code(), Some(2), "{layout}: {}", stderr(&o));
+        assert!(stderr(&o).contains("stops along the line u = 0.5000"), "{layout}: {}", stderr(&o));
+    }
     let plane = serde_json::json!([[[0, 0, 0], [10000, 0, 0]], [[0, 10000, 0], [10000, 10000, 3000]]]);
     let e = write("weights", plane, Some(serde_json::json!([[1e300, 1e-300], [1e-300, 1e300]])));
     assert!(
