@@ -5,6 +5,11 @@
 #   SECONDS_EACH=600 bash scripts/fuzz.sh obj glb
 #   RUNS=1000000 bash scripts/fuzz.sh obj  # a fixed number of executions instead of a time
 #   MAX_LEN=16384 SECONDS_EACH=3600 bash scripts/fuzz.sh glb  # inputs capped at 16 KB
+#   TRACE_COMPARES=0 RUNS=100000 bash scripts/fuzz.sh pipeline  # about twice the executions a second
+#
+# TRACE_COMPARES=0 builds without libFuzzer's comparison tracing, which takes about half the time
+# of the whole-design targets (`pipeline`, `nurbs_structured`): more inputs a second for a long
+# run, at the cost of coarser guidance toward inputs that pass a comparison.
 #
 # The targets are built once at the start and their binaries run directly, so the sources can
 # be edited while it runs.
@@ -26,7 +31,9 @@ CORPUS="${TESSERA_CORPUS:-$ROOT/../shared/corpus}"
 
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 # (SKIP_BUILD=1 runs the binaries an earlier run built)
-[ -n "${SKIP_BUILD:-}" ] || (cd fuzz && cargo +nightly fuzz build -O --sanitizer none)
+trace=()
+[ "${TRACE_COMPARES:-1}" = 0 ] && trace=(--no-trace-compares)
+[ -n "${SKIP_BUILD:-}" ] || (cd fuzz && cargo +nightly fuzz build -O --sanitizer none "${trace[@]}")
 BIN="$ROOT/fuzz/target/$(rustc +nightly -vV | sed -n 's/^host: //p')/release"
 
 # the seed files of a target: by extension from fixtures/ and the corpus
