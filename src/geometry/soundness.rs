@@ -66,8 +66,9 @@ pub enum Defect {
     /// A panel whose normal points away from the surface's normal under it.
     TurnedOnSurface { panel: usize, at: DVec3 },
     /// A panel facing away from the surface where the surface turns by more than
-    /// [`COARSE_TURN_DEG`] over the panel: too long a panel for the surface's curvature there.
-    Coarse { panel: usize, at: DVec3, turn_deg: f64 },
+    /// [`COARSE_TURN_DEG`] over the panel (`around`: over a panel sharing a corner with it): too
+    /// long a panel for the surface's curvature there.
+    Coarse { panel: usize, at: DVec3, turn_deg: f64, around: bool },
     /// A panel facing away from the surface that is also a sliver (a corner below the limit):
     /// the sliver is the fault, of a layout too coarse for the surface's metric there.
     TurnedSliver { panel: usize, at: DVec3, angle_deg: f64 },
@@ -119,11 +120,12 @@ impl std::fmt::Display for Defect {
             Self::TurnedOnSurface { panel, at: p } => {
                 write!(f, "panel {panel} at {} faces away from the design surface", at(p))
             }
-            Self::Coarse { panel, at: p, turn_deg } => write!(
+            Self::Coarse { panel, at: p, turn_deg, around } => write!(
                 f,
-                "panel {panel} at {} faces away from the design surface, which turns by {turn_deg:.0}° within the \
-                 panel: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
-                at(p)
+                "panel {panel} at {} faces away from the design surface, which turns by {turn_deg:.0}° within {}: \
+                 the surface curves too sharply there for panels this long (give a shorter --edge-length)",
+                at(p),
+                if *around { "a panel next to it" } else { "the panel" }
             ),
             Self::TurnedSliver { panel, at: p, angle_deg } => write!(
                 f,
@@ -316,19 +318,7 @@ fn shape_defects(
                 let corners = mesh.faces[f].map(|v| uvs[v as usize]);
                 let uv = corners.iter().sum::<DVec2>() / 3.0;
                 if mesh.face_area_vector(f).dot(surface.normal(uv)) <= 0.0 {
-                    // the largest turn of the surface's normal over the panel (between its
-                    // corners, edge midpoints and centre)
-                    let [a, b, c] = corners;
-                    let normals = [a, b, c, 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a), uv].map(|q| surface.normal(q));
-                    let mut turn = 0.0_f64;
-                    for i in 0..normals.len() {
-                        for j in 0..i {
-                            let t = normals[i].angle_between(normals[j]).to_degrees();
-                            if t.is_finite() {
-                                turn = turn.max(t);
-                            }
-                        }
-                    }
+                    let turn = surface_turn(surface, corners);
                     // how far the surface over the panel's (u, v) edges lies from its chords
                     let t = mesh.triangle(f);
                     let warp = (0..3)
@@ -359,14 +349,40 @@ fn shape_defects(
             out
         })
         .collect();
+    // a panel facing away for none of those reasons, next to one over which the surface turns
+    // by more than the limit, is in the same place the layout cannot follow (found by the fuzz
+    // target `nurbs_structured`: a twisted 120 mm patch at 24 mm, whose surface turns by 177°
+    // within the panel next to one that faced away)
+    let mut found = found;
+    if let (Some(uvs), true) = (mesh.uvs.as_deref(), found.iter().any(|d| d.1 == 0)) {
+        let mut around: Vec<Vec<u32>> = vec![Vec::new(); mesh.vertex_count()];
+        for (g, face) in mesh.faces.iter().enumerate() {
+            for v in face {
+                around[*v as usize].push(g as u32);
+            }
+        }
+        for d in found.iter_mut().filter(|d| d.1 == 0) {
+            let f = d.0;
+            let turn = mesh.faces[f]
+                .iter()
+                .flat_map(|v| &around[*v as usize])
+                .filter(|g| **g as usize != f)
+                .map(|g| surface_turn(surface, mesh.faces[*g as usize].map(|v| uvs[v as usize])))
+                .fold(0.0, f64::max);
+            if turn > COARSE_TURN_DEG {
+                *d = (f, 6, turn, 0.0);
+            }
+        }
+    }
     let mut defects = Vec::new();
-    for kind in [0, 3, 4, 5, 1, 2u8] {
+    for kind in [0, 3, 6, 4, 5, 1, 2u8] {
         let of_kind: Vec<_> = found.iter().filter(|d| d.1 == kind).collect();
         for &&(f, _, value, limit) in of_kind.iter().take(LISTED) {
             let at = centroid(f);
             defects.push(match kind {
                 0 => Defect::TurnedOnSurface { panel: f, at },
-                3 => Defect::Coarse { panel: f, at, turn_deg: value },
+                3 => Defect::Coarse { panel: f, at, turn_deg: value, around: false },
+                6 => Defect::Coarse { panel: f, at, turn_deg: value, around: true },
                 4 => Defect::TurnedSliver { panel: f, at, angle_deg: value },
                 5 => Defect::Warped { panel: f, at, fraction: value },
                 1 => Defect::Sliver { panel: f, at, angle_deg: value, limit_deg: limit },
@@ -378,6 +394,24 @@ fn shape_defects(
         }
     }
     defects
+}
+
+/// The largest turn of `surface`'s normal over the (u, v) triangle `corners`, degrees: between
+/// its corners, edge midpoints and centre.
+fn surface_turn(surface: &dyn ReferenceSurface, corners: [DVec2; 3]) -> f64 {
+    let [a, b, c] = corners;
+    let centre = (a + b + c) / 3.0;
+    let normals = [a, b, c, 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a), centre].map(|q| surface.normal(q));
+    let mut turn = 0.0_f64;
+    for i in 0..normals.len() {
+        for j in 0..i {
+            let t = normals[i].angle_between(normals[j]).to_degrees();
+            if t.is_finite() {
+                turn = turn.max(t);
+            }
+        }
+    }
+    turn
 }
 
 /// The defects as one message.

@@ -928,6 +928,21 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("which bends so far within the panel"), "{}", stderr(&o));
+    // found by `nurbs_structured`: a twisted 120 mm patch at 24 mm, where a Delaunay panel faced
+    // away for none of the reasons above next to one over which the surface turns by 177° (auto,
+    // exit 1): the turn next to it is the edge length's fault too
+    let twisted = serde_json::json!({"name": "fuzz", "units": "mm", "degree_u": 3, "degree_v": 1,
+        "knots_u": [0, 0, 0, 0, 1, 1, 1, 1], "knots_v": [0, 0, 1, 1],
+        "control_points": [[[2.0, 1e-308, -1.0], [1e-308, 1e-308, 1e-308]], [[1e-308, 1e-308, 1e-308],
+            [1e-308, 49.0, 49.0]], [[49.0, 49.0, 55.0], [52.0, 46.0, 1e-308]], [[119.0, 107.0, 1e-308],
+            [0.0, -2.0, 1.0]]]});
+    std::fs::write(&file, twisted.to_string()).unwrap();
+    for edge in ["24", "24.5"] {
+        let args = ["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", edge];
+        let o = tessera(&args, None);
+        assert_eq!(o.status.code(), Some(2), "{edge}: {}", stderr(&o));
+        assert!(stderr(&o).contains("within a panel next to it"), "{edge}: {}", stderr(&o));
+    }
     // found by `nurbs_structured`: rows of control points P0, P1, P0, P1 make a cubic that stands
     // still at u = ½ (its speed is (1 − 2u)²); the Delaunay panels across that line turned over in
     // (u, v) (exit 1)
