@@ -506,7 +506,9 @@ fn triangulate_points(
             input.push(k);
         }
     }
-    let points: Vec<Point2<f64>> = input.iter().map(|k| vertices[*k]).collect();
+    // (a coordinate within 2^-142 of zero, which spade refuses, is zero: a symmetric half's
+    // boundary on the side v = 0 came out at v = 2e-47, rounding from the mirror's affine map)
+    let points: Vec<Point2<f64>> = input.iter().map(|k| spade::mitigate_underflow(vertices[*k])).collect();
     let kept_edges: Vec<[usize; 2]> =
         edges.iter().filter(|[a, b]| !dropped[*a] && !dropped[*b]).map(|[a, b]| [at[*a], at[*b]]).collect();
     // a net edge that would cross another constraint (a net folding near the boundary) is dropped

@@ -1005,6 +1005,40 @@ fn out_of_range_sizes_and_blocked_output_folders_get_plain_messages() {
     assert!(stderr(&o).contains("the output folder is a file"), "{}", stderr(&o));
 }
 
+/// Found by both the `pipeline` and `nurbs_structured` fuzz targets: a symmetric half's boundary
+/// on the side v = 0 came out at v = 2e-47 through the mirror's affine map, which spade refuses
+/// (a coordinate under 2^-142 but not zero), so an ordinary net ended in exit 1 (`spade could not
+/// triangulate: TooSmall`) with the symmetric layout, and so with auto.
+#[test]
+fn a_symmetric_half_on_a_domain_from_zero_is_triangulated() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: Vec<serde_json::Value> =
+        (0..3).map(|i| serde_json::json!([[i * 1000, 0, 0], [i * 1000, 1000, 1380], [i * 1000, 2000, 2500]])).collect();
+    let net = serde_json::json!({"name": "strips", "units": "mm", "degree_u": 1, "degree_v": 1,
+        "knots_u": [0, 0, 1, 2, 2], "knots_v": [0, 0, 1, 2, 2], "control_points": rows});
+    let file = dir.path().join("strips.json");
+    std::fs::write(&file, net.to_string()).unwrap();
+    for layout in ["symmetric", "auto"] {
+        let out = dir.path().join(layout);
+        let args = ["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", "300"];
+        let o = tessera(&[&args[..], &["--layout", layout, "--no-glb"]].concat(), None);
+        assert_eq!(o.status.code(), Some(0), "{layout}: {}", stderr(&o));
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+        let candidates = report["tessellation"]["candidates"].as_array().cloned().unwrap_or_default();
+        if layout == "symmetric" {
+            assert_eq!(report["tessellation"]["method"], "symmetric");
+        } else {
+            // auto laid the symmetric half out among the others (not refused), and kept the
+            // lattice: two planar strips, one panel shape
+            let symmetric = candidates.iter().find(|c| c["layout"] == "symmetric").expect("a symmetric candidate");
+            assert!(symmetric["refused"].is_null(), "{symmetric}");
+            assert_eq!(report["tessellation"]["method"], "lattice");
+            assert_eq!(report["panel_types_after"], 1);
+        }
+    }
+}
+
 /// Issue 17, item 4: control points of 1e300 and 1e308 mm (finite, but their distances are not)
 /// once reached the grid and the span search as NaN; they are refused by name (exit 2) with every
 /// layout, as is a net of 1e153 mm (found by the `nurbs_structured` fuzz target: its panels' edges

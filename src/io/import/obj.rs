@@ -354,7 +354,7 @@ const EAR_CLIPPING_MAX: usize = 64;
 fn constrained_delaunay(ring: &[usize], flat: &[DVec2], out: &mut Vec<[usize; 3]>) -> bool {
     use spade::{ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation};
     let n = flat.len();
-    let points: Vec<Point2<f64>> = flat.iter().map(|p| Point2::new(p.x, p.y)).collect();
+    let points: Vec<Point2<f64>> = flat.iter().map(|p| spade::mitigate_underflow(Point2::new(p.x, p.y))).collect();
     let edges: Vec<[usize; 2]> = (0..n).map(|k| [k, (k + 1) % n]).collect();
     let mut crossing = false;
     let Ok(mut cdt) =
