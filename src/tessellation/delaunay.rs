@@ -523,7 +523,48 @@ fn triangulate_points(
         .keep_constraint_edges()
         .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
         .with_max_additional_vertices(before_refinement / 2 + 16);
-    let result = cdt.refine(params);
+    let mut result = cdt.refine(params);
+    // the (u, v) of a triangulation vertex: an input point's own, else through the flattening
+    let uv_of = |k: usize, p: Point2<f64>| match input.get(k).filter(|_| known) {
+        Some(s) => known_uv[*s],
+        None => metric.to_uv(DVec2::new(p.x, p.y)),
+    };
+    // the flattening is not linear in (u, v) (arc length along each axis): a triangle wide
+    // against a steep change of the parameter speed can come out turned over in (u, v) (found by
+    // `nurbs_structured`: a rational bilinear patch, weights 1 and 3). Its centre is inserted,
+    // which splits it where the map is closer to linear, a few times at most.
+    for _ in 0..UV_FLIP_PASSES {
+        let mut excluded = vec![false; cdt.num_all_faces()];
+        for f in &result.excluded_faces {
+            excluded[f.index()] = true;
+        }
+        let turned: Vec<Point2<f64>> = cdt
+            .inner_faces()
+            .filter(|face| {
+                let c = face.center();
+                let kept = if with_net {
+                    boundary.contains(DVec2::new(c.x, c.y)) && face.area() >= 1e-6 * h * h
+                } else {
+                    !excluded[face.fix().index()]
+                };
+                let [a, b, c] = face.vertices().map(|v| uv_of(v.fix().index(), v.position()));
+                kept && (b - a).perp_dot(c - a) <= 0.0
+            })
+            .map(|face| face.center())
+            .collect();
+        if turned.is_empty() {
+            break;
+        }
+        for p in turned {
+            cdt.insert(spade::mitigate_underflow(p)).map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
+        }
+        result = cdt.refine(
+            RefinementParameters::<f64>::new()
+                .exclude_outer_faces(true)
+                .keep_constraint_edges()
+                .with_max_additional_vertices(0),
+        );
+    }
     let mut excluded = vec![false; cdt.num_all_faces()];
     for f in &result.excluded_faces {
         excluded[f.index()] = true;
@@ -547,9 +588,8 @@ fn triangulate_points(
             let k = v.fix().index();
             if index[k] == u32::MAX {
                 index[k] = uvs.len() as u32;
-                let p = v.position();
                 let source = if known { input.get(k).copied() } else { None };
-                uvs.push(source.map_or_else(|| metric.to_uv(DVec2::new(p.x, p.y)), |s| known_uv[s]));
+                uvs.push(uv_of(k, v.position()));
                 origin.push(source.unwrap_or(usize::MAX));
             }
             index[k]
@@ -587,6 +627,9 @@ fn insert_crossings(lp: &[DVec2], mirror: &UvMirror, eps: f64) -> (Vec<DVec2>, V
     }
     (points, on)
 }
+
+/// Rounds of splitting the triangles turned over in (u, v) by the flattening's curvature.
+const UV_FLIP_PASSES: usize = 4;
 
 /// With a net, faces with a corner under this (degrees) lose a point and are triangulated again,
 /// at most this many times.

@@ -943,6 +943,19 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
         assert_eq!(o.status.code(), Some(2), "{edge}: {}", stderr(&o));
         assert!(stderr(&o).contains("within a panel next to it"), "{edge}: {}", stderr(&o));
     }
+    // found by `nurbs_structured`: a rational bilinear patch (weights 1 and 3) whose parameter
+    // speed changes so steeply that triangles of the flattened plane came out turned over in
+    // (u, v) (chebyshev, exit 1 at 20–50 mm); they are split until they are not
+    let rational = serde_json::json!({"name": "fuzz", "units": "in", "degree_u": 1, "degree_v": 1,
+        "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1], "weights": [[1.0, 3.0], [1.0, 1.0]],
+        "control_points": [[[1.0, 1.0, 1.0], [1.0, 9.0, -8.0]], [[1.0, 1e-308, 1e-308], [0.0, 0.0, 1e-308]]]});
+    std::fs::write(&file, rational.to_string()).unwrap();
+    for edge in ["20", "25", "35", "50"] {
+        let args = ["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", edge];
+        let o = tessera(&[&args[..], &["--layout", "chebyshev"]].concat(), None);
+        assert_eq!(o.status.code(), Some(2), "{edge}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("turned over in (u, v)"), "{edge}: {}", stderr(&o));
+    }
     // found by `nurbs_structured`: rows of control points P0, P1, P0, P1 make a cubic that stands
     // still at u = ½ (its speed is (1 − 2u)²); the Delaunay panels across that line turned over in
     // (u, v) (exit 1)
