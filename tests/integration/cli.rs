@@ -681,6 +681,17 @@ fn torus_obj(m: i32, n: i32) -> String {
     text
 }
 
+/// `tessera panelize` with the paper's release on a torus of `m` × `n` quads cut open
+/// (`--cut auto`) at `edge` mm: what it printed and its output folder.
+fn release_on_cut_torus(dir: &Path, m: i32, n: i32, edge: &str) -> (Output, PathBuf) {
+    let file = dir.join(format!("torus-{m}x{n}.obj"));
+    std::fs::write(&file, torus_obj(m, n)).unwrap();
+    let out = dir.join(format!("torus-{m}x{n}"));
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let args = ["panelize", f, "-o", o, "--cut", "auto", "--method", "release", "--edge-length", edge];
+    (tessera(&args, None), out)
+}
+
 /// Found by `pipeline` (2026-12-18, third session): the paper's release on a closed torus of
 /// 3 × 5 quads opened with `--cut auto` slid a panel over, so that it faced away from the design
 /// (exit 1, "left the layout broken"). The release now puts the corners of such panels back where
@@ -689,31 +700,14 @@ fn torus_obj(m: i32, n: i32) -> String {
 #[test]
 fn the_release_puts_back_the_nodes_of_panels_it_turned_over() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("coarse-torus.obj");
-    std::fs::write(&file, torus_obj(3, 5)).unwrap();
-    let out = dir.path().join("out");
-    let o = tessera(
-        &[
-            "panelize",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--cut",
-            "auto",
-            "--method",
-            "release",
-            "--edge-length",
-            "1200",
-        ],
-        None,
-    );
+    let (o, out) = release_on_cut_torus(dir.path(), 3, 5, "1200");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let report = read_json(&out.join("report.json"));
     let restored = report["release"]["restored_nodes"].as_u64().unwrap();
     assert!(restored > 0, "the case the release turned a panel over in: {restored} nodes put back");
     assert!(stderr(&o).contains(&format!("{restored} nodes put back where the release started")), "{}", stderr(&o));
     // the panels' normals against the design's, read from both files
-    let (dv, dfaces) = crate::congruence::read_obj(&file);
+    let (dv, dfaces) = crate::congruence::read_obj(&dir.path().join("torus-3x5.obj"));
     let design: Vec<[glam::DVec3; 3]> = dfaces.iter().map(|(_, f)| f.map(|i| dv[i])).collect();
     let (pv, pfaces) = crate::congruence::read_obj(&out.join("panels.obj"));
     let normal = |t: [glam::DVec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]);
@@ -877,25 +871,7 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     // 10 x 10 quads opened with --cut auto left panels with corners of 12° (exit 1, "left the
     // layout broken"); the release holds no panel to the shape limits, so that is the limits'
     // and the method's to change (exit 2)
-    let torus = torus_obj(10, 10);
-    let file = dir.path().join("torus.obj");
-    std::fs::write(&file, torus).unwrap();
-    let out = dir.path().join("torus");
-    let o = tessera(
-        &[
-            "panelize",
-            file.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--cut",
-            "auto",
-            "--method",
-            "release",
-            "--edge-length",
-            "1114",
-        ],
-        None,
-    );
+    let (o, _) = release_on_cut_torus(dir.path(), 10, 10, "1114");
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("the release (the paper's method, which holds panels to no shape limit"),
