@@ -63,6 +63,9 @@ pub enum Defect {
     Area { expected: f64, found: f64, what: &'static str },
     /// A panel turned over in the (u, v) plane.
     TurnedInUv { panel: usize, at: DVec3 },
+    /// A panel turned over in the (u, v) plane where the surface turns by more than
+    /// [`COARSE_TURN_DEG`] over it: too long a panel for the surface's curvature there.
+    CoarseInUv { panel: usize, at: DVec3, turn_deg: f64 },
     /// A panel whose normal points away from the surface's normal under it.
     TurnedOnSurface { panel: usize, at: DVec3 },
     /// A panel facing away from the surface where the surface turns by more than
@@ -93,6 +96,7 @@ impl Defect {
         matches!(
             self,
             Self::Coarse { .. }
+                | Self::CoarseInUv { .. }
                 | Self::TurnedSliver { .. }
                 | Self::Warped { .. }
                 | Self::Sliver { .. }
@@ -117,6 +121,12 @@ impl std::fmt::Display for Defect {
                 100.0 * (found / expected - 1.0)
             ),
             Self::TurnedInUv { panel, at: p } => write!(f, "panel {panel} at {} is turned over in (u, v)", at(p)),
+            Self::CoarseInUv { panel, at: p, turn_deg } => write!(
+                f,
+                "panel {panel} at {} is turned over in (u, v) where the design surface turns by {turn_deg:.0}° within \
+                 it: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
+                at(p)
+            ),
             Self::TurnedOnSurface { panel, at: p } => {
                 write!(f, "panel {panel} at {} faces away from the design surface", at(p))
             }
@@ -209,9 +219,24 @@ pub fn check_on_surface(
             (b - a).perp_dot(c - a) <= 0.0
         })
         .collect();
-    defects.extend(turned.iter().take(LISTED).map(|&f| Defect::TurnedInUv { panel: f, at: centroid(f) }));
+    // a panel turned over in (u, v) where the surface turns by more than the limit within it is
+    // the edge length's fault, as one facing away there is (found by the `pipeline` fuzz target:
+    // a torus crumpled by bumps of a metre, cut open and laid out by Delaunay)
+    let (coarse, turned): (Vec<(usize, f64)>, Vec<(usize, f64)>) = turned
+        .iter()
+        .map(|&f| (f, surface_turn(surface, mesh.faces[f].map(|v| uvs[v as usize]))))
+        .partition(|(_, turn)| *turn > COARSE_TURN_DEG);
+    defects.extend(turned.iter().take(LISTED).map(|&(f, _)| Defect::TurnedInUv { panel: f, at: centroid(f) }));
     if turned.len() > LISTED {
         defects.push(Defect::More { count: turned.len() - LISTED, shape: false });
+    }
+    defects.extend(coarse.iter().take(LISTED).map(|&(f, turn_deg)| Defect::CoarseInUv {
+        panel: f,
+        at: centroid(f),
+        turn_deg,
+    }));
+    if coarse.len() > LISTED {
+        defects.push(Defect::More { count: coarse.len() - LISTED, shape: true });
     }
     let uv_area: f64 = mesh
         .faces
@@ -482,6 +507,32 @@ mod tests {
         assert!(defects.iter().any(|d| matches!(d, Defect::TurnedOnSurface { .. })), "{defects:?}");
         let text = describe(&defects);
         assert!(text.contains("panel ") && text.contains(" mm"), "{text}");
+    }
+
+    #[test]
+    fn a_panel_turned_over_in_uv_across_a_sharp_turn_of_the_surface_is_the_edge_lengths_fault() {
+        // a third of a cylinder of 1 m radius: a panel over most of its (u, v) domain spans a turn of
+        // the normal by over 45°, a small one next to a corner by under a degree
+        let surface = crate::geometry::shapes::cylinder_patch(1_000.0, 4_000.0, 120.0);
+        let d = ReferenceSurface::domain(&surface);
+        let region =
+            UvRegion::new(vec![vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)]])
+                .unwrap();
+        let panel = |uvs: [DVec2; 3]| Mesh {
+            positions: uvs.iter().map(|uv| surface.point(*uv)).collect(),
+            uvs: Some(uvs.to_vec()),
+            faces: vec![[0, 2, 1]],
+        };
+        let at = |s: f64, t: f64| d.min + d.size() * DVec2::new(s, t);
+        let big =
+            check_on_surface(&panel([at(0.05, 0.1), at(0.95, 0.1), at(0.5, 0.9)]), &surface, &region, LIMITS, None);
+        assert!(big.iter().any(|d| matches!(d, Defect::CoarseInUv { turn_deg, .. } if *turn_deg > 45.0)), "{big:?}");
+        assert!(!big.iter().any(|d| matches!(d, Defect::TurnedInUv { .. })), "{big:?}");
+        assert!(describe(&big).contains("is turned over in (u, v) where the design surface turns by"), "{big:?}");
+        let small =
+            check_on_surface(&panel([at(0.0, 0.0), at(0.01, 0.0), at(0.0, 0.01)]), &surface, &region, LIMITS, None);
+        assert!(small.iter().any(|d| matches!(d, Defect::TurnedInUv { .. })), "{small:?}");
+        assert!(!small.iter().any(|d| matches!(d, Defect::CoarseInUv { .. })), "{small:?}");
     }
 
     #[test]
