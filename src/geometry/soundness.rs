@@ -222,10 +222,16 @@ pub fn check_on_surface(
     // a panel turned over in (u, v) where the surface turns by more than the limit within it is
     // the edge length's fault, as one facing away there is (found by the `pipeline` fuzz target:
     // a torus crumpled by bumps of a metre, cut open and laid out by Delaunay)
-    let (coarse, turned): (Vec<(usize, f64)>, Vec<(usize, f64)>) = turned
-        .iter()
-        .map(|&f| (f, surface_turn(surface, mesh.faces[f].map(|v| uvs[v as usize]))))
-        .partition(|(_, turn)| *turn > COARSE_TURN_DEG);
+    let (mut coarse, mut plain) = (Vec::new(), Vec::new());
+    for f in turned {
+        let turn = surface_turn(surface, mesh.faces[f].map(|v| uvs[v as usize]));
+        if turn > COARSE_TURN_DEG {
+            coarse.push((f, turn));
+        } else {
+            plain.push((f, turn));
+        }
+    }
+    let turned = plain;
     defects.extend(turned.iter().take(LISTED).map(|&(f, _)| Defect::TurnedInUv { panel: f, at: centroid(f) }));
     if turned.len() > LISTED {
         defects.push(Defect::More { count: turned.len() - LISTED, shape: false });
