@@ -228,11 +228,11 @@ pub fn check_on_surface(
         if turn > COARSE_TURN_DEG {
             coarse.push((f, turn));
         } else {
-            plain.push((f, turn));
+            plain.push(f);
         }
     }
     let turned = plain;
-    defects.extend(turned.iter().take(LISTED).map(|&(f, _)| Defect::TurnedInUv { panel: f, at: centroid(f) }));
+    defects.extend(turned.iter().take(LISTED).map(|&f| Defect::TurnedInUv { panel: f, at: centroid(f) }));
     if turned.len() > LISTED {
         defects.push(Defect::More { count: turned.len() - LISTED, shape: false });
     }

@@ -287,35 +287,43 @@ fn refine_mirror(
 
 /// The minimiser of `f` over `[lo, hi]` by golden-section search, to a bracket of `precision`
 /// or [`GOLDEN_STEPS`] steps (zero when `f` is as low there: a flat cost does not move).
-fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, precision: f64) -> f64 {
-    let r = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (hi - r * (hi - lo), lo + r * (hi - lo));
-    let (mut fa, mut fb) = (f(a), f(b));
-    for _ in 0..GOLDEN_STEPS {
-        if hi - lo <= precision {
-            break;
-        }
-        if fa <= fb {
-            hi = b;
-            b = a;
-            fb = fa;
-            a = hi - r * (hi - lo);
-            fa = f(a);
-        } else {
-            lo = a;
-            a = b;
-            fa = fb;
-            b = lo + r * (hi - lo);
-            fb = f(b);
-        }
-    }
-    let mid = 0.5 * (lo + hi);
+fn golden(f: impl Fn(f64) -> f64, lo: f64, hi: f64, precision: f64) -> f64 {
+    let mid = golden_section(&f, lo, hi, precision, GOLDEN_STEPS);
     // keep zero (no change) when it is as good: a flat cost must not move the plane
     if f(0.0) <= f(mid) {
         0.0
     } else {
         mid
     }
+}
+
+/// The minimiser of a unimodal `f` over `[lo, hi]` by golden-section search: the middle of the
+/// last bracket, once it is `precision` wide or after `max_steps` steps.
+pub(crate) fn golden_section(
+    f: &dyn Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    precision: f64,
+    max_steps: usize,
+) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut fa, mut fb) = (f(a), f(b));
+    for _ in 0..max_steps {
+        if hi - lo <= precision {
+            break;
+        }
+        if fa <= fb {
+            (hi, b, fb) = (b, a, fa);
+            a = hi - r * (hi - lo);
+            fa = f(a);
+        } else {
+            (lo, a, fa) = (a, b, fb);
+            b = lo + r * (hi - lo);
+            fb = f(b);
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// Mirror normals closer than this (the cosine of 10°, more than the fan's 7.5° step) are one

@@ -296,7 +296,13 @@ fn check_stops(
                 .fold(0.0, f64::max)
         };
         let at_line = |line: usize| if axis == 0 { centre(line, 0).x } else { centre(0, line).y };
-        let at = golden_min(&along, at_line(slowest - 1), at_line(slowest + 1), STOP_SEARCH_STEPS);
+        let at = crate::geometry::symmetry::golden_section(
+            &along,
+            at_line(slowest - 1),
+            at_line(slowest + 1),
+            0.0,
+            STOP_SEARCH_STEPS,
+        );
         let (found, median, name) = (along(at).min(top(slowest)), [mu, mv][axis], ["u", "v"][axis]);
         if found < 1e-2 * median {
             return Err(PipelineError::Options(format!(
@@ -312,25 +318,6 @@ fn check_stops(
 
 /// Golden-section steps of the search for a stopped line between two sample lines.
 const STOP_SEARCH_STEPS: usize = 40;
-
-/// The minimiser of `f` over `[lo, hi]` by golden-section search in `steps` steps.
-fn golden_min(f: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64, steps: usize) -> f64 {
-    let r = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (hi - r * (hi - lo), lo + r * (hi - lo));
-    let (mut fa, mut fb) = (f(a), f(b));
-    for _ in 0..steps {
-        if fa <= fb {
-            (hi, b, fb) = (b, a, fa);
-            a = hi - r * (hi - lo);
-            fa = f(a);
-        } else {
-            (lo, a, fa) = (a, b, fb);
-            b = lo + r * (hi - lo);
-            fb = f(b);
-        }
-    }
-    0.5 * (lo + hi)
-}
 
 /// Refuses an edge length longer than half the design's largest dimension: then the design is
 /// a handful of panels, which most often means a file in metres, centimetres or inches read as
