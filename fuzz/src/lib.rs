@@ -450,19 +450,11 @@ fn small_options(layout: u8, method: Method) -> PanelizeOptions {
     o
 }
 
-/// The design's extent (mm) as the reader gives it, or `None` when it is not finite.
+/// The diagonal (mm) of the design's bounding box, or `None` when it is not finite.
+/// (Corner and middle points alone undersize a patch whose domain corners meet.)
 fn extent(design: &Design) -> Option<f64> {
-    let s = design.surface();
-    let d = s.domain();
-    let corners = [d.min, d.max, glam_mid(d.min, d.max)];
-    let pts: Vec<_> = corners.iter().map(|uv| s.point(*uv)).collect();
-    let (lo, hi) = pts.iter().fold((pts[0], pts[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-    let e = (hi - lo).length();
+    let e = design.extent_mm().length();
     (e.is_finite() && e > 0.0).then_some(e)
-}
-
-fn glam_mid(a: glam::DVec2, b: glam::DVec2) -> glam::DVec2 {
-    (a + b) * 0.5
 }
 
 /// Reads `path` as a design and lays it out (and, with `method`, panelises it) at about

@@ -68,6 +68,11 @@ pub struct CutReport {
     /// Vertices of the mesh on the seam, and the copies the cut made of them.
     pub seam_vertices: usize,
     pub vertex_copies: usize,
+    /// The shortest strand of the seam between two of its ends or meeting points (mm): a layout
+    /// needs a node inside it, or two inside a strand that closes on itself.
+    pub shortest_strand_mm: f64,
+    /// The shortest strand that closes on itself (mm; 0 when none does).
+    pub shortest_loop_mm: f64,
 }
 
 /// Where a vertex of the cut mesh lies on the seam.
@@ -160,6 +165,9 @@ pub fn cut_open(mesh: &Mesh, topo: &Topology, genus: usize) -> Result<Option<Cut
         })
         .collect();
     let seam_vertices = seam_degree.iter().filter(|d| **d > 0).count();
+    let seam_edge =
+        |a: u32, b: u32| topo.vertex_edges(a as usize).iter().any(|e| on_seam[*e as usize] && topo.other(*e, a) == b);
+    let (shortest_strand_mm, shortest_loop_mm) = shortest_strands(&cut_mesh, &ct, &origin, &roles, &seam_edge);
     let report = CutReport {
         genus,
         boundary_loops: topo.boundary_loops.len(),
@@ -173,8 +181,55 @@ pub fn cut_open(mesh: &Mesh, topo: &Topology, genus: usize) -> Result<Option<Cut
             .sum(),
         seam_vertices,
         vertex_copies: cut_mesh.vertex_count() - mesh.vertex_count(),
+        shortest_strand_mm,
+        shortest_loop_mm,
     };
     Ok(Some(Cut { mesh: cut_mesh, origin, roles, report }))
+}
+
+/// The shortest strand of the seam, and the shortest that closes on itself (0 when none does),
+/// walked along the boundary of the cut mesh `cut` (topology `topo`) between the vertices whose
+/// `roles` are ends; `seam_edge` says whether two source vertices are joined by a seam edge. A
+/// seam strand without an end (one closed loop) is a loop of its length.
+fn shortest_strands(
+    cut: &Mesh,
+    topo: &Topology,
+    origin: &[u32],
+    roles: &[Option<SeamRole>],
+    seam_edge: &dyn Fn(u32, u32) -> bool,
+) -> (f64, f64) {
+    let (mut strand, mut closed) = (f64::INFINITY, f64::INFINITY);
+    for ring in &topo.boundary_loops {
+        let is_end = |v: u32| roles[v as usize] == Some(SeamRole::End);
+        let n = ring.len();
+        let length = |k: usize| cut.positions[ring[k % n] as usize].distance(cut.positions[ring[(k + 1) % n] as usize]);
+        let Some(first) = ring.iter().position(|v| is_end(*v)) else {
+            // the boundary passes a seam loop twice (once on each side)
+            if (0..n).all(|k| seam_edge(origin[ring[k] as usize], origin[ring[(k + 1) % n] as usize])) {
+                let half = (0..n).map(length).sum::<f64>() / 2.0;
+                (strand, closed) = (strand.min(half), closed.min(half));
+            }
+            continue;
+        };
+        let (mut start, mut run) = (first, 0.0);
+        for k in first..first + n {
+            let on_seam = seam_edge(origin[ring[k % n] as usize], origin[ring[(k + 1) % n] as usize]);
+            run += length(k);
+            let next = ring[(k + 1) % n];
+            if !on_seam {
+                // the design's own boundary: not a strand
+                (start, run) = ((k + 1) % n, 0.0);
+            } else if is_end(next) {
+                strand = strand.min(run);
+                if origin[ring[start] as usize] == origin[next as usize] {
+                    closed = closed.min(run);
+                }
+                (start, run) = ((k + 1) % n, 0.0);
+            }
+        }
+    }
+    let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
+    (finite(strand), finite(closed))
 }
 
 /// The number of vertices the faces use.
@@ -454,6 +509,12 @@ mod tests {
         // the hole (24) are the shortest there are
         assert!(cut.report.seam_edges >= 12 + 24, "{:?}", cut.report);
         assert!(cut.roles.contains(&Some(SeamRole::End)), "the loops' meeting point is a corner");
+        // the shortest strand is a loop round the tube or a part of one (its 12 chords of a 4 m
+        // circle, 25.1 m), never the whole seam
+        let tube = 12.0 * 2.0 * 4_000.0 * (std::f64::consts::PI / 12.0).sin();
+        let r = cut.report;
+        assert!(r.shortest_strand_mm > 0.0 && r.shortest_strand_mm <= tube + 1e-6, "{r:?}");
+        assert!(r.shortest_loop_mm == 0.0 || r.shortest_loop_mm >= r.shortest_strand_mm, "{r:?}");
     }
 
     #[test]
@@ -468,6 +529,9 @@ mod tests {
         // the path's two ends are the only corners, each once
         assert_eq!(cut.roles.iter().filter(|r| **r == Some(SeamRole::End)).count(), 2);
         assert_eq!(cut.report.vertex_copies, cut.report.seam_edges - 1);
+        // one strand, the whole path, on each side; it does not close
+        assert!((cut.report.shortest_strand_mm - cut.report.seam_length_mm).abs() < 1e-6, "{:?}", cut.report);
+        assert_eq!(cut.report.shortest_loop_mm, 0.0);
     }
 
     #[test]

@@ -80,6 +80,11 @@ pub enum Defect {
     /// edge off the chord's midpoint, as where a crumpled net's parametrisation swirls) that the
     /// panel cannot follow it: too long a panel for the surface there.
     Warped { panel: usize, at: DVec3, fraction: f64 },
+    /// A layout of a design cut open (`--cut auto`) that is broken where its panels are too long
+    /// for the seam: the seam's shortest strand (between two of its ends or meeting points, mm)
+    /// is shorter than [`SEAM_EDGES`] panel edges of the layout's typical length (mm), so the two
+    /// sides of the seam cannot be laid out as a strip that welds back into the design's shape.
+    CoarseSeam { strand_mm: f64, edge_mm: f64 },
     /// A corner below the limit.
     Sliver { panel: usize, at: DVec3, angle_deg: f64, limit_deg: f64 },
     /// An edge past the limit.
@@ -99,6 +104,7 @@ impl Defect {
                 | Self::CoarseInUv { .. }
                 | Self::TurnedSliver { .. }
                 | Self::Warped { .. }
+                | Self::CoarseSeam { .. }
                 | Self::Sliver { .. }
                 | Self::LongEdge { .. }
                 | Self::More { shape: true, .. }
@@ -151,6 +157,12 @@ impl std::fmt::Display for Defect {
                 at(p),
                 100.0 * fraction
             ),
+            Self::CoarseSeam { strand_mm, edge_mm } => write!(
+                f,
+                "the layout does not close up along the seam the cut opened: the seam's shortest strand is \
+                 {strand_mm:.0} mm, under {SEAM_EDGES} panels of {edge_mm:.0} mm (give an --edge-length below {:.0} mm)",
+                strand_mm / SEAM_EDGES as f64
+            ),
             Self::Sliver { panel, at: p, angle_deg, limit_deg } => {
                 write!(f, "panel {panel} at {} has a corner of {angle_deg:.2} deg (the limit is {limit_deg:.2})", at(p))
             }
@@ -171,6 +183,24 @@ const COARSE_TURN_DEG: f64 = 45.0;
 /// A panel facing away from the surface is the edge length's fault when the surface over one of
 /// its (u, v) edges lies farther than this fraction of its longest edge from the edge's chord.
 const WARP_FRACTION: f64 = 0.25;
+
+/// A layout of a cut design needs this many panel edges along the seam's shortest strand, or
+/// whatever is broken about it is the edge length's fault (found by the `pipeline` fuzz target:
+/// tori cut open and laid out at 1.3-3.2 m, two or three panels round the tube, whose welded
+/// seam shared an edge among four panels or opened a hole).
+pub const SEAM_EDGES: usize = 3;
+
+/// The [`Defect::CoarseSeam`] of a layout `mesh` (its panels' median edge, mm) of a design whose
+/// seam's shortest strand is `strand_mm`, when the strand is under [`SEAM_EDGES`] such edges.
+pub fn coarse_seam(mesh: &Mesh, strand_mm: f64) -> Option<Defect> {
+    let mut lengths = mesh.topology().edge_lengths(mesh);
+    if lengths.is_empty() || strand_mm <= 0.0 {
+        return None;
+    }
+    let middle = lengths.len() / 2;
+    let edge_mm = *lengths.select_nth_unstable_by(middle, f64::total_cmp).1;
+    (strand_mm < SEAM_EDGES as f64 * edge_mm).then_some(Defect::CoarseSeam { strand_mm, edge_mm })
+}
 
 /// Most panels a check lists of each kind (the count of the rest is what matters then).
 const LISTED: usize = 3;

@@ -40,7 +40,7 @@ pub enum Design {
     /// A face of a trimmed B-rep: surface `index` of the document with its trim region.
     Trimmed { document: NurbsDocument, index: usize, surface: Box<TrimmedSurface> },
     /// A flattened mesh.
-    Mesh { surface: Box<MeshSurface>, format: &'static str, name: String, input: MeshInputReport },
+    Mesh { surface: Box<MeshSurface>, format: &'static str, name: String, input: Box<MeshInputReport> },
 }
 
 impl Design {
@@ -232,7 +232,7 @@ pub fn load_design(path: &Path, units: LengthUnit, index: usize, cut: CutMode) -
                 "ply" => "ply",
                 _ => "gltf",
             };
-            Ok(Design::Mesh { surface: Box::new(surface), format, name, input })
+            Ok(Design::Mesh { surface: Box::new(surface), format, name, input: Box::new(input) })
         }
         _ if path.is_dir() => Err(ImportError::unsupported(
             path,

@@ -15,6 +15,7 @@ use glam::DVec3;
 
 use super::run::PipelineError;
 use crate::geometry::cut::CutReport;
+use crate::geometry::soundness;
 use crate::geometry::{Mesh, Topology};
 
 /// The nodes of a layout on the seam of a cut design.
@@ -43,7 +44,9 @@ impl LayoutSeam {
     ///
     /// # Errors
     /// [`PipelineError::Unsound`] when the welded layout does not have the design's topology
-    /// (tessera's fault: the two sides of a strand were laid out differently).
+    /// (tessera's fault: the two sides of a strand were laid out differently), or
+    /// [`PipelineError::ShapeLimits`] when its panels are too long for the seam
+    /// ([`soundness::coarse_seam`]: the edge length's fault).
     pub fn find(mesh: &Mesh, topo: &Topology, cut: &CutReport) -> Result<Self, PipelineError> {
         let (lo, hi) = mesh.bounds();
         let tolerance_mm =
@@ -94,8 +97,13 @@ impl LayoutSeam {
             welded_index[v] = welded_index[r];
         }
         let seam = Self { welded_index, welded_count: welded_count as usize, on_seam, tolerance_mm };
-        seam.check_topology(&seam.weld(mesh)?, cut)?;
-        Ok(seam)
+        match seam.weld(mesh).and_then(|welded| seam.check_topology(&welded, cut)) {
+            Ok(()) => Ok(seam),
+            Err(e) => Err(match soundness::coarse_seam(mesh, cut.shortest_strand_mm) {
+                Some(coarse) => PipelineError::of_defects("the seam".into(), &[coarse]),
+                None => e,
+            }),
+        }
     }
 
     /// The nodes merged into their twins.

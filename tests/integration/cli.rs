@@ -654,13 +654,12 @@ fn a_patch_with_a_pole_is_panelised_with_a_fan_at_the_pole() {
     assert!(stderr(&o).contains("the edges u = max, v = max collapse"), "{}", stderr(&o));
 }
 
-/// Issue 17, item 12: a control net whose points all coincide, and weights so far apart that the
-/// surface collapses onto a few control points (was exit 1, "panel 0 faces away from the design
-/// surface"), are refused at once with exit 2; the weight is named by its JSON path.
 /// The OBJ text of a closed torus (radii 2,000 and 800 mm) of `m` quads around its axis and `n`
-/// around its tube, each split along the same diagonal.
-fn torus_obj(m: i32, n: i32) -> String {
+/// around its tube, each split along the same diagonal, its vertices pushed out from the tube's
+/// axis by `bumps` × 10 mm in turn (none when empty).
+fn torus_obj(m: i32, n: i32, bumps: &[i32]) -> String {
     let mut text = String::new();
+    let mut bump = bumps.iter().cycle();
     for i in 0..m {
         for j in 0..n {
             let (a, b) = (
@@ -668,7 +667,10 @@ fn torus_obj(m: i32, n: i32) -> String {
                 std::f64::consts::TAU * f64::from(j) / f64::from(n),
             );
             let r = 2_000.0 + 800.0 * b.cos();
-            text += &format!("v {} {} {}\n", r * a.cos(), r * a.sin(), 800.0 * b.sin());
+            let out = 10.0 * f64::from(*bump.next().unwrap_or(&0));
+            let p = glam::DVec3::new(r * a.cos(), r * a.sin(), 800.0 * b.sin())
+                + out * glam::DVec3::new(b.cos() * a.cos(), b.cos() * a.sin(), b.sin());
+            text += &format!("v {} {} {}\n", p.x, p.y, p.z);
         }
     }
     let id = |i: i32, j: i32| (i % m) * n + j % n + 1;
@@ -685,7 +687,7 @@ fn torus_obj(m: i32, n: i32) -> String {
 /// (`--cut auto`) at `edge` mm: what it printed and its output folder.
 fn release_on_cut_torus(dir: &Path, m: i32, n: i32, edge: &str) -> (Output, PathBuf) {
     let file = dir.join(format!("torus-{m}x{n}.obj"));
-    std::fs::write(&file, torus_obj(m, n)).unwrap();
+    std::fs::write(&file, torus_obj(m, n, &[])).unwrap();
     let out = dir.join(format!("torus-{m}x{n}"));
     let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
     let args = ["panelize", f, "-o", o, "--cut", "auto", "--method", "release", "--edge-length", edge];
@@ -732,6 +734,40 @@ fn the_release_puts_back_the_nodes_of_panels_it_turned_over() {
     assert_eq!(along + against, pfaces.len());
 }
 
+/// Found by `pipeline` (2026-12-23): tori cut open (`--cut auto`) with two or three panels
+/// round the tube, whose welded seam shared an edge among four panels (a flat torus of 10 × 4
+/// quads at 1.3-3.2 m), opened a hole (3 × 10 quads at 1,925 mm, Delaunay) or turned a panel over
+/// in (u, v) (10 × 10 quads at 2.5 m), each exit 1. A layout whose panels are too long for the
+/// seam's shortest strand is the edge length's fault (exit 2, naming the strand and an edge
+/// length that fits); at a shorter edge length the same design is panelised.
+#[test]
+fn a_layout_too_coarse_for_the_seam_is_the_edge_lengths_fault() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, (m, n): (i32, i32), bumps: &[i32], layout: &str, edge: &str| {
+        let file = dir.path().join(format!("{name}.obj"));
+        std::fs::write(&file, torus_obj(m, n, bumps)).unwrap();
+        let out = dir.path().join(format!("{name}-{edge}"));
+        let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+        tessera(&["panelize", f, "-o", o, "--cut", "auto", "--layout", layout, "--edge-length", edge], None)
+    };
+    for (name, size, bumps, layout, edge) in [
+        ("flat", (10, 4), &[69, 0][..], "auto", "1300"),
+        ("flat", (10, 4), &[69, 0][..], "delaunay", "3200"),
+        ("swollen", (3, 10), &[101, 103][..], "delaunay", "1925"),
+        ("thin", (10, 10), &[-3][..], "auto", "2500"),
+    ] {
+        let o = run(name, size, bumps, layout, edge);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name} at {edge} mm: {e}");
+        assert!(e.contains("does not close up along the seam") && e.contains("give an --edge-length below"), "{e}");
+    }
+    let o = run("flat", (10, 4), &[69, 0], "auto", "1000");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+/// Issue 17, item 12: a control net whose points all coincide, and weights so far apart that the
+/// surface collapses onto a few control points (was exit 1, "panel 0 faces away from the design
+/// surface"), are refused at once with exit 2; the weight is named by its JSON path.
 #[test]
 fn a_coincident_net_and_extreme_weights_are_refused() {
     let dir = tempfile::tempdir().unwrap();
