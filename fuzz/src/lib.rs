@@ -450,10 +450,10 @@ fn small_options(layout: u8, method: Method) -> PanelizeOptions {
     o
 }
 
-/// The diagonal (mm) of the design's bounding box, or `None` when it is not finite.
+/// The largest side (mm) of the design's bounding box, or `None` when it is not finite.
 /// (Corner and middle points alone undersize a patch whose domain corners meet.)
 fn extent(design: &Design) -> Option<f64> {
-    let e = design.extent_mm().length();
+    let e = design.extent_mm().max_element();
     (e.is_finite() && e > 0.0).then_some(e)
 }
 

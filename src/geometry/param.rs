@@ -104,6 +104,12 @@ pub enum ParametrisationError {
          parts one by one", at[0], at[1], at[2]
     )]
     Pinched { vertex: u32, at: [f64; 3] },
+    #[error(
+        "the mesh folds over itself: faces {} and {} meet at ({:.1}, {:.1}, {:.1}) mm with their normals {turn_deg:.0}° \
+         apart (over {FOLD_DEG:.0}°; {count} such edges), so panels on one side of the fold would face the other \
+         way; smooth or split the mesh there", faces[0], faces[1], at[0], at[1], at[2]
+    )]
+    Folded { faces: [u32; 2], at: [f64; 3], turn_deg: f64, count: usize },
     #[error("the seam cutting the mesh open failed: {0}")]
     Cut(String),
     #[error("the conformal-map solve failed: {0}")]
@@ -145,6 +151,7 @@ pub fn parametrise_with(mesh: &Mesh, isometric: bool) -> Result<Parametrisation,
     check_clean(mesh)?;
     let topo = mesh.topology();
     check_disc_with_holes(mesh, &topo)?;
+    check_folds(mesh, &topo)?;
 
     let plane = project_to_plane(mesh);
     let plane_flipped = count_flipped(mesh, &plane);
@@ -235,6 +242,32 @@ fn check_disc_with_holes(mesh: &Mesh, topo: &Topology) -> Result<(), Parametrisa
     Ok(())
 }
 
+/// Neighbouring faces whose normals turn by more than this (degrees) fold the surface back on
+/// itself, as no design surface does (the NURBS patches' fold check uses the same limit).
+pub const FOLD_DEG: f64 = 120.0;
+
+/// Refuses a mesh two of whose neighbouring faces turn by more than [`FOLD_DEG`] (found by the
+/// `pipeline` fuzz target: tori crumpled by bumps larger than their tube, whose panels across
+/// such a fold turned over or opened holes at any edge length), naming the sharpest edge.
+fn check_folds(mesh: &Mesh, topo: &Topology) -> Result<(), ParametrisationError> {
+    let mut worst: Option<(f64, usize)> = None;
+    let mut count = 0;
+    for e in topo.interior_edges() {
+        let [f, g] = topo.edge_faces[e];
+        let turn = mesh.face_normal(f as usize).angle_between(mesh.face_normal(g as usize)).to_degrees();
+        if turn > FOLD_DEG {
+            count += 1;
+            if worst.is_none_or(|(t, _)| turn > t) {
+                worst = Some((turn, e));
+            }
+        }
+    }
+    let Some((turn_deg, e)) = worst else { return Ok(()) };
+    let [a, b] = topo.edges[e];
+    let at = (mesh.positions[a as usize] + mesh.positions[b as usize]) * 0.5;
+    Err(ParametrisationError::Folded { faces: topo.edge_faces[e], at: at.to_array(), turn_deg, count })
+}
+
 /// Refuses a mesh with defects (unused vertices and missing parameters aside).
 fn check_clean(mesh: &Mesh) -> Result<(), ParametrisationError> {
     let defects: Vec<MeshDefect> = mesh
@@ -290,6 +323,7 @@ pub fn cut_to_disc(mesh: &Mesh) -> Result<Option<Cut>, ParametrisationError> {
     check_clean(mesh)?;
     let topo = mesh.topology();
     let genus = genus_of(mesh, &topo)?;
+    check_folds(mesh, &topo)?;
     cut_open(mesh, &topo, genus).map_err(ParametrisationError::Cut)
 }
 
@@ -537,6 +571,24 @@ mod tests {
             faces: vec![[0, 1, 2], [1, 3, 4]],
         };
         assert!(matches!(parametrise(&bow_tie).unwrap_err(), ParametrisationError::Pinched { vertex: 1, .. }));
+        // two triangles hinged on the edge 0-1, their normals turned by 150° (refused) and by
+        // 110° (a sharp crease)
+        let hinged = |deg: f64| {
+            let t = deg.to_radians();
+            Mesh {
+                positions: vec![DVec3::ZERO, DVec3::X, DVec3::new(0.5, 1.0, 0.0), DVec3::new(0.5, -t.cos(), t.sin())],
+                uvs: None,
+                faces: vec![[0, 1, 2], [1, 0, 3]],
+            }
+        };
+        match parametrise(&hinged(150.0)).unwrap_err() {
+            ParametrisationError::Folded { faces, turn_deg, count, .. } => {
+                assert_eq!((faces, count), ([0, 1], 1));
+                assert!((turn_deg - 150.0).abs() < 1e-9, "{turn_deg}");
+            }
+            e => panic!("{e}"),
+        }
+        assert!(parametrise(&hinged(110.0)).is_ok());
         // an open cylinder is an annulus (two boundary loops, genus 0): fine topologically, and a
         // torus with a hole punched in it has a handle
         let torus = grid(24, 12, |u, v| {
