@@ -126,6 +126,11 @@ pub struct StageArgs {
     /// of the solve, where that is larger: the solve never makes a kink worse).
     #[arg(long, value_name = "DEG")]
     pub max_kink: Option<f64>,
+    /// --method congruence: weight of the fairness term of the matching solve, which holds each
+    /// node's umbrella vector (the node less the mean of its neighbours) to what it was at the
+    /// start, so that matched panels do not wrinkle [default: 0, off].
+    #[arg(long, value_name = "W")]
+    pub fairness: Option<f64>,
     /// Release iterations (local-global steps).
     #[arg(long, default_value_t = 1_000, value_name = "K")]
     pub release_iterations: usize,
@@ -516,6 +521,12 @@ impl StageArgs {
                 *slot = Some(d);
             }
         }
+        if let Some(w) = self.fairness {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ArgError(format!("--fairness must be a weight >= 0, got {w}")));
+            }
+            o.congruence.fairness = w;
+        }
         // a flag of the other method would be silently ignored: refuse it
         let release_only = [
             ("variations", "--variations"),
@@ -528,6 +539,7 @@ impl StageArgs {
             ("time_limit", "--time-limit"),
             ("max_kink_change", "--max-kink-change"),
             ("max_kink", "--max-kink"),
+            ("fairness", "--fairness"),
         ];
         let (others, method) = match o.method {
             Method::Congruence => (&release_only[..], "release"),

@@ -40,7 +40,7 @@ use thiserror::Error;
 
 use super::budget::{deviations_and_feet, project_onto_budget};
 use super::edge_system::EdgeSystem;
-use super::matching::Matching;
+use super::matching::{self, Matching};
 use crate::geometry::soundness::ShapeLimits;
 use crate::geometry::{Mesh, ReferenceSurface, Symmetry, Topology};
 use crate::panels::{bin, panel_key, BinError, PanelKey};
@@ -101,6 +101,11 @@ pub struct CongruenceOptions {
     /// No edge's kink may exceed this, or its kink in the first start where that is larger,
     /// degrees (default none).
     pub max_kink_deg: Option<f64>,
+    /// Weight of the fairness term of the matching solve, relative to one edge's squared
+    /// mismatch: each node's umbrella vector (the node less the mean of its neighbours, which
+    /// bends where the panels around it kink) is held to what it was at the trial's start, so
+    /// that matched panels do not wrinkle (default 0: off).
+    pub fairness: f64,
     /// The mirror of a symmetric layout's half, when the meshes are that half: the kink across
     /// the mirror line (between a panel on it and its mirror image) is held to the limits too
     /// (set by the pipeline; none by default).
@@ -135,6 +140,7 @@ impl Default for CongruenceOptions {
             shape_limits: ShapeLimits::NONE,
             max_kink_change_deg: None,
             max_kink_deg: None,
+            fairness: 0.0,
             mirror: None,
         }
     }
@@ -256,6 +262,9 @@ pub fn congruence_from(
     }
     if !(o.tolerance_mm.is_finite() && o.tolerance_mm >= 0.0) {
         return Err(CongruenceError::BadOption(format!("tolerance must be >= 0 mm, got {}", o.tolerance_mm)));
+    }
+    if !(o.fairness.is_finite() && o.fairness >= 0.0) {
+        return Err(CongruenceError::BadOption(format!("the fairness weight must be >= 0, got {}", o.fairness)));
     }
     if !(o.max_deviation_mm.is_finite() && o.max_deviation_mm >= 0.0) {
         return Err(CongruenceError::BadOption(format!("max deviation must be >= 0 mm, got {}", o.max_deviation_mm)));
@@ -410,6 +419,7 @@ pub fn congruence_from(
                     let (dev, _) = deviations_and_feet(surface, x, uvs);
                     guard.bad(x) == 0 && dev.iter().all(|d| *d <= o.max_deviation_mm)
                 };
+                let umbrella = if o.fairness > 0.0 { matching::umbrella(topo, x0) } else { Vec::new() };
                 let mut round_best: Option<(usize, Vec<DVec3>, Vec<DVec2>, usize)> = None;
                 let mut idle_rounds = 0;
                 for round in 0..o.matching_rounds.max(1) {
@@ -426,6 +436,8 @@ pub fn congruence_from(
                         budget: 0.9 * o.max_deviation_mm,
                         guard,
                         deadline,
+                        fairness: o.fairness,
+                        umbrella: &umbrella,
                     };
                     problem.solve(&mut x, &mut uvs, o.polish_iterations);
                     project_onto_budget(surface, &free, &mut x, &mut uvs, o.max_deviation_mm * BUDGET_MARGIN);

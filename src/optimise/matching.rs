@@ -6,10 +6,15 @@
 //!
 //! ```text
 //! Σ_f Σ_k (len(e_fk) − t_ck)²  +  Σ_v [ w_s s_v² + B (|s_v| − budget)₊² + D |x_v − x_v⁰|² ]
+//!                               +  w_f Σ_v |L(x)_v − L(x*)_v|²
 //! ```
 //!
 //! over the free nodes (`e_fk`: the edge of rank k of panel f, `t_ck`: its class's target, `s_v`:
-//! the signed distance of node v to the surface). With the targets fixed the residuals couple only
+//! the signed distance of node v to the surface). The last term is the fairness term (`w_f`, off
+//! by default): `L(x)_v = x_v − mean of v's neighbours` is node v's umbrella vector, which bends
+//! where the panels around it kink, held to what it was in the trial's start `x*`, so that the
+//! panels do not wrinkle as they are matched. It is linear in x; its products are two passes
+//! over the edges. With the targets fixed the residuals couple only
 //! the two end points of an edge, so the system has the mesh's own sparsity, planar and without
 //! hubs; the targets are then re-averaged, which is exact alternating minimisation of the class
 //! variance (at the means the variance's gradient in x is the fixed-target gradient).
@@ -76,6 +81,42 @@ pub(super) struct Matching<'a> {
     pub guard: &'a PanelGuard<'a>,
     /// Stop at this moment (the run's time limit).
     pub deadline: Option<Instant>,
+    /// Weight of the fairness term (0: off).
+    pub fairness: f64,
+    /// The umbrella vectors the fairness term holds the nodes to ([`umbrella`] of the trial's
+    /// start; empty when the term is off).
+    pub umbrella: &'a [DVec3],
+}
+
+/// Each node's umbrella vector at `x`: the node less the mean of its neighbours (zero for a node
+/// without any).
+///
+/// # Complexity
+/// O(V + E).
+pub(super) fn umbrella(topo: &Topology, x: &[DVec3]) -> Vec<DVec3> {
+    (0..x.len())
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|v| {
+            let around = topo.vertex_edges(v);
+            if around.is_empty() {
+                return DVec3::ZERO;
+            }
+            let sum: DVec3 = around.iter().map(|e| x[topo.other(*e, v as u32) as usize]).sum();
+            x[v] - sum / around.len() as f64
+        })
+        .collect()
+}
+
+/// `Lᵀ y` for the umbrella operator `L` of `topo`: `y_v` less the sum of its neighbours' `y_u`
+/// over their degrees.
+fn umbrella_transpose(topo: &Topology, y: &[DVec3], v: usize) -> DVec3 {
+    let mut out = y[v];
+    for &e in topo.vertex_edges(v) {
+        let u = topo.other(e, v as u32) as usize;
+        out -= y[u] / topo.vertex_edges(u).len() as f64;
+    }
+    out
 }
 
 /// A node's foot on the surface: signed distance, unit normal, parameters.
@@ -280,6 +321,12 @@ impl Matching<'_> {
                 res.edge_targets[e].iter().filter(|t| **t != NONE).map(|t| l - targets[*t as usize]).sum()
             })
             .collect();
+        // the fairness term's residuals L(x) − L(x*)
+        let fair: Vec<DVec3> = if self.fairness > 0.0 {
+            umbrella(topo, x).iter().zip(self.umbrella).map(|(l, l0)| *l - *l0).collect()
+        } else {
+            Vec::new()
+        };
         let nodes = (0..x.len())
             .into_par_iter()
             .with_min_len(MIN_LEN)
@@ -294,6 +341,17 @@ impl Matching<'_> {
                 let node = outer(nrm, nrm, curv) + DMat3::from_diagonal(DVec3::splat(DRIFT_WEIGHT));
                 let mut grad = slope * nrm + DRIFT_WEIGHT * (x[v] - anchor[v]);
                 let mut block = node;
+                if self.fairness > 0.0 {
+                    // LᵀL's diagonal at v: 1 + Σ over the neighbours u of 1 / deg(u)²
+                    grad += self.fairness * umbrella_transpose(topo, &fair, v);
+                    let diagonal = 1.0
+                        + topo
+                            .vertex_edges(v)
+                            .iter()
+                            .map(|e| (topo.vertex_edges(topo.other(*e, v as u32) as usize).len() as f64).powi(-2))
+                            .sum::<f64>();
+                    block += DMat3::from_diagonal(DVec3::splat(self.fairness * diagonal));
+                }
                 for &e in topo.vertex_edges(v) {
                     let e = e as usize;
                     if res.count[e] == 0.0 {
@@ -362,7 +420,13 @@ impl Matching<'_> {
                 + self.w_s * s * s
                 + BUDGET_WEIGHT * (s.abs() - self.budget).max(0.0).powi(2)
         });
-        matched + nodes
+        let fair = if self.fairness > 0.0 {
+            let l = umbrella(topo, x);
+            self.fairness * chunked_sum(x.len(), |v| l[v].distance_squared(self.umbrella[v]))
+        } else {
+            0.0
+        };
+        matched + nodes + fair
     }
 
     /// The damped Gauss–Newton step: `(H + λ diag H) δ = −g` over the nodes and the class targets,
@@ -438,7 +502,9 @@ impl Matching<'_> {
                     j[i] = sum * sys.dir[e];
                 }
             });
-            // nodes: the node terms and Jᵀ of the edges' sums
+            // the fairness term's L p (p is zero at the fixed nodes)
+            let lp = if self.fairness > 0.0 { umbrella(topo, &p.nodes) } else { Vec::new() };
+            // nodes: the node terms, Jᵀ of the edges' sums and the fairness term's Lᵀ L p
             let pq_nodes: Vec<f64> = q
                 .nodes
                 .par_chunks_mut(SUM_CHUNK)
@@ -451,6 +517,9 @@ impl Matching<'_> {
                         let mut y = node_terms[v] * pv;
                         for &(e, sign) in &sys.adj[sys.adj_start[v] as usize..sys.adj_start[v + 1] as usize] {
                             y += sign * jp[e as usize];
+                        }
+                        if !lp.is_empty() && self.free[v] {
+                            y += self.fairness * umbrella_transpose(topo, &lp, v);
                         }
                         *qv = y;
                         part += pv.dot(y);

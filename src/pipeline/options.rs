@@ -257,6 +257,16 @@ impl PanelizeOptions {
                 check(key, self.method == Method::Congruence, f(d), "set only with method = \"congruence\"");
             }
         }
+        check("congruence.fairness", finite(g.fairness) && g.fairness >= 0.0, f(g.fairness), ">= 0");
+        if g.fairness > 0.0 {
+            // the release has no fairness term: a weight given for it would be ignored
+            check(
+                "congruence.fairness",
+                self.method == Method::Congruence,
+                f(g.fairness),
+                "set only with method = \"congruence\"",
+            );
+        }
         if let Some(t) = g.time_limit_s {
             check("congruence.time_limit_s", finite(t) && t >= 0.0, f(t), ">= 0");
         }

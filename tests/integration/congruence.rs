@@ -600,3 +600,52 @@ fn the_kink_limits_hold_on_every_edge_recounted_from_panels_obj() {
     assert_eq!(o.status.code(), Some(2), "{message}");
     assert!(message.contains("--max-kink applies to --method congruence"), "{message}");
 }
+
+/// The fairness term (`--fairness`, issue 19) holds the panels to the layout's bends: recounted
+/// from panels.obj against the layout the solve started from (as above), the mean and the largest
+/// kink change both fall, every node stays within the budget, and the weight is in the report.
+/// A weight the release would ignore, or one that is no weight, is refused.
+#[test]
+fn the_fairness_term_keeps_the_panels_from_wrinkling() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("williams_even.obj");
+    shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 30, 12), &input);
+    let common = ["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"];
+    let read = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let report = run(&input, &out, &[&common[..], extra].concat(), None);
+        let (positions, faces) = read_obj(&out.join("panels.obj"));
+        (report, kinks_by_edge(&positions, &faces))
+    };
+    let (_, layout) = read("layout", &["--types", "1000000"]);
+    let (free_report, free) = read("free", &[]);
+    let (fair_report, fair) = read("fair", &["--fairness", "1"]);
+    let changes = |k: &HashMap<(usize, usize), f64>| -> (f64, f64) {
+        let d: Vec<f64> = k.iter().map(|(e, d)| (d - layout[e]).abs()).collect();
+        (d.iter().sum::<f64>() / d.len() as f64, d.iter().copied().fold(0.0, f64::max))
+    };
+    let ((free_mean, free_max), (fair_mean, fair_max)) = (changes(&free), changes(&fair));
+    assert!(fair_mean < 0.5 * free_mean, "mean kink change {fair_mean} with the term, {free_mean} without");
+    assert!(fair_max < free_max, "largest kink change {fair_max} with the term, {free_max} without");
+    assert!(fair_report["deviation_mm"]["max"].as_f64().unwrap() <= 20.0, "{}", fair_report["deviation_mm"]);
+    assert_eq!(fair_report["options"]["congruence"]["fairness"].as_f64(), Some(1.0));
+    assert_eq!(free_report["options"]["congruence"]["fairness"].as_f64(), Some(0.0));
+    // it still repeats: fewer types than the layout
+    let types = |r: &Value| r["panel_types_after"].as_u64().unwrap();
+    assert!(types(&fair_report) < fair_report["panel_types_before"].as_u64().unwrap());
+    for (args, expected) in [
+        (&["--method", "release", "--fairness", "1"][..], "--fairness applies to --method congruence"),
+        (&["--fairness", "-1"][..], "--fairness must be a weight >= 0, got -1"),
+        (&["--fairness", "NaN"][..], "--fairness must be a weight >= 0, got NaN"),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+            .args(["panelize", input.to_str().unwrap(), "-o"])
+            .arg(dir.path().join("refused"))
+            .args(args)
+            .output()
+            .unwrap();
+        let message = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{message}");
+        assert!(message.contains(expected), "{message}");
+    }
+}
