@@ -181,8 +181,9 @@ impl std::fmt::Display for Defect {
 const COARSE_TURN_DEG: f64 = 45.0;
 
 /// A panel facing away from the surface is the edge length's fault when the surface over one of
-/// its (u, v) edges lies farther than this fraction of its longest edge from the edge's chord.
-const WARP_FRACTION: f64 = 0.25;
+/// its (u, v) edges lies farther than this fraction of its longest edge from the edge's chord
+/// (0.25 until a ruled strip's lattice panels faced away at 16-18%, found by `nurbs_structured`).
+const WARP_FRACTION: f64 = 0.15;
 
 /// A layout of a cut design needs this many panel edges along the seam's shortest strand, or
 /// whatever is broken about it is the edge length's fault (found by the `pipeline` fuzz target:
@@ -569,6 +570,45 @@ mod tests {
             check_on_surface(&panel([at(0.0, 0.0), at(0.01, 0.0), at(0.0, 0.01)]), &surface, &region, LIMITS, None);
         assert!(small.iter().any(|d| matches!(d, Defect::TurnedInUv { .. })), "{small:?}");
         assert!(!small.iter().any(|d| matches!(d, Defect::CoarseInUv { .. })), "{small:?}");
+    }
+
+    /// The plane with its normal turned over beyond x = 3,500 mm: panels there face away from
+    /// it with no turn within them, and those across the line span a turn of 180°.
+    struct FoldedPlane;
+
+    impl ReferenceSurface for FoldedPlane {
+        fn domain(&self) -> crate::geometry::UvRect {
+            Plan.domain()
+        }
+        fn point(&self, uv: DVec2) -> DVec3 {
+            Plan.point(uv)
+        }
+        fn jacobian(&self, uv: DVec2) -> (DVec3, DVec3, DVec3) {
+            Plan.jacobian(uv)
+        }
+        fn closest_point(&self, target: DVec3, hint: Option<DVec2>) -> crate::geometry::ClosestPoint {
+            Plan.closest_point(target, hint)
+        }
+        fn normal(&self, uv: DVec2) -> DVec3 {
+            if uv.x > 3_500.0 {
+                -DVec3::Z
+            } else {
+                DVec3::Z
+            }
+        }
+    }
+
+    #[test]
+    fn a_panel_facing_away_beside_a_sharp_turn_is_the_edge_lengths_fault() {
+        let (mesh, region) = grid();
+        let defects = check_on_surface(&mesh, &FoldedPlane, &region, LIMITS, None);
+        // the panels beyond the fold face away with no turn within them; those next to the
+        // panels across it are put down to the turn beside them, the others are not
+        assert!(defects
+            .iter()
+            .any(|d| matches!(d, Defect::Coarse { around: true, turn_deg, .. } if *turn_deg > 179.0)));
+        assert!(defects.iter().any(|d| matches!(d, Defect::TurnedOnSurface { .. })), "{defects:?}");
+        assert!(describe(&defects).contains("which turns by 180° within a panel next to it"), "{defects:?}");
     }
 
     #[test]

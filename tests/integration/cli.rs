@@ -944,6 +944,21 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("which bends so far within the panel"), "{}", stderr(&o));
+    // found by `nurbs_structured` (2026-12-23): a ruled patch 36 m long and 80 mm wide, its
+    // domain's corners at one point; at 40 mm two lattice panels, well shaped and under a surface
+    // turning by 16°, faced away (exit 1): the parametrisation bends within them by 16-18% of
+    // their longest edge, now past the limit (exit 2)
+    let strip = serde_json::json!({"name": "strip", "units": "mm", "degree_u": 2, "degree_v": 1,
+        "knots_u": [0, 0, 0, 1, 2, 2, 2], "knots_v": [0, 0, 1, 1],
+        "control_points": [[[2, 117, 118], [-35980, 1e-308, 1e-308]], [[25, 93, 25], [-89, 1, 1]],
+            [[25, 25, 25], [49, 49, 25]], [[0, 0, 0], [2, 117, 118]]]});
+    let file = dir.path().join("strip.json");
+    std::fs::write(&file, strip.to_string()).unwrap();
+    let out = dir.path().join("strip");
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let o = tessera(&["panelize", f, "-o", o, "--layout", "lattice", "--edge-length", "40"], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("which bends so far within the panel (over the middle of one of its edges it lies 1"));
     // found by `nurbs_structured`: a twisted 120 mm patch at 24 mm, where a Delaunay panel faced
     // away for none of the reasons above next to one over which the surface turns by 177° (auto,
     // exit 1): the turn next to it is the edge length's fault too
@@ -957,7 +972,12 @@ fn a_coincident_net_and_extreme_weights_are_refused() {
         let args = ["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edge-length", edge];
         let o = tessera(&args, None);
         assert_eq!(o.status.code(), Some(2), "{edge}: {}", stderr(&o));
-        assert!(stderr(&o).contains("within a panel next to it"), "{edge}: {}", stderr(&o));
+        // (since the warp limit came down to 15%, the panel at 24 mm is also warped past it)
+        let e = stderr(&o);
+        assert!(
+            e.contains("within a panel next to it") || e.contains("which bends so far within the panel"),
+            "{edge}: {e}"
+        );
     }
     // found by `nurbs_structured`: a rational bilinear patch (weights 1 and 3) whose parameter
     // speed changes so steeply that triangles of the flattened plane came out turned over in
