@@ -246,6 +246,7 @@ fn triangulate_with(
     let mut edges = Vec::new();
     // the vertex of each crossing of the cut line, by its exact (u, v)
     let mut crossing_vertex: std::collections::HashMap<[u64; 2], usize> = std::collections::HashMap::new();
+    let mut tips = Vec::new();
     for lp in &resampled {
         let index: Vec<Option<usize>> = lp
             .iter()
@@ -263,6 +264,19 @@ fn triangulate_with(
         for k in 0..lp.len() {
             if let (Some(a), Some(b)) = (index[k], index[(k + 1) % lp.len()]) {
                 edges.push([a, b]);
+            }
+        }
+        // the tips of the slits a cut design's seam ends in: where the seam ends and the two
+        // sides leaving the corner are twins
+        let n = lp.len();
+        for k in 0..n {
+            let (prev, tip, next) = (lp[(k + n - 1) % n].0, lp[k].0, lp[(k + 1) % n].0);
+            if let Some(v) = index[k].filter(|_| {
+                n >= 3
+                    && surface.seam_role(tip) == Some(SeamRole::End)
+                    && surface.point(prev).distance(surface.point(next)) <= 1e-6 * h
+            }) {
+                tips.push(v);
             }
         }
     }
@@ -431,6 +445,7 @@ fn triangulate_with(
             &known_uv,
             &edges,
             &dropped,
+            &tips,
             &boundary,
             &metric,
             options.min_angle_deg,
@@ -492,6 +507,7 @@ fn triangulate_points(
     known_uv: &[DVec2],
     edges: &[[usize; 2]],
     dropped: &[bool],
+    tips: &[usize],
     boundary: &UvRegion,
     metric: &Flattening,
     min_angle_deg: f64,
@@ -564,6 +580,52 @@ fn triangulate_points(
                 .keep_constraint_edges()
                 .with_max_additional_vertices(0),
         );
+    }
+    // a slit's tip with fewer than three panels: welded, its sides close the panels into a fan of
+    // two, one triangle twice (found by the `pipeline` fuzz target: a sphere of 23 vertices cut
+    // open pole to pole, at 1 m). Each of its panels is split at its centre.
+    if known {
+        let mut excluded = vec![false; cdt.num_all_faces()];
+        for f in &result.excluded_faces {
+            excluded[f.index()] = true;
+        }
+        let kept = |face: spade::handles::FaceHandle<'_, spade::handles::InnerTag, _, _, _, _>| {
+            let c = face.center();
+            if with_net {
+                boundary.contains(DVec2::new(c.x, c.y)) && face.area() >= 1e-6 * h * h
+            } else {
+                !excluded[face.fix().index()]
+            }
+        };
+        let centres: Vec<Point2<f64>> = tips
+            .iter()
+            .filter(|t| !dropped[**t])
+            .flat_map(|t| {
+                let v = cdt.vertex(spade::handles::FixedVertexHandle::from_index(at[*t]));
+                let around: Vec<Point2<f64>> = v
+                    .out_edges()
+                    .filter_map(|e| e.face().as_inner())
+                    .filter(|f| kept(*f))
+                    .map(|f| f.center())
+                    .collect();
+                if around.len() < 3 {
+                    around
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        if !centres.is_empty() {
+            for p in centres {
+                cdt.insert(spade::mitigate_underflow(p)).map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
+            }
+            result = cdt.refine(
+                RefinementParameters::<f64>::new()
+                    .exclude_outer_faces(true)
+                    .keep_constraint_edges()
+                    .with_max_additional_vertices(0),
+            );
+        }
     }
     let mut excluded = vec![false; cdt.num_all_faces()];
     for f in &result.excluded_faces {

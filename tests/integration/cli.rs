@@ -734,6 +734,51 @@ fn the_release_puts_back_the_nodes_of_panels_it_turned_over() {
     assert_eq!(along + against, pfaces.len());
 }
 
+/// Found by `pipeline` (2026-12-23): a sphere of 23 vertices (7 round, three rings between the
+/// poles) cut open pole to pole and laid out at 1 m: the layout had two panels at each end of the
+/// slit, which welded into one triangle twice ("edge shared by 4 faces", exit 1, every layout).
+/// Panels at a slit's tip are split until there are three; the welded panels.obj is closed, every
+/// edge in two panels.
+#[test]
+fn the_tip_of_a_slit_has_three_panels_or_more() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("v 0 0 2000\nv 0 0 -2000\n");
+    let (m, n) = (7, 3);
+    for j in 1..=n {
+        let t = std::f64::consts::PI * f64::from(j) / f64::from(n + 1);
+        for i in 0..m {
+            let a = std::f64::consts::TAU * f64::from(i) / f64::from(m);
+            text +=
+                &format!("v {} {} {}\n", 2_000.0 * t.sin() * a.cos(), 2_000.0 * t.sin() * a.sin(), 2_000.0 * t.cos());
+        }
+    }
+    let id = |i: i32, j: i32| 3 + (j - 1) * m + i % m;
+    for i in 0..m {
+        text += &format!("f 1 {} {}\nf 2 {} {}\n", id(i, 1), id(i + 1, 1), id(i + 1, n), id(i, n));
+        for j in 1..n {
+            let [a, b, c, d] = [id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)];
+            text += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+    }
+    let file = dir.path().join("sphere.obj");
+    std::fs::write(&file, text).unwrap();
+    for layout in ["delaunay", "chebyshev"] {
+        let out = dir.path().join(layout);
+        let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+        let o = tessera(&["panelize", f, "-o", o, "--cut", "auto", "--layout", layout, "--edge-length", "1000"], None);
+        assert_eq!(o.status.code(), Some(0), "{layout}: {}", stderr(&o));
+        let (_, faces) = crate::congruence::read_obj(&out.join("panels.obj"));
+        let mut sides: std::collections::HashMap<(usize, usize), usize> = std::collections::HashMap::new();
+        for (_, f) in &faces {
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                *sides.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        assert!(sides.values().all(|c| *c == 2), "{layout}: an edge not in two panels");
+    }
+}
+
 /// Found by `pipeline` (2026-12-23): tori cut open (`--cut auto`) with two or three panels
 /// round the tube, which opened a hole (3 × 10 quads swollen by a metre, Delaunay at 1,925 mm)
 /// or turned a panel over in (u, v) (10 × 10 quads at 2.5 m), each exit 1. A layout whose panels
