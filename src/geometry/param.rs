@@ -243,12 +243,13 @@ fn check_disc_with_holes(mesh: &Mesh, topo: &Topology) -> Result<(), Parametrisa
 }
 
 /// Neighbouring faces whose normals turn by more than this (degrees) fold the surface back on
-/// itself, as no design surface does (the NURBS patches' fold check uses the same limit).
-pub const FOLD_DEG: f64 = 120.0;
+/// itself, as no design surface does: their planes meet at under 30°. (A coarse mesh may well
+/// turn by 120°, as a torus three faces round does.)
+pub const FOLD_DEG: f64 = 150.0;
 
 /// Refuses a mesh two of whose neighbouring faces turn by more than [`FOLD_DEG`] (found by the
-/// `pipeline` fuzz target: tori crumpled by bumps larger than their tube, whose panels across
-/// such a fold turned over or opened holes at any edge length), naming the sharpest edge.
+/// `pipeline` fuzz target: a torus crumpled by bumps larger than its tube, faces 180° apart,
+/// whose panels across such a fold turned over or opened holes), naming the sharpest edge.
 fn check_folds(mesh: &Mesh, topo: &Topology) -> Result<(), ParametrisationError> {
     let mut worst: Option<(f64, usize)> = None;
     let mut count = 0;
@@ -571,8 +572,8 @@ mod tests {
             faces: vec![[0, 1, 2], [1, 3, 4]],
         };
         assert!(matches!(parametrise(&bow_tie).unwrap_err(), ParametrisationError::Pinched { vertex: 1, .. }));
-        // two triangles hinged on the edge 0-1, their normals turned by 150° (refused) and by
-        // 110° (a sharp crease)
+        // two triangles hinged on the edge 0-1, their normals turned by 160° (refused) and by
+        // 140° (a sharp crease)
         let hinged = |deg: f64| {
             let t = deg.to_radians();
             Mesh {
@@ -581,14 +582,14 @@ mod tests {
                 faces: vec![[0, 1, 2], [1, 0, 3]],
             }
         };
-        match parametrise(&hinged(150.0)).unwrap_err() {
+        match parametrise(&hinged(160.0)).unwrap_err() {
             ParametrisationError::Folded { faces, turn_deg, count, .. } => {
                 assert_eq!((faces, count), ([0, 1], 1));
-                assert!((turn_deg - 150.0).abs() < 1e-9, "{turn_deg}");
+                assert!((turn_deg - 160.0).abs() < 1e-9, "{turn_deg}");
             }
             e => panic!("{e}"),
         }
-        assert!(parametrise(&hinged(110.0)).is_ok());
+        assert!(parametrise(&hinged(140.0)).is_ok());
         // an open cylinder is an annulus (two boundary loops, genus 0): fine topologically, and a
         // torus with a hole punched in it has a handle
         let torus = grid(24, 12, |u, v| {

@@ -496,6 +496,26 @@ fn triangulate_with(
     Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
 }
 
+/// Inserts `centres` (of faces to split) into `cdt` and marks its outer faces again, refining no
+/// further.
+///
+/// # Errors
+/// [`DelaunayError::Spade`] when spade refuses a point.
+fn insert_centres(
+    cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+    centres: Vec<Point2<f64>>,
+) -> Result<spade::RefinementResult, DelaunayError> {
+    for p in centres {
+        cdt.insert(spade::mitigate_underflow(p)).map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
+    }
+    Ok(cdt.refine(
+        RefinementParameters::<f64>::new()
+            .exclude_outer_faces(true)
+            .keep_constraint_edges()
+            .with_max_additional_vertices(0),
+    ))
+}
+
 /// The constrained Delaunay triangulation of the points not `dropped` (with the constraint
 /// `edges` between them), refined against corners under `min_angle_deg` (faces spade counts as
 /// outer are spared; with a net they are kept by their centroid instead), and the faces inside
@@ -571,15 +591,7 @@ fn triangulate_points(
         if turned.is_empty() {
             break;
         }
-        for p in turned {
-            cdt.insert(spade::mitigate_underflow(p)).map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
-        }
-        result = cdt.refine(
-            RefinementParameters::<f64>::new()
-                .exclude_outer_faces(true)
-                .keep_constraint_edges()
-                .with_max_additional_vertices(0),
-        );
+        result = insert_centres(&mut cdt, turned)?;
     }
     // a slit's tip with fewer than three panels: welded, its sides close the panels into a fan of
     // two, one triangle twice (found by the `pipeline` fuzz target: a sphere of 23 vertices cut
@@ -616,15 +628,7 @@ fn triangulate_points(
             })
             .collect();
         if !centres.is_empty() {
-            for p in centres {
-                cdt.insert(spade::mitigate_underflow(p)).map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
-            }
-            result = cdt.refine(
-                RefinementParameters::<f64>::new()
-                    .exclude_outer_faces(true)
-                    .keep_constraint_edges()
-                    .with_max_additional_vertices(0),
-            );
+            result = insert_centres(&mut cdt, centres)?;
         }
     }
     let mut excluded = vec![false; cdt.num_all_faces()];

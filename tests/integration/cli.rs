@@ -780,12 +780,11 @@ fn the_tip_of_a_slit_has_three_panels_or_more() {
 }
 
 /// Found by `pipeline` (2026-12-23): tori cut open (`--cut auto`) with two or three panels
-/// round the tube, which opened a hole (3 × 10 quads swollen by a metre, Delaunay at 1,925 mm)
-/// or turned a panel over in (u, v) (10 × 10 quads at 2.5 m), each exit 1. A layout whose panels
+/// round the tube, whose welded seam shared an edge among four panels (a flat torus of 10 × 4
+/// quads at 1.3-3.2 m), opened a hole (3 × 10 quads swollen by a metre, Delaunay at 1,925 mm) or
+/// turned a panel over in (u, v) (10 × 10 quads at 2.5 m), each exit 1. A layout whose panels
 /// are too long for the seam's shortest strand is the edge length's fault (exit 2, naming the
 /// strand and an edge length that fits); at a shorter edge length the same design is panelised.
-/// A torus whose bumps fold it (neighbouring faces turned by over 120°, as a flat one of 10 × 4
-/// quads whose welded seam shared an edge among four panels) is refused as folded.
 #[test]
 fn a_layout_too_coarse_for_the_seam_is_the_edge_lengths_fault() {
     let dir = tempfile::tempdir().unwrap();
@@ -797,6 +796,8 @@ fn a_layout_too_coarse_for_the_seam_is_the_edge_lengths_fault() {
         tessera(&["panelize", f, "-o", o, "--cut", "auto", "--layout", layout, "--edge-length", edge], None)
     };
     for (name, size, bumps, layout, edge) in [
+        ("flat", (10, 4), &[69, 0][..], "auto", "1300"),
+        ("flat", (10, 4), &[69, 0][..], "delaunay", "2500"),
         ("swollen", (3, 10), &[101, 103][..], "delaunay", "1925"),
         ("thin", (10, 10), &[-3][..], "auto", "2500"),
         ("thin", (10, 10), &[-3][..], "delaunay", "2500"),
@@ -808,10 +809,8 @@ fn a_layout_too_coarse_for_the_seam_is_the_edge_lengths_fault() {
     }
     let o = run("thin", (10, 10), &[-3], "auto", "1500");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let o = run("flat", (10, 4), &[69, 0], "auto", "1300");
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("the mesh folds over itself") && e.contains("121°"), "{e}");
+    let o = run("flat", (10, 4), &[69, 0], "auto", "1000");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
 /// Issue 17, item 12: a control net whose points all coincide, and weights so far apart that the

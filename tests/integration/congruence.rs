@@ -554,6 +554,15 @@ fn kinks_by_edge(positions: &[DVec3], faces: &[(String, [usize; 3])]) -> HashMap
         .collect()
 }
 
+/// A run of `input` laid out symmetric at 2.5 m within 20 mm, with `extra` options, into `out`:
+/// its report and the kinks of its panels.obj.
+fn symmetric_kinks(input: &Path, out: &Path, extra: &[&str]) -> (Value, HashMap<(usize, usize), f64>) {
+    let common = ["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"];
+    let report = run(input, out, &[&common[..], extra].concat(), None);
+    let (positions, faces) = read_obj(&out.join("panels.obj"));
+    (report, kinks_by_edge(&positions, &faces))
+}
+
 /// The kink limits hold on every edge of panels.obj, recomputed here against the layout the solve
 /// started from (the same run stopped before any solve by `--types` at the panel count): on
 /// Williams's roof with its faces symmetric, laid out symmetric, so the edges across the mirror
@@ -563,13 +572,7 @@ fn the_kink_limits_hold_on_every_edge_recounted_from_panels_obj() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("williams_even.obj");
     shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 30, 12), &input);
-    let common = ["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"];
-    let read = |name: &str, extra: &[&str]| {
-        let out = dir.path().join(name);
-        let report = run(&input, &out, &[&common[..], extra].concat(), None);
-        let (positions, faces) = read_obj(&out.join("panels.obj"));
-        (report, kinks_by_edge(&positions, &faces))
-    };
+    let read = |name: &str, extra: &[&str]| symmetric_kinks(&input, &dir.path().join(name), extra);
     let (_, layout) = read("layout", &["--types", "1000000"]);
     let (free_report, free) = read("free", &[]);
     let (report, limited) = read("limited", &["--max-kink-change", "0.2", "--max-kink", "4"]);
@@ -610,13 +613,7 @@ fn the_fairness_term_keeps_the_panels_from_wrinkling() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("williams_even.obj");
     shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 30, 12), &input);
-    let common = ["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"];
-    let read = |name: &str, extra: &[&str]| {
-        let out = dir.path().join(name);
-        let report = run(&input, &out, &[&common[..], extra].concat(), None);
-        let (positions, faces) = read_obj(&out.join("panels.obj"));
-        (report, kinks_by_edge(&positions, &faces))
-    };
+    let read = |name: &str, extra: &[&str]| symmetric_kinks(&input, &dir.path().join(name), extra);
     let (_, layout) = read("layout", &["--types", "1000000"]);
     let (free_report, free) = read("free", &[]);
     let (fair_report, fair) = read("fair", &["--fairness", "1"]);
