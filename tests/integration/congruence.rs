@@ -554,6 +554,13 @@ fn kinks_by_edge(positions: &[DVec3], faces: &[(String, [usize; 3])]) -> HashMap
         .collect()
 }
 
+/// Williams's roof with its faces symmetric (`great_court::mesh(38, 30, 12)`) as an OBJ in `dir`.
+fn williams_even(dir: &Path) -> PathBuf {
+    let input = dir.join("williams_even.obj");
+    shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 30, 12), &input);
+    input
+}
+
 /// A run of `input` laid out symmetric at 2.5 m within 20 mm, with `extra` options, into `out`:
 /// its report and the kinks of its panels.obj.
 fn symmetric_kinks(input: &Path, out: &Path, extra: &[&str]) -> (Value, HashMap<(usize, usize), f64>) {
@@ -570,8 +577,7 @@ fn symmetric_kinks(input: &Path, out: &Path, extra: &[&str]) -> (Value, HashMap<
 #[test]
 fn the_kink_limits_hold_on_every_edge_recounted_from_panels_obj() {
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("williams_even.obj");
-    shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 30, 12), &input);
+    let input = williams_even(dir.path());
     let read = |name: &str, extra: &[&str]| symmetric_kinks(&input, &dir.path().join(name), extra);
     let (_, layout) = read("layout", &["--types", "1000000"]);
     let (free_report, free) = read("free", &[]);
@@ -611,8 +617,7 @@ fn the_kink_limits_hold_on_every_edge_recounted_from_panels_obj() {
 #[test]
 fn the_fairness_term_keeps_the_panels_from_wrinkling() {
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("williams_even.obj");
-    shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 30, 12), &input);
+    let input = williams_even(dir.path());
     let read = |name: &str, extra: &[&str]| symmetric_kinks(&input, &dir.path().join(name), extra);
     let (_, layout) = read("layout", &["--types", "1000000"]);
     let (free_report, free) = read("free", &[]);
