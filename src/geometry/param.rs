@@ -91,7 +91,7 @@ pub enum ParametrisationError {
     )]
     Handles(usize),
     #[error(
-        "the mesh cannot be flattened one-to-one: {flipped} of {faces} triangles turn over even in the Tutte \
+        "the mesh cannot be flattened one-to-one: {flipped} of {faces} triangles turn over or flatten to nothing even in the Tutte \
          embedding, which shrinks them below the precision of the numbers (a long, thin part of the mesh); split \
          the mesh there"
     )]
@@ -404,9 +404,20 @@ pub(super) fn uv_area(uvs: &[DVec2], f: [u32; 3]) -> f64 {
 }
 
 /// Triangles whose (u, v) area is not positive.
+/// Triangles turned over in `uvs`, or squashed so flat that their area scale is under
+/// [`SQUASHED`] of the mesh's mean (one of the map's is then as good as turned over: a vertex on
+/// an opposite edge, as the cut disc of a bumped sphere had at 0.009 (u, v) units from the seam,
+/// found by the `pipeline` fuzz target).
 fn count_flipped(mesh: &Mesh, uvs: &[DVec2]) -> usize {
-    mesh.faces.iter().filter(|f| uv_area(uvs, **f) <= 0.0).count()
+    let areas: Vec<(f64, f64)> =
+        (0..mesh.faces.len()).map(|f| (uv_area(uvs, mesh.faces[f]), 0.5 * mesh.face_area_vector(f).length())).collect();
+    let (uv_total, total) = areas.iter().fold((0.0, 0.0), |(u, a), (fu, fa)| (u + fu.max(0.0), a + fa));
+    let scale = if total > 0.0 { uv_total / total } else { 0.0 };
+    areas.iter().filter(|(uv, area)| *uv <= 0.0 || *uv < SQUASHED * scale * area).count()
 }
+
+/// A triangle whose (u, v) area over its 3D area is under this fraction of the mesh's is squashed.
+const SQUASHED: f64 = 1e-4;
 
 pub(super) fn region_of(topo: &Topology, uvs: &[DVec2]) -> Result<UvRegion, RegionError> {
     UvRegion::new(topo.boundary_loops.iter().map(|l| l.iter().map(|v| uvs[*v as usize]).collect()).collect())

@@ -734,22 +734,22 @@ fn the_release_puts_back_the_nodes_of_panels_it_turned_over() {
     assert_eq!(along + against, pfaces.len());
 }
 
-/// Found by `pipeline` (2026-12-23): a sphere of 23 vertices (7 round, three rings between the
-/// poles) cut open pole to pole and laid out at 1 m: the layout had two panels at each end of the
-/// slit, which welded into one triangle twice ("edge shared by 4 faces", exit 1, every layout).
-/// Panels at a slit's tip are split until there are three; the welded panels.obj is closed, every
-/// edge in two panels.
-#[test]
-fn the_tip_of_a_slit_has_three_panels_or_more() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut text = String::from("v 0 0 2000\nv 0 0 -2000\n");
-    let (m, n) = (7, 3);
+/// The OBJ text of a sphere of 2 m radius: two poles and `n` rings of `m` vertices between them
+/// (poles first), each vertex pushed out by `bumps` × 10 mm in turn (none when empty).
+fn sphere_obj(m: i32, n: i32, bumps: &[i32]) -> String {
+    let mut bump = bumps.iter().cycle();
+    let mut text = String::new();
+    let mut vertex = |o: [f64; 3]| {
+        let r = 2_000.0 + 10.0 * f64::from(*bump.next().unwrap_or(&0));
+        text += &format!("v {} {} {}\n", r * o[0], r * o[1], r * o[2]);
+    };
+    vertex([0.0, 0.0, 1.0]);
+    vertex([0.0, 0.0, -1.0]);
     for j in 1..=n {
         let t = std::f64::consts::PI * f64::from(j) / f64::from(n + 1);
         for i in 0..m {
             let a = std::f64::consts::TAU * f64::from(i) / f64::from(m);
-            text +=
-                &format!("v {} {} {}\n", 2_000.0 * t.sin() * a.cos(), 2_000.0 * t.sin() * a.sin(), 2_000.0 * t.cos());
+            vertex([t.sin() * a.cos(), t.sin() * a.sin(), t.cos()]);
         }
     }
     let id = |i: i32, j: i32| 3 + (j - 1) * m + i % m;
@@ -760,6 +760,18 @@ fn the_tip_of_a_slit_has_three_panels_or_more() {
             text += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
         }
     }
+    text
+}
+
+/// Found by `pipeline` (2026-12-23): a sphere of 23 vertices (7 round, three rings between the
+/// poles) cut open pole to pole and laid out at 1 m: the layout had two panels at each end of the
+/// slit, which welded into one triangle twice ("edge shared by 4 faces", exit 1, every layout).
+/// Panels at a slit's tip are split until there are three; the welded panels.obj is closed, every
+/// edge in two panels.
+#[test]
+fn the_tip_of_a_slit_has_three_panels_or_more() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = sphere_obj(7, 3, &[]);
     let file = dir.path().join("sphere.obj");
     std::fs::write(&file, text).unwrap();
     for layout in ["delaunay", "chebyshev"] {
@@ -777,6 +789,18 @@ fn the_tip_of_a_slit_has_three_panels_or_more() {
         }
         assert!(sides.values().all(|c| *c == 2), "{layout}: an edge not in two panels");
     }
+    // the same sphere with its rings pushed out by 1.15 m in turn and one pole by 1.16 m: the
+    // cut disc's flattening squashed a triangle flat against the seam (a vertex 0.009 (u, v)
+    // units from it), and the seam's sides, split there on one side by the creases ending at
+    // that vertex, did not weld (exit 1 at 1,535 and 2,047 mm); such a triangle counts as
+    // turned over now, and a mesh that cannot be flattened without one is refused
+    let file = dir.path().join("bumped.obj");
+    std::fs::write(&file, sphere_obj(7, 3, &[0, 116, 115])).unwrap();
+    let out = dir.path().join("bumped");
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let o = tessera(&["panelize", f, "-o", o, "--cut", "auto", "--edge-length", "1535.5"], None);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("triangles turn over or flatten to nothing"), "{}", stderr(&o));
 }
 
 /// Found by `pipeline` (2026-12-23): tori cut open (`--cut auto`) with two or three panels
