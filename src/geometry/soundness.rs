@@ -159,8 +159,9 @@ impl std::fmt::Display for Defect {
             ),
             Self::CoarseSeam { strand_mm, edge_mm } => write!(
                 f,
-                "the layout does not close up along the seam the cut opened: the seam's shortest strand is \
-                 {strand_mm:.0} mm, under {SEAM_EDGES} panels of {edge_mm:.0} mm (give an --edge-length below {:.0} mm)",
+                "the panels are too long for the seam the cut opened, so the layout cannot close up along it \
+                 soundly: the seam's shortest strand is {strand_mm:.0} mm, under {SEAM_EDGES} panels of {edge_mm:.0} \
+                 mm (give an --edge-length below {:.0} mm)",
                 strand_mm / SEAM_EDGES as f64
             ),
             Self::Sliver { panel, at: p, angle_deg, limit_deg } => {

@@ -458,14 +458,14 @@ fn retriangulation_edge(options: &PanelizeOptions, layout: &str) -> Result<f64, 
 }
 
 /// The defects of `mesh` as a layout of `design` (see [`soundness`]). On a design cut open,
-/// a layout too coarse for the seam has whatever is broken about it put down to the edge length
-/// ([`Defect::CoarseSeam`] in place of the defects that are not panel shapes).
+/// a layout too coarse for the seam has whatever is wrong with it put down to the edge length
+/// ([`Defect::CoarseSeam`] first, in place of the defects that are not panel shapes).
 pub fn check(design: &Design, mesh: &Mesh, limits: ShapeLimits, start: Option<&Mesh>) -> Vec<Defect> {
     let mut defects = match design_region(design) {
         Ok((surface, region)) => soundness::check_on_surface(mesh, surface, &region, limits, start),
         Err(_) => Vec::new(),
     };
-    if defects.iter().any(|d| !d.is_shape()) {
+    if !defects.is_empty() {
         if let Some(coarse) = design.cut().and_then(|cut| soundness::coarse_seam(mesh, cut.shortest_strand_mm)) {
             defects.retain(Defect::is_shape);
             defects.insert(0, coarse);

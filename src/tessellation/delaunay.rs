@@ -332,6 +332,8 @@ fn triangulate_with(
             edges.push([previous, last]);
         }
     }
+    // the boundary's and the cut line's edges come first: they must hold
+    let essential = edges.len();
     // the creases, resampled on the surface as constraint lines (their ends shared with the
     // boundary's corners and with each other)
     let mut crease_lines = CreaseClearance::new(h);
@@ -345,21 +347,28 @@ fn triangulate_with(
                 let p = metric.to_plane(*uv);
                 let end = k == 0 || k + 1 == points.len();
                 let index = match vertex_at.get(&bits(*uv)) {
-                    Some(&i) if end => i,
+                    Some(&i) if end => Some(i),
+                    // a crease point the resampled boundary's chords leave outside, or all but on
+                    // them, is left out and the crease stops short of it: kept, it would lie
+                    // outside the layout, its segment crossing a boundary chord (found by the
+                    // `pipeline` fuzz target: a 2 m sphere of eight facets round and ten rings,
+                    // cut open pole to pole, whose ring creases end a facet short of the seam,
+                    // laid out at 2 m: spade kept the creases and dropped the chords, a hole)
+                    _ if !boundary.contains(p) || boundary.is_within_of_boundary(p, CREASE_CLEARANCE * h) => None,
                     _ => {
                         vertices.push(Point2::new(p.x, p.y));
                         known_uv.push(*uv);
                         if end {
                             vertex_at.insert(bits(*uv), vertices.len() - 1);
                         }
-                        vertices.len() - 1
+                        Some(vertices.len() - 1)
                     }
                 };
-                if let Some((a, q)) = previous {
-                    edges.push([a, index]);
+                if let (Some((a, q)), Some(b)) = (previous, index) {
+                    edges.push([a, b]);
                     crease_lines.add(q, p);
                 }
-                previous = Some((index, p));
+                previous = index.map(|i| (i, p));
             }
         }
     }
@@ -443,7 +452,7 @@ fn triangulate_with(
         let Triangulated { vertices: cdt_vertices, faces, uvs, origin: kept } = triangulate_points(
             &vertices,
             &known_uv,
-            &edges,
+            (&edges, essential),
             &dropped,
             &tips,
             &boundary,
@@ -517,7 +526,8 @@ fn insert_centres(
 }
 
 /// The constrained Delaunay triangulation of the points not `dropped` (with the constraint
-/// `edges` between them), refined against corners under `min_angle_deg` (faces spade counts as
+/// `edges` between them, of which the first `essential` — the boundary's and the cut line's —
+/// hold over any that cross them), refined against corners under `min_angle_deg` (faces spade counts as
 /// outer are spared; with a net they are kept by their centroid instead), and the faces inside
 /// `boundary`: the number of triangulation vertices, the faces, the (u, v) of their vertices,
 /// and which input point each vertex is (`usize::MAX` for one the refinement added).
@@ -525,7 +535,7 @@ fn insert_centres(
 fn triangulate_points(
     vertices: &[Point2<f64>],
     known_uv: &[DVec2],
-    edges: &[[usize; 2]],
+    (edges, essential): (&[[usize; 2]], usize),
     dropped: &[bool],
     tips: &[usize],
     boundary: &UvRegion,
@@ -545,11 +555,30 @@ fn triangulate_points(
     // (a coordinate within 2^-142 of zero, which spade refuses, is zero: a symmetric half's
     // boundary on the side v = 0 came out at v = 2e-47, rounding from the mirror's affine map)
     let points: Vec<Point2<f64>> = input.iter().map(|k| spade::mitigate_underflow(vertices[*k])).collect();
-    let kept_edges: Vec<[usize; 2]> =
-        edges.iter().filter(|[a, b]| !dropped[*a] && !dropped[*b]).map(|[a, b]| [at[*a], at[*b]]).collect();
-    // a net edge that would cross another constraint (a net folding near the boundary) is dropped
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(points, kept_edges, |_| {})
-        .map_err(|e| DelaunayError::Spade(format!("{e:?}")))?;
+    let keep = |[a, b]: &[usize; 2]| (!dropped[*a] && !dropped[*b]).then(|| [at[*a], at[*b]]);
+    let (firm, loose): (Vec<[usize; 2]>, Vec<[usize; 2]>) =
+        (edges[..essential].iter().filter_map(keep).collect(), edges[essential..].iter().filter_map(keep).collect());
+    let load = |points: Vec<Point2<f64>>, edges: Vec<[usize; 2]>, conflicts: &mut usize| {
+        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(points, edges, |_| *conflicts += 1)
+            .map_err(|e| DelaunayError::Spade(format!("{e:?}")))
+    };
+    // a net edge that would cross another constraint (a net folding near the boundary) is dropped;
+    // spade may drop either of the two, so where a boundary edge lost, the boundary is loaded
+    // alone and the other edges added where they fit
+    let mut conflicts = 0;
+    let mut cdt = load(points.clone(), [firm.as_slice(), &loose].concat(), &mut conflicts)?;
+    let handle = spade::handles::FixedVertexHandle::from_index;
+    let lost = |cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>| {
+        cdt.num_vertices() == points.len() && firm.iter().any(|[a, b]| !cdt.exists_constraint(handle(*a), handle(*b)))
+    };
+    if conflicts > 0 && lost(&cdt) {
+        cdt = load(points.clone(), firm.clone(), &mut conflicts)?;
+        for [a, b] in &loose {
+            if cdt.can_add_constraint(handle(*a), handle(*b)) {
+                cdt.add_constraint(handle(*a), handle(*b));
+            }
+        }
+    }
     let before_refinement = cdt.num_vertices();
     // spade keeps the input order (it would only drop duplicates, which there are none of): the
     // boundary points keep their exact (u, v) on the original loops
@@ -704,6 +733,10 @@ const SLIVER_PASSES: usize = 4;
 
 /// Lattice points closer to the boundary than this fraction of the edge length are dropped.
 const CLEARANCE: f64 = 0.6;
+
+/// Crease points closer to the resampled boundary than this fraction of the edge length (and
+/// not on it) are dropped.
+const CREASE_CLEARANCE: f64 = 0.25;
 
 /// Lattice points filling where a net did not reach keep this fraction of the edge length from
 /// its nodes.

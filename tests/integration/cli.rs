@@ -803,6 +803,45 @@ fn the_tip_of_a_slit_has_three_panels_or_more() {
     assert!(stderr(&o).contains("triangles turn over or flatten to nothing"), "{}", stderr(&o));
 }
 
+/// Found by `pipeline` (2026-12-23): a plain sphere of 2 m, eight facets round and ten rings,
+/// cut open pole to pole and laid out at 2 m (Delaunay, also auto): "1 boundary loops ... holes
+/// opened in the layout", exit 1. The seam's sides are resampled into three chords each, which
+/// leave the ends of the design's ring creases outside; spade kept the creases' segments across
+/// the chords and dropped the chords. Such crease points are left out now, and a boundary chord
+/// a crease crosses holds: the welded panels.obj is closed, every edge in two panels, one surface
+/// of the sphere's shape.
+#[test]
+fn creases_past_the_resampled_boundary_open_no_hole() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("sphere.obj");
+    std::fs::write(&file, sphere_obj(8, 10, &[])).unwrap();
+    for layout in ["delaunay", "auto"] {
+        let out = dir.path().join(layout);
+        let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+        let o = tessera(&["panelize", f, "-o", o, "--cut", "auto", "--layout", layout, "--edge-length", "2000"], None);
+        assert_eq!(o.status.code(), Some(0), "{layout}: {}", stderr(&o));
+        let (nodes, faces) = crate::congruence::read_obj(&out.join("panels.obj"));
+        let mut sides: std::collections::HashMap<(usize, usize), usize> = std::collections::HashMap::new();
+        let mut area = 0.0;
+        for (_, f) in &faces {
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                *sides.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+            let [a, b, c] = f.map(|v| nodes[v]);
+            area += 0.5 * (b - a).cross(c - a).length();
+        }
+        assert!(sides.values().all(|c| *c == 2), "{layout}: an edge not in two panels");
+        // one closed surface of the sphere's shape (V - E + F = 2), its nodes on the sphere:
+        // under the sphere's 50.3 m² and over the 27.7 m² of the octahedron inscribed in it
+        let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
+        assert_eq!(used.len() as i64 - sides.len() as i64 + faces.len() as i64, 2, "{layout}");
+        let sphere = 4.0 * std::f64::consts::PI * 2_000f64.powi(2);
+        let octahedron = 4.0 * 3f64.sqrt() * 2_000f64.powi(2);
+        assert!(area < sphere && area > octahedron, "{layout}: {:.1} m² of panels", area / 1e6);
+    }
+}
+
 /// Found by `pipeline` (2026-12-23): tori cut open (`--cut auto`) with two or three panels
 /// round the tube, whose welded seam shared an edge among four panels (a flat torus of 10 × 4
 /// quads at 1.3-3.2 m), opened a hole (3 × 10 quads swollen by a metre, Delaunay at 1,925 mm) or
@@ -829,7 +868,7 @@ fn a_layout_too_coarse_for_the_seam_is_the_edge_lengths_fault() {
         let o = run(name, size, bumps, layout, edge);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{name} at {edge} mm: {e}");
-        assert!(e.contains("does not close up along the seam") && e.contains("give an --edge-length below"), "{e}");
+        assert!(e.contains("cannot close up along it") && e.contains("give an --edge-length below"), "{e}");
     }
     let o = run("thin", (10, 10), &[-3], "auto", "1500");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
