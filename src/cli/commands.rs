@@ -265,12 +265,19 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
             format!("{} {u} x {v} quads ({p}), rows closing at the pole on {}", t.method, t.poles.join(" and "))
         }
         (Some(u), Some(v), Some(p), _) => format!("{} {u} x {v} quads ({p})", t.method),
-        (_, _, _, Some(d)) if t.method == "symmetric" => {
+        (_, _, _, Some(d)) if t.method == "symmetric" || t.method == "quarter" => {
             let fill = match t.symmetry.as_ref().and_then(|s| s.half.as_deref()) {
+                Some("chebyshev") if t.method == "quarter" => {
+                    "a Chebyshev net from the mirror lines, constrained Delaunay along the boundary"
+                }
                 Some("chebyshev") => "a Chebyshev net from the mirror line, constrained Delaunay along the boundary",
                 _ => "constrained Delaunay",
             };
-            format!("one half at {} mm ({fill}) and its mirror image", d.target_edge_mm)
+            if t.method == "quarter" {
+                format!("one quarter at {} mm ({fill}) and its images across two mirrors", d.target_edge_mm)
+            } else {
+                format!("one half at {} mm ({fill}) and its mirror image", d.target_edge_mm)
+            }
         }
         (_, _, _, Some(d)) if t.method == "chebyshev" => {
             format!("a Chebyshev net at {} mm, constrained Delaunay along the boundary", d.target_edge_mm)

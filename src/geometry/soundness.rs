@@ -64,8 +64,9 @@ pub enum Defect {
     /// A panel turned over in the (u, v) plane.
     TurnedInUv { panel: usize, at: DVec3 },
     /// A panel turned over in the (u, v) plane where the surface turns by more than
-    /// [`COARSE_TURN_DEG`] over it: too long a panel for the surface's curvature there.
-    CoarseInUv { panel: usize, at: DVec3, turn_deg: f64 },
+    /// [`COARSE_TURN_DEG`] over it (`around`: over a panel sharing a corner with it): too long a
+    /// panel for the surface's curvature there.
+    CoarseInUv { panel: usize, at: DVec3, turn_deg: f64, around: bool },
     /// A panel whose normal points away from the surface's normal under it.
     TurnedOnSurface { panel: usize, at: DVec3 },
     /// A panel facing away from the surface where the surface turns by more than
@@ -127,11 +128,12 @@ impl std::fmt::Display for Defect {
                 100.0 * (found / expected - 1.0)
             ),
             Self::TurnedInUv { panel, at: p } => write!(f, "panel {panel} at {} is turned over in (u, v)", at(p)),
-            Self::CoarseInUv { panel, at: p, turn_deg } => write!(
+            Self::CoarseInUv { panel, at: p, turn_deg, around } => write!(
                 f,
                 "panel {panel} at {} is turned over in (u, v) where the design surface turns by {turn_deg:.0}° within \
-                 it: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
-                at(p)
+                 {}: the surface curves too sharply there for panels this long (give a shorter --edge-length)",
+                at(p),
+                if *around { "a panel next to it" } else { "it" }
             ),
             Self::TurnedOnSurface { panel, at: p } => {
                 write!(f, "panel {panel} at {} faces away from the design surface", at(p))
@@ -258,20 +260,33 @@ pub fn check_on_surface(
     for f in turned {
         let turn = surface_turn(surface, mesh.faces[f].map(|v| uvs[v as usize]));
         if turn > COARSE_TURN_DEG {
-            coarse.push((f, turn));
+            coarse.push((f, turn, false));
         } else {
             plain.push(f);
         }
     }
-    let turned = plain;
+    // one next to a panel over which the surface turns by more than the limit, likewise (found
+    // by the `pipeline` fuzz target: a sphere crumpled by alternate vertices pushed out by 1.2 m,
+    // cut open, Chebyshev at 1.6-3.1 m, one panel turned over beside several that were coarse)
+    let around = turn_around(mesh, uvs, surface, &plain);
+    let mut turned = Vec::new();
+    for (f, turn) in plain.into_iter().zip(around) {
+        if turn > COARSE_TURN_DEG {
+            coarse.push((f, turn, true));
+        } else {
+            turned.push(f);
+        }
+    }
+    coarse.sort_by_key(|c| c.0);
     defects.extend(turned.iter().take(LISTED).map(|&f| Defect::TurnedInUv { panel: f, at: centroid(f) }));
     if turned.len() > LISTED {
         defects.push(Defect::More { count: turned.len() - LISTED, shape: false });
     }
-    defects.extend(coarse.iter().take(LISTED).map(|&(f, turn_deg)| Defect::CoarseInUv {
+    defects.extend(coarse.iter().take(LISTED).map(|&(f, turn_deg, around)| Defect::CoarseInUv {
         panel: f,
         at: centroid(f),
         turn_deg,
+        around,
     }));
     if coarse.len() > LISTED {
         defects.push(Defect::More { count: coarse.len() - LISTED, shape: true });
@@ -417,23 +432,12 @@ fn shape_defects(
     // target `nurbs_structured`: a twisted 120 mm patch at 24 mm, whose surface turns by 177°
     // within the panel next to one that faced away)
     let mut found = found;
-    if let (Some(uvs), true) = (mesh.uvs.as_deref(), found.iter().any(|d| d.1 == 0)) {
-        let mut around: Vec<Vec<u32>> = vec![Vec::new(); mesh.vertex_count()];
-        for (g, face) in mesh.faces.iter().enumerate() {
-            for v in face {
-                around[*v as usize].push(g as u32);
-            }
-        }
-        for d in found.iter_mut().filter(|d| d.1 == 0) {
-            let f = d.0;
-            let turn = mesh.faces[f]
-                .iter()
-                .flat_map(|v| &around[*v as usize])
-                .filter(|g| **g as usize != f)
-                .map(|g| surface_turn(surface, mesh.faces[*g as usize].map(|v| uvs[v as usize])))
-                .fold(0.0, f64::max);
+    if let Some(uvs) = mesh.uvs.as_deref() {
+        let away: Vec<usize> = found.iter().filter(|d| d.1 == 0).map(|d| d.0).collect();
+        let turns = turn_around(mesh, uvs, surface, &away);
+        for (d, turn) in found.iter_mut().filter(|d| d.1 == 0).zip(turns) {
             if turn > COARSE_TURN_DEG {
-                *d = (f, 6, turn, 0.0);
+                *d = (d.0, 6, turn, 0.0);
             }
         }
     }
@@ -457,6 +461,31 @@ fn shape_defects(
         }
     }
     defects
+}
+
+/// For each of `panels`, the largest turn of `surface`'s normal over the other panels sharing a
+/// corner with it ([`surface_turn`]), degrees.
+fn turn_around(mesh: &Mesh, uvs: &[DVec2], surface: &dyn ReferenceSurface, panels: &[usize]) -> Vec<f64> {
+    if panels.is_empty() {
+        return Vec::new();
+    }
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); mesh.vertex_count()];
+    for (g, face) in mesh.faces.iter().enumerate() {
+        for v in face {
+            around[*v as usize].push(g as u32);
+        }
+    }
+    panels
+        .iter()
+        .map(|&f| {
+            mesh.faces[f]
+                .iter()
+                .flat_map(|v| &around[*v as usize])
+                .filter(|g| **g as usize != f)
+                .map(|g| surface_turn(surface, mesh.faces[*g as usize].map(|v| uvs[v as usize])))
+                .fold(0.0, f64::max)
+        })
+        .collect()
 }
 
 /// The largest turn of `surface`'s normal over the (u, v) triangle `corners`, degrees: between

@@ -487,6 +487,14 @@ impl UvMirror {
     pub fn side(&self, uv: DVec2) -> f64 {
         (uv - self.line_point).dot(self.line_normal)
     }
+
+    /// Where this mirror's fixed line crosses `other`'s; `None` when they are parallel.
+    pub fn crossing(&self, other: &UvMirror) -> Option<DVec2> {
+        let (m, n) = (self.line_normal, other.line_normal);
+        let det = m.perp_dot(n);
+        let (c, d) = (m.dot(self.line_point), n.dot(other.line_point));
+        (det.abs() > 1e-9).then(|| DVec2::new(c * n.y - d * m.y, d * m.x - c * n.x) / det)
+    }
 }
 
 /// The mirror `symmetry` as an affine map of `surface`'s (u, v) domain, when the

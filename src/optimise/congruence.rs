@@ -41,7 +41,7 @@ use thiserror::Error;
 use super::budget::{deviations_and_feet, project_onto_budget};
 use super::edge_system::EdgeSystem;
 use super::matching::{self, Matching};
-use crate::geometry::soundness::ShapeLimits;
+use crate::geometry::soundness::{ShapeLimits, AREA_TOLERANCE};
 use crate::geometry::{Mesh, ReferenceSurface, Symmetry, Topology};
 use crate::panels::{bin, panel_key, BinError, PanelKey};
 
@@ -106,11 +106,11 @@ pub struct CongruenceOptions {
     /// bends where the panels around it kink) is held to what it was at the trial's start, so
     /// that matched panels do not wrinkle (default 0: off).
     pub fairness: f64,
-    /// The mirror of a symmetric layout's half, when the meshes are that half: the kink across
-    /// the mirror line (between a panel on it and its mirror image) is held to the limits too
-    /// (set by the pipeline; none by default).
+    /// The mirrors of a symmetric layout's half (or a quarter layout's quarter), when the
+    /// meshes are that part: the kink across a mirror line (between a panel on it and its
+    /// mirror image) is held to the limits too (set by the pipeline; none by default).
     #[serde(skip)]
-    pub mirror: Option<Symmetry>,
+    pub mirrors: Vec<Symmetry>,
     /// No panel's smallest corner may fall below the limit or below what it was at the start,
     /// whichever is lower, nor its longest edge grow past the limit or what it was (set by the
     /// pipeline from its own shape limits; none by default).
@@ -141,7 +141,7 @@ impl Default for CongruenceOptions {
             max_kink_change_deg: None,
             max_kink_deg: None,
             fairness: 0.0,
-            mirror: None,
+            mirrors: Vec::new(),
         }
     }
 }
@@ -635,8 +635,10 @@ fn pairs(keys: &[PanelKey], radius: f64) -> (Vec<u32>, usize) {
 
 /// Panels that fold, tilt past the limit, shrink below [`MIN_AREA_FRACTION`] or grow beyond
 /// [`MAX_AREA_FACTOR`] of their starting area, or leave the shape limits (a corner under the
-/// limit or under the panel's own at the start, an edge past the limit or its own): what no
-/// trial may produce. The tilt is measured
+/// limit or under the panel's own at the start, an edge past the limit or its own), and a total
+/// area changed by more than the pipeline's check allows ([`AREA_SHARE`] of
+/// [`soundness::AREA_TOLERANCE`](crate::geometry::soundness::AREA_TOLERANCE)): what no trial may
+/// produce. The tilt is measured
 /// from the surface normal under the panel, or, for a panel that already tilts past the limit
 /// at the start (a coarse panel over a faceted design mesh can), from its own starting normal:
 /// the guard judges what a trial changes, so a start as it is never fails it for its tilt.
@@ -648,15 +650,17 @@ pub(super) struct PanelGuard<'a> {
     /// Per panel: the largest cosine a corner may have, and the longest edge (squared) it may have.
     max_corner_cos: Vec<f64>,
     max_edge_sq: Vec<f64>,
+    /// Twice the panels' total area at the start.
+    total: f64,
     kinks: Option<KinkGuard>,
 }
 
 /// What a panel's edge kinks against: the panel across the edge, or (on a symmetric layout's
-/// mirror line) the panel's own mirror image.
+/// mirror line) the panel's own mirror image across that mirror (its index).
 #[derive(Debug, Clone, Copy)]
 enum Across {
     Panel(u32),
-    Mirror,
+    Mirror(usize),
 }
 
 /// The kink limits of [`CongruenceOptions`]: per guarded edge its panel, what it kinks against,
@@ -664,7 +668,7 @@ enum Across {
 pub(super) struct KinkGuard {
     edges: Vec<(u32, Across)>,
     range: Vec<(f64, f64)>,
-    mirror: Option<Symmetry>,
+    mirrors: Vec<Symmetry>,
 }
 
 /// Unit normal of `faces[f]` at `x` (zero when degenerate).
@@ -683,19 +687,19 @@ impl KinkGuard {
         let (lo, hi) =
             reference.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), p| (l.min(*p), h.max(*p)));
         let eps = 1e-9 * (hi - lo).length().max(1.0);
-        let on_plane = |v: u32| match o.mirror {
-            Some(Symmetry::Mirror { point, normal, .. }) => (reference[v as usize] - point).dot(normal).abs() <= eps,
-            _ => false,
+        let on_plane = |k: usize, v: u32| match o.mirrors[k] {
+            Symmetry::Mirror { point, normal, .. } => (reference[v as usize] - point).dot(normal).abs() <= eps,
+            Symmetry::Rotation { .. } => false,
         };
         let mut edges = Vec::new();
         for (e, [f, g]) in topo.edge_faces.iter().enumerate() {
             if *g != crate::geometry::mesh::NO_FACE {
                 edges.push((*f, Across::Panel(*g)));
-            } else if o.mirror.is_some() && topo.edges[e].iter().all(|v| on_plane(*v)) {
-                edges.push((*f, Across::Mirror));
+            } else if let Some(k) = (0..o.mirrors.len()).find(|k| topo.edges[e].iter().all(|v| on_plane(*k, *v))) {
+                edges.push((*f, Across::Mirror(k)));
             }
         }
-        let mut guard = Self { edges, range: Vec::new(), mirror: o.mirror };
+        let mut guard = Self { edges, range: Vec::new(), mirrors: o.mirrors.clone() };
         let kinks = guard.kinks(faces, reference);
         guard.range = kinks
             .iter()
@@ -721,12 +725,14 @@ impl KinkGuard {
 
     fn kink(&self, faces: &[[u32; 3]], x: &[DVec3], f: u32, across: Across) -> f64 {
         let n = face_normal(faces, x, f);
-        let m = match (across, self.mirror) {
-            (Across::Panel(g), _) => face_normal(faces, x, g),
+        let m = match across {
+            Across::Panel(g) => face_normal(faces, x, g),
             // the mirror image of a panel has the reflected normal (a reflection reverses the
             // orientation, and the image's corners are listed reversed)
-            (Across::Mirror, Some(Symmetry::Mirror { normal, .. })) => n - 2.0 * n.dot(normal) * normal,
-            (Across::Mirror, _) => n,
+            Across::Mirror(k) => match self.mirrors[k] {
+                Symmetry::Mirror { normal, .. } => n - 2.0 * n.dot(normal) * normal,
+                Symmetry::Rotation { .. } => n,
+            },
         };
         n.dot(m).clamp(-1.0, 1.0).acos().to_degrees()
     }
@@ -756,6 +762,30 @@ fn corner_cos_and_edge([a, b, c]: [DVec3; 3]) -> (f64, f64) {
 
 /// A panel may not shrink below this fraction of its area at the start.
 const MIN_AREA_FRACTION: f64 = 0.5;
+
+/// The share of the pipeline's total-area tolerance a trial may use (the rest covers the
+/// rounding of another order of summation; found by the `pipeline` fuzz target: tiny designs
+/// whose solve, every panel sound, changed the total area by 0.53-0.56%, which the pipeline's
+/// check then refused, exit 1).
+const AREA_SHARE: f64 = 0.98;
+
+/// Twice the total area of `faces` at `x` (summed in fixed chunks: the same whatever the thread
+/// count).
+fn doubled_area(faces: &[[u32; 3]], x: &[DVec3]) -> f64 {
+    faces
+        .par_chunks(4096)
+        .map(|c| {
+            c.iter()
+                .map(|f| {
+                    let [a, b, c] = f.map(|v| x[v as usize]);
+                    (b - a).cross(c - a).length()
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<_>>()
+        .iter()
+        .sum()
+}
 
 /// Nor grow beyond this multiple of it.
 const MAX_AREA_FACTOR: f64 = 2.0;
@@ -790,7 +820,8 @@ impl<'a> PanelGuard<'a> {
                 (normal, len)
             })
             .unzip();
-        Self { faces, normals, area, cos_tilt, max_corner_cos, max_edge_sq, kinks: None }
+        let total = doubled_area(faces, x);
+        Self { faces, normals, area, cos_tilt, max_corner_cos, max_edge_sq, total, kinks: None }
     }
 
     /// The guard with the kink limits too.
@@ -798,9 +829,11 @@ impl<'a> PanelGuard<'a> {
         Self { kinks, ..self }
     }
 
-    /// How many panels of `x` break the guard, and edges its kink limits.
+    /// How many panels of `x` break the guard, and edges its kink limits (and one more when the
+    /// total area is off).
     pub fn bad(&self, x: &[DVec3]) -> usize {
-        self.kinks.as_ref().map_or(0, |k| k.bad(self.faces, x)) + self.bad_panels(x)
+        let area_off = (doubled_area(self.faces, x) / self.total - 1.0).abs() > AREA_SHARE * AREA_TOLERANCE;
+        self.kinks.as_ref().map_or(0, |k| k.bad(self.faces, x)) + self.bad_panels(x) + usize::from(area_off)
     }
 
     fn bad_panels(&self, x: &[DVec3]) -> usize {

@@ -15,8 +15,9 @@ use crate::geometry::soundness::{self, Defect, ShapeLimits};
 use crate::geometry::symmetry::{self, uv_mirror};
 use crate::geometry::{DomainSides, Mesh, ReferenceSurface, Symmetry, SymmetryReport, UvMirror, UvRegion, SIDE_NAMES};
 use crate::tessellation::{
-    chebyshev, chebyshev_net_from, delaunay, delaunay_half, delaunay_half_with_net, grid, half_of, mirror_half,
-    quad_counts, unfold, DelaunayOptions, Density, GridOptions, HalfSurface, MirroredMesh, Spacing,
+    chebyshev, chebyshev_net_from, delaunay, delaunay_half, delaunay_half_with_net, delaunay_quarter,
+    delaunay_quarter_with_net, grid, half_of, mirror_half, mirror_quarter, quad_counts, symmetry_error_mm, unfold,
+    DelaunayOptions, Density, GridOptions, HalfSurface, Spacing,
 };
 
 /// The initial mesh, what made it, and (symmetric layout) each vertex's mirror twin.
@@ -27,7 +28,8 @@ pub struct Tessellation {
     pub mirror: Option<MeshMirror>,
 }
 
-/// The mirror a symmetric layout was built with, and each vertex's twin across it.
+/// The mirror a symmetric layout was built with, and each vertex's twin across it; a quarter
+/// layout's second mirror too.
 #[derive(Debug, Clone)]
 pub struct MeshMirror {
     pub symmetry: Symmetry,
@@ -38,19 +40,59 @@ pub struct MeshMirror {
     /// The half the other is mirrored from: its first `half_vertices` vertices and the first
     /// half of the faces.
     pub half_vertices: usize,
-    /// Whether each of the half's vertices lies on the mirror line.
+    /// Whether each vertex of the part the moving stages move (the half, or a quarter layout's
+    /// quarter) lies on a mirror line.
     pub on_line: Vec<bool>,
+    /// A quarter layout's second mirror, at right angles to the first: the half is the quarter
+    /// and its mirror image across it.
+    pub second: Option<SecondMirror>,
+}
+
+/// The second mirror of a quarter layout, across which the half is mirrored from the quarter.
+#[derive(Debug, Clone)]
+pub struct SecondMirror {
+    pub symmetry: Symmetry,
+    pub uv: UvMirror,
+    /// Each of the half's vertices' twin across this mirror.
+    pub twin: Vec<u32>,
+    /// The quarter: the half's first `quarter_vertices` vertices and the first half of its faces.
+    pub quarter_vertices: usize,
 }
 
 impl MeshMirror {
-    /// The half of `mesh` (this layout, or one moved from it).
+    /// The part of `mesh` (this layout, or one moved from it) the rest is mirrored from: the
+    /// half, or the quarter.
     pub fn half(&self, mesh: &Mesh) -> Mesh {
-        half_of(mesh, self.half_vertices)
+        let half = half_of(mesh, self.half_vertices);
+        match &self.second {
+            Some(second) => half_of(&half, second.quarter_vertices),
+            None => half,
+        }
     }
 
-    /// The whole mesh from its `half`, exactly symmetric.
-    pub fn unfold(&self, half: &Mesh) -> Mesh {
-        unfold(half, &self.twin, &self.symmetry, &self.uv)
+    /// The whole mesh from its part (the half, or the quarter), exactly symmetric.
+    pub fn unfold(&self, part: &Mesh) -> Mesh {
+        match &self.second {
+            Some(s) => unfold(&unfold(part, &s.twin, &s.symmetry, &s.uv), &self.twin, &self.symmetry, &self.uv),
+            None => unfold(part, &self.twin, &self.symmetry, &self.uv),
+        }
+    }
+
+    /// The mirrors, first and (a quarter layout) second.
+    pub fn mirrors(&self) -> Vec<(Symmetry, UvMirror)> {
+        std::iter::once((self.symmetry, self.uv)).chain(self.second.as_ref().map(|s| (s.symmetry, s.uv))).collect()
+    }
+
+    /// The largest distance between a vertex's mirror image and its twin across either mirror
+    /// in the whole `mesh`, mm: 0 for an exactly symmetric mesh.
+    pub fn error_mm(&self, mesh: &Mesh) -> f64 {
+        let first = symmetry_error_mm(mesh, &self.twin, &self.symmetry);
+        let Some(s) = &self.second else { return first };
+        // a vertex of the whole is a vertex of the half or the first mirror's image of one
+        let twin: Vec<u32> = (0..mesh.vertex_count())
+            .map(|w| if w < self.half_vertices { s.twin[w] } else { self.twin[s.twin[self.twin[w] as usize] as usize] })
+            .collect();
+        first.max(symmetry_error_mm(mesh, &twin, &s.symmetry))
     }
 }
 
@@ -58,8 +100,10 @@ impl MeshMirror {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SymmetryLayoutReport {
     pub found: SymmetryReport,
-    /// The mirror the layout was built with (`symmetric`, or `auto` when it won).
+    /// The mirror the layout was built with (`symmetric` or `quarter`, or `auto` when one won).
     pub used: Option<Symmetry>,
+    /// A quarter layout's second mirror, at right angles to the first.
+    pub second: Option<Symmetry>,
     /// How the half was filled: `delaunay`, or `chebyshev` (a net seeded on the mirror line).
     pub half: Option<String>,
 }
@@ -91,6 +135,10 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
         Layout::Symmetric => {
             let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
             symmetric(design, options, found)?
+        }
+        Layout::Quarter => {
+            let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
+            quarter(design, options, found)?
         }
         layout => plain(design, options, layout)?,
     };
@@ -193,7 +241,7 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
             names.join(", ")
         )));
     }
-    if matches!(layout, Layout::Delaunay | Layout::Chebyshev | Layout::Symmetric) {
+    if matches!(layout, Layout::Delaunay | Layout::Chebyshev | Layout::Symmetric | Layout::Quarter) {
         return Err(PipelineError::Options(format!(
             "{pole}: --layout {} triangulates the (u, v) domain, which squashes the panels at a pole; --layout \
              grid or lattice closes it in a fan of panels (--layout auto tries both)",
@@ -546,7 +594,8 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
             Err(e) => return Err(e.into()),
         };
         let mirrored = mirror_half(&half, &on_line, surface, &uv, &mirror);
-        if let Err(why) = exact_twins_fit(surface, mirror, uv, &mirrored, budget) {
+        let seen = HalfSurface::new(surface, mirror, uv);
+        if let Err(why) = exact_twins_fit(&seen, &mirrored.mesh, mirrored.half_vertices, budget) {
             refusals.push(why);
             continue;
         }
@@ -555,12 +604,19 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
             symmetry: Some(SymmetryLayoutReport {
                 found: found.clone(),
                 used: Some(mirror),
+                second: None,
                 half: Some(fill.name().into()),
             }),
             ..TessellationReport::new("symmetric", &mirrored.mesh)
         };
-        let mirror =
-            MeshMirror { symmetry: mirror, uv, twin: mirrored.twin, half_vertices: mirrored.half_vertices, on_line };
+        let mirror = MeshMirror {
+            symmetry: mirror,
+            uv,
+            twin: mirrored.twin,
+            half_vertices: mirrored.half_vertices,
+            on_line,
+            second: None,
+        };
         let t = Tessellation { mesh: mirrored.mesh, report, mirror: Some(mirror) };
         let defects = check(design, &t.mesh, shape_limits(options, &t), None);
         if !defects.is_empty() {
@@ -579,6 +635,143 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
         (None, None, Some(why)) => Err(PipelineError::Options(format!("--layout symmetric: {why}"))),
         (None, None, None) => Err(PipelineError::Options("--layout symmetric: no half could be laid out".into())),
     }
+}
+
+/// One quarter of the domain, between two mirror planes at right angles, triangulated and
+/// mirrored across both: every panel has three congruent twins (two of them mirror images).
+fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> Result<Tessellation, PipelineError> {
+    let mm = retriangulation_edge(options, "quarter")?;
+    if design.cut().is_some() {
+        return Err(PipelineError::Options(
+            "--layout quarter does not apply to a mesh cut open along a seam (--cut auto): the seam is not mirrored \
+             in its (u, v) domain; use delaunay, chebyshev or auto"
+                .into(),
+        ));
+    }
+    let (surface, region) = design_region(design)?;
+    let tol = options.symmetry_tolerance_mm;
+    let Some([(m0, uv0), (m1, uv1)]) = mirrors_at_right_angles(surface, &region, &found, tol) else {
+        let planes = found.mirrors.iter().filter(|m| matches!(m, Symmetry::Mirror { .. })).count();
+        let why = match planes {
+            0 => format!("the design has no mirror symmetry within {tol} mm (--symmetry-tolerance)"),
+            1 => format!(
+                "the design has one mirror plane within {tol} mm (--symmetry-tolerance), not two at right angles; \
+                 --layout symmetric lays out a half"
+            ),
+            n => format!(
+                "the design has {n} mirror planes within {tol} mm (--symmetry-tolerance) but no two at right angles \
+                 that its (u, v) parametrisation carries; --layout symmetric lays out a half"
+            ),
+        };
+        return Err(PipelineError::Options(format!("--layout quarter: {why}")));
+    };
+    let budget = match options.method {
+        Method::Congruence => options.congruence.max_deviation_mm,
+        Method::Release => options.release.max_deviation_mm.unwrap_or(options.symmetry_tolerance_mm),
+    };
+    let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
+    let seen = HalfSurface { surface, mirrors: vec![(m0, uv0), (m1, uv1)] };
+    // the quarter filled by constrained Delaunay, and by a Chebyshev net seeded where the lines
+    // cross (or on the first line) and along the first: the sound one with the fewer panel
+    // types is kept, as for the half
+    let mut best: Option<(usize, Tessellation)> = None;
+    let mut unsound: Option<Tessellation> = None;
+    let mut refusal = None;
+    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev] {
+        let part = match fill {
+            HalfFill::Delaunay => delaunay_quarter(surface, &region, &o, &[uv0, uv1]),
+            HalfFill::Chebyshev => {
+                let along = uv0.line_normal.perp();
+                let seed = uv0
+                    .crossing(&uv1)
+                    .filter(|x| region.contains(*x))
+                    .or_else(|| line_seed(&region, &uv0).map(|(seed, _)| seed));
+                let Some(seed) = seed else { continue };
+                let (uvs, edges) = chebyshev_net_from(surface, &region, mm, seed, Some(along));
+                delaunay_quarter_with_net(surface, &region, &o, &[uv0, uv1], &uvs, &edges)
+            }
+        };
+        let (part, r, on) = match part {
+            Ok(p) => p,
+            Err(_) if fill == HalfFill::Chebyshev => continue,
+            Err(e) => return Err(e.into()),
+        };
+        let q = mirror_quarter(&part, &on, surface, &[uv0, uv1], &[m0, m1]);
+        if let Err(why) = exact_twins_fit(&seen, &q.whole.mesh, q.half.half_vertices, budget) {
+            refusal = refusal.or(Some(why));
+            continue;
+        }
+        let report = TessellationReport {
+            delaunay: Some(r),
+            symmetry: Some(SymmetryLayoutReport {
+                found: found.clone(),
+                used: Some(m0),
+                second: Some(m1),
+                half: Some(fill.name().into()),
+            }),
+            ..TessellationReport::new("quarter", &q.whole.mesh)
+        };
+        let mirror = MeshMirror {
+            symmetry: m0,
+            uv: uv0,
+            twin: q.whole.twin,
+            half_vertices: q.whole.half_vertices,
+            on_line: q.on_line,
+            second: Some(SecondMirror {
+                symmetry: m1,
+                uv: uv1,
+                twin: q.half.twin,
+                quarter_vertices: q.half.half_vertices,
+            }),
+        };
+        let t = Tessellation { mesh: q.whole.mesh, report, mirror: Some(mirror) };
+        if !check(design, &t.mesh, shape_limits(options, &t), None).is_empty() {
+            unsound = unsound.or(Some(t));
+            continue;
+        }
+        let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
+        if best.as_ref().is_none_or(|(b, _)| types < *b) {
+            best = Some((types, t));
+        }
+    }
+    match (best, unsound, refusal) {
+        (Some((_, t)), _, _) | (None, Some(t), _) => Ok(t),
+        (None, None, Some(why)) => Err(PipelineError::Options(format!("--layout quarter: {why}"))),
+        (None, None, None) => Err(PipelineError::Options("--layout quarter: no quarter could be laid out".into())),
+    }
+}
+
+/// The first two mirror planes `found` at right angles (normals within 0.1° of it) whose maps
+/// of the (u, v) domain the parametrisation carries and which commute there (their images of the
+/// region's corners agree to 1e-9 of its size), with those maps.
+fn mirrors_at_right_angles(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    found: &SymmetryReport,
+    tol: f64,
+) -> Option<[(Symmetry, UvMirror); 2]> {
+    let planes: Vec<(Symmetry, DVec3, UvMirror)> = found
+        .mirrors
+        .iter()
+        .filter_map(|m| match m {
+            Symmetry::Mirror { normal, .. } => uv_mirror(surface, m, tol).map(|uv| (*m, *normal, uv)),
+            Symmetry::Rotation { .. } => None,
+        })
+        .collect();
+    let b = region.bounds();
+    let size = b.size().max_element();
+    let corners = [b.min, DVec2::new(b.max.x, b.min.y), b.max, DVec2::new(b.min.x, b.max.y)];
+    for (i, (a, na, ua)) in planes.iter().enumerate() {
+        for (b, nb, ub) in &planes[i + 1..] {
+            let square = na.dot(*nb).abs() <= 0.1f64.to_radians().sin();
+            let commute =
+                corners.iter().all(|c| ua.apply(ub.apply(*c)).distance(ub.apply(ua.apply(*c))) <= 1e-9 * size);
+            if square && commute {
+                return Some([(*a, *ua), (*b, *ub)]);
+            }
+        }
+    }
+    None
 }
 
 /// How the symmetric layout's half is filled.
@@ -600,23 +793,17 @@ impl HalfFill {
 /// Refuses exact twins that would start more than [`SYMMETRIC_START_SHARE`] of the `budget` off
 /// the design: a design symmetric only within the tolerance (a mesh whose faces do not mirror
 /// onto its faces) has exact twins off it by up to half its asymmetry, and the moving stage must
-/// have room within the budget left.
-fn exact_twins_fit(
-    surface: &dyn ReferenceSurface,
-    symmetry: Symmetry,
-    uv: UvMirror,
-    mirrored: &MirroredMesh,
-    budget: f64,
-) -> Result<(), String> {
-    let seen = HalfSurface { surface, symmetry, uv };
-    let (worst, at) = (0..mirrored.half_vertices)
+/// have room within the budget left. `seen`: the design as the part sees it; the part is the
+/// first `part` vertices of the whole `mesh`.
+fn exact_twins_fit(seen: &HalfSurface<'_>, mesh: &Mesh, part: usize, budget: f64) -> Result<(), String> {
+    let (worst, at) = (0..part)
         .into_par_iter()
-        .map(|v| (seen.closest_point(mirrored.mesh.positions[v], None).distance, v))
+        .map(|v| (seen.closest_point(mesh.positions[v], None).distance, v))
         .reduce(|| (0.0, 0), |a, b| if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a });
     if worst <= SYMMETRIC_START_SHARE * budget {
         return Ok(());
     }
-    let p = mirrored.mesh.positions[at];
+    let p = mesh.positions[at];
     Err(format!(
         "the design is not symmetric enough for exact twins within the {budget} mm budget: near ({:.0}, {:.0}, \
          {:.0}) mm a node and its mirror image cannot both lie within {:.1} mm of it (its mirror image is off it by \
@@ -684,7 +871,16 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     let mut best: Option<(usize, Tessellation)> = None;
     let mut candidates = Vec::new();
     let mut all_shape = true;
-    let mut consider = |t: Tessellation, name: &str| -> Result<(), PipelineError> {
+    // a layout made, or one that does not apply (its reason, listed as refused)
+    let mut consider = |t: Result<Tessellation, String>, name: &str| -> Result<(), PipelineError> {
+        let t = match t {
+            Ok(t) => t,
+            Err(why) => {
+                let refused = Some(why.trim_start_matches(&format!("--layout {name}: ")).to_string());
+                candidates.push(LayoutCandidate { layout: name.into(), panels: 0, types: 0, refused });
+                return Ok(());
+            }
+        };
         let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
         let defects = check(design, &t.mesh, shape_limits(options, &t), None);
         let refused = (!defects.is_empty()).then(|| soundness::describe(&defects));
@@ -698,20 +894,23 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
         Ok(())
     };
     for layout in layouts {
-        consider(plain(design, options, layout)?, layout.name())?;
+        consider(Ok(plain(design, options, layout)?), layout.name())?;
     }
     if by_edge_length && !pole && !found.mirrors.is_empty() && design.cut().is_none() {
         // a mirror the parametrisation does not carry, or a design not symmetric enough for
         // exact twins within the budget, is not an error here: auto lists it as refused
-        match symmetric(design, options, found.clone()) {
-            Ok(t) => consider(t, Layout::Symmetric.name())?,
-            Err(PipelineError::Options(why)) => candidates.push(LayoutCandidate {
-                layout: Layout::Symmetric.name().into(),
-                panels: 0,
-                types: 0,
-                refused: Some(why.trim_start_matches("--layout symmetric: ").into()),
-            }),
-            Err(e) => return Err(e),
+        let applies = |made: Result<Tessellation, PipelineError>| match made {
+            Ok(t) => Ok(Ok(t)),
+            Err(PipelineError::Options(why)) => Ok(Err(why)),
+            Err(e) => Err(e),
+        };
+        consider(applies(symmetric(design, options, found.clone()))?, Layout::Symmetric.name())?;
+        // two mirrors at right angles: the quarter too
+        let right_angles = design_region(design).is_ok_and(|(surface, region)| {
+            mirrors_at_right_angles(surface, &region, &found, options.symmetry_tolerance_mm).is_some()
+        });
+        if right_angles {
+            consider(applies(quarter(design, options, found.clone()))?, Layout::Quarter.name())?;
         }
     }
     let Some((_, mut chosen)) = best else {
@@ -726,8 +925,9 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     };
     chosen.report.candidates = candidates;
     let used = chosen.mirror.as_ref().map(|m| m.symmetry);
+    let second = chosen.mirror.as_ref().and_then(|m| m.second.as_ref().map(|s| s.symmetry));
     let half = chosen.report.symmetry.as_ref().and_then(|s| s.half.clone());
-    chosen.report.symmetry = Some(SymmetryLayoutReport { found, used, half });
+    chosen.report.symmetry = Some(SymmetryLayoutReport { found, used, second, half });
     Ok(chosen)
 }
 

@@ -340,6 +340,9 @@ pub enum Layout {
     /// One half of a mirror-symmetric design triangulated at the edge length and mirrored, so
     /// that every panel has a congruent twin.
     Symmetric,
+    /// One quarter of a design symmetric across two planes at right angles triangulated at the
+    /// edge length and mirrored across both, so that every panel has three congruent twins.
+    Quarter,
     /// A Chebyshev net of equal edges laid on the surface from its centre (every net panel is
     /// (L, L, d): one free length), with a Delaunay strip along the boundary.
     Chebyshev,
@@ -355,6 +358,7 @@ impl Layout {
             Self::Lattice => "lattice",
             Self::Delaunay => "delaunay",
             Self::Symmetric => "symmetric",
+            Self::Quarter => "quarter",
             Self::Chebyshev => "chebyshev",
             Self::Auto => "auto",
         }
@@ -370,9 +374,12 @@ impl std::str::FromStr for Layout {
             "lattice" => Ok(Self::Lattice),
             "delaunay" => Ok(Self::Delaunay),
             "symmetric" => Ok(Self::Symmetric),
+            "quarter" => Ok(Self::Quarter),
             "chebyshev" => Ok(Self::Chebyshev),
             "auto" => Ok(Self::Auto),
-            _ => Err(format!("unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, chebyshev or auto)")),
+            _ => Err(format!(
+                "unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, quarter, chebyshev or auto)"
+            )),
         }
     }
 }

@@ -28,7 +28,7 @@ use crate::optimise::{
     ReleaseError, ReleaseOptions, ReleaseReport,
 };
 use crate::panels::{bin_triangles, BinError, Handedness, PanelLayout};
-use crate::tessellation::{symmetry_error_mm, DelaunayError, GridError, HalfSurface};
+use crate::tessellation::{DelaunayError, GridError, HalfSurface};
 
 /// Why a run failed.
 #[derive(Debug, Error)]
@@ -155,15 +155,15 @@ impl Prepared {
         }
     }
 
-    /// The mirror of the symmetric layout's half, while the meshes are that half.
-    pub fn half_mirror(&self) -> Option<Symmetry> {
-        self.mirror.as_ref().filter(|_| self.halved).map(|m| m.symmetry)
+    /// The mirrors of the symmetric (or quarter) layout's part, while the meshes are that part.
+    pub fn half_mirrors(&self) -> Vec<Symmetry> {
+        self.mirror.as_ref().filter(|_| self.halved).map_or(Vec::new(), |m| m.mirrors().iter().map(|m| m.0).collect())
     }
 
     /// The design as the symmetric layout's half sees it (each node as far from it as the
     /// farther of the node and its twin), while the meshes are the half; `None` otherwise.
     pub fn half_surface<'a>(&self, surface: &'a dyn ReferenceSurface) -> Option<HalfSurface<'a>> {
-        self.mirror.as_ref().filter(|_| self.halved).map(|m| HalfSurface { surface, symmetry: m.symmetry, uv: m.uv })
+        self.mirror.as_ref().filter(|_| self.halved).map(|m| HalfSurface { surface, mirrors: m.mirrors() })
     }
 
     /// `mesh` (one of this layout's meshes, moved or not) welded across the seam, or unfolded
@@ -211,7 +211,7 @@ impl Prepared {
 
 /// Layouts built to repeat, which the relaxation would even out (and so lose their repetition):
 /// they are not relaxed unless asked.
-const REPEATING_LAYOUTS: [&str; 3] = ["lattice", "chebyshev", "symmetric"];
+const REPEATING_LAYOUTS: [&str; 4] = ["lattice", "chebyshev", "symmetric", "quarter"];
 
 /// Tessellates and relaxes.
 ///
@@ -452,7 +452,7 @@ pub fn congruence_stage(
     let (starts, names) = prepared.starts();
     let options = &crate::optimise::CongruenceOptions {
         shape_limits: prepared.limits,
-        mirror: prepared.half_mirror(),
+        mirrors: prepared.half_mirrors(),
         ..options.clone()
     };
     let (mesh, mut report) = congruence(&starts, &prepared.topology, surface, options, &mut |done, _, best| {
@@ -681,10 +681,10 @@ pub fn panelize(
             stress_mpa: panel_stress_mpa.as_deref().map(HeatScale::from_values),
         },
         structure,
-        symmetry_error_mm: prepared.mirror.as_ref().map(|m| SymmetryError {
-            initial: symmetry_error_mm(&prepared.initial, &m.twin, &m.symmetry),
-            after: symmetry_error_mm(&released.mesh, &m.twin, &m.symmetry),
-        }),
+        symmetry_error_mm: prepared
+            .mirror
+            .as_ref()
+            .map(|m| SymmetryError { initial: m.error_mm(&prepared.initial), after: m.error_mm(&released.mesh) }),
         timings_s: timings,
     };
     Ok(RunResult {

@@ -86,7 +86,7 @@ pub fn delaunay(
     region: &UvRegion,
     options: &DelaunayOptions,
 ) -> Result<(Mesh, DelaunayReport), DelaunayError> {
-    triangulate(surface, region, options, None).map(|(m, r, _)| (m, r))
+    triangulate(surface, region, options, &[]).map(|(m, r, _)| (m, r))
 }
 
 /// Triangulates the part of `region` on the positive side of `mirror`'s fixed line (the line is a
@@ -101,7 +101,45 @@ pub fn delaunay_half(
     options: &DelaunayOptions,
     mirror: &UvMirror,
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate(surface, region, options, Some(mirror))
+    triangulate(surface, region, options, std::slice::from_ref(mirror)).map(|(m, r, on)| (m, r, lines(&on)))
+}
+
+/// Triangulates the part of `region` on the positive side of both `mirrors`' fixed lines (a
+/// quarter, for two mirrors at right angles; the lines are constraints, resampled at the edge
+/// length like the boundary, and meet at a shared vertex where they cross inside the region);
+/// returns the quarter mesh, the report, and for each vertex which lines it lies on (bit `k`
+/// for `mirrors[k]`).
+///
+/// # Errors
+/// As [`delaunay`].
+pub fn delaunay_quarter(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    mirrors: &[UvMirror; 2],
+) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
+    triangulate(surface, region, options, mirrors)
+}
+
+/// As [`delaunay_quarter`], with the quarter filled by a net's points and edges (as
+/// [`delaunay_with_net`]) where they are clear of the boundary and the mirror lines.
+///
+/// # Errors
+/// As [`delaunay`].
+pub fn delaunay_quarter_with_net(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    mirrors: &[UvMirror; 2],
+    uvs: &[DVec2],
+    edges: &[[u32; 2]],
+) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
+    triangulate_with(surface, region, options, mirrors, Some((uvs, edges)))
+}
+
+/// Whether each vertex lies on a cut line, from the vertices' line bits.
+fn lines(on: &[u8]) -> Vec<bool> {
+    on.iter().map(|b| *b != 0).collect()
 }
 
 /// As [`delaunay_half`], with the half filled by a net's points and edges (as
@@ -117,7 +155,8 @@ pub fn delaunay_half_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate_with(surface, region, options, Some(mirror), Some((uvs, edges)))
+    triangulate_with(surface, region, options, std::slice::from_ref(mirror), Some((uvs, edges)))
+        .map(|(m, r, on)| (m, r, lines(&on)))
 }
 
 /// Points in (u, v) with edges between them that must stay edges (a net).
@@ -137,7 +176,7 @@ pub fn delaunay_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport), DelaunayError> {
-    triangulate_with(surface, region, options, None, Some((uvs, edges))).map(|(m, r, _)| (m, r))
+    triangulate_with(surface, region, options, &[], Some((uvs, edges))).map(|(m, r, _)| (m, r))
 }
 
 /// The runs of `creases` on the kept side of `mirror`'s line, each cut where it meets the line
@@ -185,18 +224,21 @@ fn triangulate(
     surface: &dyn ReferenceSurface,
     region: &UvRegion,
     options: &DelaunayOptions,
-    cut: Option<&UvMirror>,
-) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate_with(surface, region, options, cut, None)
+    cuts: &[UvMirror],
+) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
+    triangulate_with(surface, region, options, cuts, None)
 }
 
+/// The triangulation of the part of `region` on the positive side of every line of `cuts` (none:
+/// the whole region), with `net` inside when given: the mesh, the report, and for each vertex
+/// which lines it lies on (bit `k` for `cuts[k]`).
 fn triangulate_with(
     surface: &dyn ReferenceSurface,
     region: &UvRegion,
     options: &DelaunayOptions,
-    cut: Option<&UvMirror>,
+    cuts: &[UvMirror],
     net: Option<Net<'_>>,
-) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
+) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
     let h = options.edge_length_mm;
     if !(h.is_finite() && h > 0.0) {
         return Err(DelaunayError::BadEdgeLength(h));
@@ -208,26 +250,39 @@ fn triangulate_with(
     }
     // points closer to the cut line than this (in (u, v)) are on it
     let on_line_eps = 1e-9 * region.bounds().size().max_element();
-    let side = |uv: DVec2| cut.map_or(1.0, |m| m.side(uv));
-    // the loops, with their crossings of the cut line inserted as corners
-    let (loops, forced): (Vec<Vec<DVec2>>, Vec<Vec<bool>>) = match cut {
-        None => region.loops().iter().map(|lp| (lp.clone(), vec![false; lp.len()])).unzip(),
-        Some(m) => region.loops().iter().map(|lp| insert_crossings(lp, m, on_line_eps)).unzip(),
+    // how far inside the kept part (the nearest cut line's signed distance)
+    let side = |uv: DVec2| {
+        if cuts.is_empty() {
+            1.0
+        } else {
+            cuts.iter().map(|m| m.side(uv)).fold(f64::INFINITY, f64::min)
+        }
     };
+    // the loops, with their crossings of the cut lines inserted as corners
+    let (loops, forced): (Vec<Vec<DVec2>>, Vec<Vec<bool>>) = region
+        .loops()
+        .iter()
+        .map(|lp| {
+            cuts.iter().fold((lp.clone(), vec![false; lp.len()]), |(points, on), m| {
+                insert_crossings(&points, &on, m, on_line_eps)
+            })
+        })
+        .unzip();
     // boundary loops resampled on the surface: (u, v) on the original loop, and the same points
     // in the flattened plane
     // creases of the design the layout follows; in the symmetric layout's half, their runs
     // strictly inside the half and clear of the cut line (a crease is not split at the line: the
     // half's panels meet the line along the line's own constraint)
-    let clipped: Vec<Vec<DVec2>>;
+    let mut clipped: Vec<Vec<DVec2>> = Vec::new();
     let mut crease_crossings = Vec::new();
-    let creases: &[Vec<DVec2>] = match cut {
-        None => surface.creases(),
-        Some(m) => {
-            (clipped, crease_crossings) = clip_to_half(surface.creases(), m, on_line_eps);
-            &clipped
-        }
-    };
+    for (k, m) in cuts.iter().enumerate() {
+        let (runs, crossings) = clip_to_half(if k == 0 { surface.creases() } else { &clipped }, m, on_line_eps);
+        clipped = runs;
+        crease_crossings.extend(crossings);
+    }
+    // (a run's crossing of one line on the far side of another is no crossing of the part's)
+    crease_crossings.retain(|uv| side(*uv) >= -on_line_eps);
+    let creases: &[Vec<DVec2>] = if cuts.is_empty() { surface.creases() } else { &clipped };
     let bits = |uv: DVec2| [uv.x.to_bits(), uv.y.to_bits()];
     let crease_ends: std::collections::HashSet<[u64; 2]> =
         creases.iter().flat_map(|c| [bits(c[0]), bits(c[c.len() - 1])]).collect();
@@ -280,32 +335,41 @@ fn triangulate_with(
             }
         }
     }
-    // the cut line inside the region, resampled on the surface
-    if let Some(m) = cut {
-        let dir = -m.line_normal.perp();
-        // the loops' crossings (their forced corners on the line: a crease's end is forced
-        // too, off it) and the creases'
-        for uv in &crease_crossings {
-            if let std::collections::hash_map::Entry::Vacant(e) = crossing_vertex.entry(bits(*uv)) {
-                let p = metric.to_plane(*uv);
-                vertices.push(Point2::new(p.x, p.y));
-                known_uv.push(*uv);
-                e.insert(vertices.len() - 1);
-            }
+    // the cut lines inside the region, resampled on the surface
+    // the loops' crossings (their forced corners on the line: a crease's end is forced too, off
+    // it) and the creases'; two lines share the point where they cross inside the region
+    let mut line_points = crease_crossings.clone();
+    if let Some(x) = match cuts {
+        [m, n] => m.crossing(n),
+        _ => None,
+    } {
+        if region.contains(x) && !region.is_within_of_boundary(x, on_line_eps) {
+            line_points.push(x);
         }
+    }
+    for uv in &line_points {
+        if let std::collections::hash_map::Entry::Vacant(e) = crossing_vertex.entry(bits(*uv)) {
+            let p = metric.to_plane(*uv);
+            vertices.push(Point2::new(p.x, p.y));
+            known_uv.push(*uv);
+            e.insert(vertices.len() - 1);
+        }
+    }
+    for m in cuts {
+        let dir = -m.line_normal.perp();
         let mut crossings: Vec<(f64, DVec2)> = loops
             .iter()
             .zip(&forced)
             .flat_map(|(lp, f)| lp.iter().zip(f).filter(|(_, f)| **f).map(|(uv, _)| *uv))
-            .filter(|uv| m.side(*uv).abs() <= on_line_eps)
-            .chain(crease_crossings.iter().copied())
+            .filter(|uv| m.side(*uv).abs() <= on_line_eps && side(*uv) >= -on_line_eps)
+            .chain(line_points.iter().copied().filter(|uv| m.side(*uv).abs() <= on_line_eps))
             .map(|uv| ((uv - m.line_point).dot(dir), uv))
             .collect();
         crossings.sort_by(|a, b| a.0.total_cmp(&b.0));
         for pair in crossings.windows(2) {
             let ((t0, a), (t1, b)) = (pair[0], pair[1]);
             let mid = m.line_point + dir * (0.5 * (t0 + t1));
-            if t1 - t0 <= on_line_eps || !region.contains(mid) {
+            if t1 - t0 <= on_line_eps || !region.contains(mid) || side(mid) < -on_line_eps {
                 continue;
             }
             let (Some(&first), Some(&last)) = (
@@ -382,13 +446,10 @@ fn triangulate_with(
         {
             return false;
         }
-        match cut {
-            Some(m) => {
-                let s = m.side(uv);
-                s > 0.0 && p.distance(metric.to_plane(uv - s * m.line_normal)) >= CLEARANCE * h
-            }
-            None => true,
-        }
+        cuts.iter().all(|m| {
+            let s = m.side(uv);
+            s > 0.0 && p.distance(metric.to_plane(uv - s * m.line_normal)) >= CLEARANCE * h
+        })
     };
     // with a net, constraint edges also run inside the region, so spade's parity rule for outer
     // faces marks some net faces as outer: that only spares them the refinement (they are sound),
@@ -501,7 +562,10 @@ fn triangulate_with(
         refinement_vertices: cdt_vertices - before_refinement,
         holes: region.hole_count(),
     };
-    let on_line = uvs.iter().map(|uv| cut.is_some() && side(*uv).abs() <= on_line_eps).collect();
+    let on_line = uvs
+        .iter()
+        .map(|uv| (0..cuts.len()).filter(|k| cuts[*k].side(*uv).abs() <= on_line_eps).fold(0u8, |b, k| b | 1 << k))
+        .collect();
     Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
 }
 
@@ -703,16 +767,16 @@ struct Triangulated {
     origin: Vec<usize>,
 }
 
-/// `lp` with its crossings of `mirror`'s fixed line inserted, and which points are on the line
-/// (they are kept as corners by the resampling).
-fn insert_crossings(lp: &[DVec2], mirror: &UvMirror, eps: f64) -> (Vec<DVec2>, Vec<bool>) {
+/// `lp` with its crossings of `mirror`'s fixed line inserted, and which points are kept as
+/// corners by the resampling: those on the line, and those `forced` already.
+fn insert_crossings(lp: &[DVec2], forced: &[bool], mirror: &UvMirror, eps: f64) -> (Vec<DVec2>, Vec<bool>) {
     let mut points = Vec::with_capacity(lp.len() + 4);
     let mut on = Vec::with_capacity(lp.len() + 4);
     for k in 0..lp.len() {
         let (a, b) = (lp[k], lp[(k + 1) % lp.len()]);
         let (sa, sb) = (mirror.side(a), mirror.side(b));
         points.push(a);
-        on.push(sa.abs() <= eps);
+        on.push(forced[k] || sa.abs() <= eps);
         if (sa > eps && sb < -eps) || (sa < -eps && sb > eps) {
             let q = a.lerp(b, sa / (sa - sb));
             // exactly on the line

@@ -10,7 +10,10 @@ pub mod symmetric;
 
 pub use chebyshev::{chebyshev, chebyshev_net, chebyshev_net_from, NetReport};
 pub use delaunay::{
-    delaunay, delaunay_half, delaunay_half_with_net, delaunay_with_net, DelaunayError, DelaunayOptions, DelaunayReport,
+    delaunay, delaunay_half, delaunay_half_with_net, delaunay_quarter, delaunay_quarter_with_net, delaunay_with_net,
+    DelaunayError, DelaunayOptions, DelaunayReport,
 };
 pub use grid::{grid, quad_counts, Density, DiagonalPattern, GridError, GridOptions, Spacing};
-pub use symmetric::{half_of, mirror_half, symmetry_error_mm, unfold, HalfSurface, MirroredMesh};
+pub use symmetric::{
+    half_of, mirror_half, mirror_quarter, symmetry_error_mm, unfold, HalfSurface, MirroredMesh, QuarteredMesh,
+};

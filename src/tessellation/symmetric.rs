@@ -62,6 +62,85 @@ pub fn mirror_half(
     MirroredMesh { mesh, twin, half_vertices: n }
 }
 
+/// Each vertex's twin when the vertices not `on_line` of a mesh of `n` are copied, in order, after
+/// the `n` (a vertex on the line is its own twin).
+fn twins(n: usize, on_line: impl Fn(usize) -> bool) -> Vec<u32> {
+    let mut twin: Vec<u32> = (0..n as u32).collect();
+    for v in 0..n {
+        if !on_line(v) {
+            twin[v] = twin.len() as u32;
+            twin.push(v as u32);
+        }
+    }
+    twin
+}
+
+/// A quarter layout: the half mirrored from a quarter across the second mirror, and the whole
+/// mirrored from the half across the first.
+#[derive(Debug, Clone)]
+pub struct QuarteredMesh {
+    /// The half (`mesh`), each of its vertices' twin across `mirrors[1]`, and the quarter's
+    /// vertex count (`half_vertices`).
+    pub half: MirroredMesh,
+    /// The whole, each vertex's twin across `mirrors[0]`, and the half's vertex count.
+    pub whole: MirroredMesh,
+    /// Whether each of the quarter's vertices lies on either mirror line.
+    pub on_line: Vec<bool>,
+}
+
+/// Mirrors `quarter` (with (u, v)) across the second and then the first of two mirrors at right
+/// angles, `symmetries`, whose maps of the (u, v) domain are `uv` (`on[v]`: bit `k` set when the
+/// vertex lies on mirror `k`'s line). Each vertex of the quarter moves to the mean of its own
+/// point and the images of its three twins (each lifted onto the surface at its mirrored
+/// (u, v)), onto the plane of each mirror whose line it lies on, and every twin to the image of
+/// that, so the whole is exactly symmetric across both planes.
+///
+/// # Complexity
+/// O(V + F).
+pub fn mirror_quarter(
+    quarter: &Mesh,
+    on: &[u8],
+    surface: &dyn ReferenceSurface,
+    uv: &[UvMirror; 2],
+    symmetries: &[Symmetry; 2],
+) -> QuarteredMesh {
+    let n = quarter.vertex_count();
+    let uvs = quarter.uvs.as_deref().expect("a triangulated quarter has (u, v)");
+    let [s0, s1] = symmetries;
+    let positions: Vec<DVec3> = (0..n)
+        .map(|v| {
+            let u = uvs[v];
+            let images = [
+                quarter.positions[v],
+                s1.apply(surface.point(uv[1].apply(u))),
+                s0.apply(surface.point(uv[0].apply(u))),
+                s1.apply(s0.apply(surface.point(uv[0].apply(uv[1].apply(u))))),
+            ];
+            let mut p = images.iter().sum::<DVec3>() / 4.0;
+            for (k, s) in symmetries.iter().enumerate() {
+                if on[v] & (1 << k) != 0 {
+                    p = on_plane(p, s);
+                }
+            }
+            p
+        })
+        .collect();
+    let part = Mesh { positions, uvs: quarter.uvs.clone(), faces: quarter.faces.clone() };
+    let twin1 = twins(n, |v| on[v] & 2 != 0);
+    let half = unfold(&part, &twin1, s1, &uv[1]);
+    // a twin across the second mirror lies on the first's line when its vertex does (the
+    // mirrors are at right angles)
+    let on0 = |v: usize| on[if v < n { v } else { twin1[v] as usize }] & 1 != 0;
+    let twin0 = twins(half.vertex_count(), on0);
+    let whole = unfold(&half, &twin0, s0, &uv[0]);
+    let half_vertices = half.vertex_count();
+    QuarteredMesh {
+        half: MirroredMesh { mesh: half, twin: twin1, half_vertices: n },
+        whole: MirroredMesh { mesh: whole, twin: twin0, half_vertices },
+        on_line: on.iter().map(|b| *b != 0).collect(),
+    }
+}
+
 /// The projection of `p` onto the plane of the mirror `symmetry` (itself for a rotation).
 fn on_plane(p: DVec3, symmetry: &Symmetry) -> DVec3 {
     match *symmetry {
@@ -121,8 +200,17 @@ pub fn unfold(half: &Mesh, twin: &[u32], symmetry: &Symmetry, uv: &UvMirror) -> 
 /// design's.
 pub struct HalfSurface<'a> {
     pub surface: &'a dyn ReferenceSurface,
-    pub symmetry: Symmetry,
-    pub uv: UvMirror,
+    /// The mirrors the part is unfolded across (one for a half, two at right angles for a
+    /// quarter), each with its map of the (u, v) domain: a node's twins are its images across
+    /// every combination of them.
+    pub mirrors: Vec<(Symmetry, UvMirror)>,
+}
+
+impl<'a> HalfSurface<'a> {
+    /// The design as the half across one mirror sees it.
+    pub fn new(surface: &'a dyn ReferenceSurface, symmetry: Symmetry, uv: UvMirror) -> Self {
+        Self { surface, mirrors: vec![(symmetry, uv)] }
+    }
 }
 
 impl ReferenceSurface for HalfSurface<'_> {
@@ -138,21 +226,23 @@ impl ReferenceSurface for HalfSurface<'_> {
     fn jacobian_cached(&self, uv: glam::DVec2, cache: &mut u32) -> (DVec3, DVec3, DVec3) {
         self.surface.jacobian_cached(uv, cache)
     }
-    /// The closest point to `target` or, when the design is farther from `target`'s mirror
-    /// image, the mirror image of the point closest to that (at the (u, v) closest to the
-    /// target: moving the node toward it moves its twin toward the design).
+    /// The closest point to `target` or, when the design is farther from one of `target`'s
+    /// images (the farthest), the image back of the point closest to that (at the (u, v)
+    /// closest to the target: moving the node toward it moves that twin toward the design).
     fn closest_point(&self, target: DVec3, hint: Option<glam::DVec2>) -> crate::geometry::ClosestPoint {
         let own = self.surface.closest_point(target, hint);
-        let image = self.surface.closest_point(self.symmetry.apply(target), hint.map(|uv| self.uv.apply(uv)));
-        if image.distance > own.distance {
-            crate::geometry::ClosestPoint {
-                uv: own.uv,
-                point: self.symmetry.apply(image.point),
-                distance: image.distance,
+        let mut best = own;
+        // each non-empty combination of the mirrors (reflections at right angles commute)
+        for set in 1..1u32 << self.mirrors.len() {
+            let chosen = || self.mirrors.iter().enumerate().filter(move |(k, _)| set & (1 << k) != 0).map(|(_, m)| m);
+            let (p, h) = chosen().fold((target, hint), |(p, h), (s, uv)| (s.apply(p), h.map(|h| uv.apply(h))));
+            let image = self.surface.closest_point(p, h);
+            if image.distance > best.distance {
+                let back = chosen().fold(image.point, |q, (s, _)| s.apply(q));
+                best = crate::geometry::ClosestPoint { uv: own.uv, point: back, distance: image.distance };
             }
-        } else {
-            own
         }
+        best
     }
     fn normal(&self, uv: glam::DVec2) -> DVec3 {
         self.surface.normal(uv)

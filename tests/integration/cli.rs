@@ -842,6 +842,63 @@ fn creases_past_the_resampled_boundary_open_no_hole() {
     }
 }
 
+/// Found by `pipeline` (2026-12-24): a sphere crumpled into a star (ten round, eight rings,
+/// alternate vertices at 1.9 and 3.21 m from the centre) cut open and laid out by the Chebyshev
+/// net at 1.6-3.1 m: one panel turned over in (u, v) beside several over which the surface turns
+/// by 126-148° (exit 1). A panel turned over next to such a panel is the edge length's fault
+/// too (exit 2, naming the place).
+#[test]
+fn a_panel_turned_over_beside_a_sharp_turn_is_the_edge_lengths_fault() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("star.obj");
+    std::fs::write(&file, sphere_obj(10, 8, &[-10, 121])).unwrap();
+    for edge in ["1556.6", "2075.5", "3113.2"] {
+        let out = dir.path().join(edge);
+        let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+        let o =
+            tessera(&["panelize", f, "-o", o, "--cut", "auto", "--layout", "chebyshev", "--edge-length", edge], None);
+        assert_eq!(o.status.code(), Some(2), "{edge}: {}", stderr(&o));
+        assert!(stderr(&o).contains("curves too sharply there for panels this long"), "{}", stderr(&o));
+    }
+}
+
+/// Found by `pipeline` (2026-12-24): tiny designs whose congruence solve, every panel sound,
+/// changed the panels' total area by 0.53-0.56% (a 1 m bilinear patch with a corner raised
+/// 1.18 m; a sphere of 18 vertices, four round, its vertices pushed out by -10 to 10 mm), which
+/// the pipeline's check after the solve then refused as a broken layout (exit 1). The solve's
+/// guard holds the total area too now: every layout at every edge length the fuzz target tries
+/// (a half to a seventh of the design's size) ends in a result or a refusal of the input (the
+/// pipeline's own check holds a result's total area within 0.5% of its start's).
+#[test]
+fn the_congruence_solve_holds_the_total_area() {
+    let dir = tempfile::tempdir().unwrap();
+    let patch = dir.path().join("tiny.json");
+    let net = serde_json::json!({
+        "name": "tiny", "units": "mm", "degree_u": 1, "degree_v": 1,
+        "knots_u": [0.0, 0.0, 1.0, 1.0], "knots_v": [0.0, 0.0, 1.0, 1.0],
+        "control_points": [[[0.0, 0.0, 1180.0], [0.0, 1000.0, 0.0]], [[1000.0, 0.0, -20.0], [1000.0, 1000.0, -20.0]]],
+    });
+    std::fs::write(&patch, net.to_string()).unwrap();
+    let sphere = dir.path().join("sphere.obj");
+    std::fs::write(&sphere, sphere_obj(4, 4, &[1, -1, 0])).unwrap();
+    // the bounding boxes' largest sides
+    for (file, size, cuts) in [(&patch, 1_200.0, &["none"][..]), (&sphere, 4_000.0, &["none", "auto"][..])] {
+        for cut in cuts {
+            for layout in ["auto", "grid", "lattice", "delaunay", "chebyshev", "symmetric"] {
+                for divisor in 2..8 {
+                    let edge = format!("{}", size / f64::from(divisor));
+                    let out = dir.path().join(format!("{layout}-{cut}-{divisor}"));
+                    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+                    let args = ["panelize", f, "-o", o, "--layout", layout, "--cut", cut, "--edge-length", &edge];
+                    let run = tessera(&[&args[..], &["--no-schedule", "--no-charts", "--no-glb"]].concat(), None);
+                    let code = run.status.code();
+                    assert!(code == Some(0) || code == Some(2), "{f} {layout} {cut} {edge}: {}", stderr(&run));
+                }
+            }
+        }
+    }
+}
+
 /// Found by `pipeline` (2026-12-23): tori cut open (`--cut auto`) with two or three panels
 /// round the tube, whose welded seam shared an edge among four panels (a flat torus of 10 × 4
 /// quads at 1.3-3.2 m), opened a hole (3 × 10 quads swollen by a metre, Delaunay at 1,925 mm) or

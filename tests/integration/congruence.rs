@@ -651,3 +651,101 @@ fn the_fairness_term_keeps_the_panels_from_wrinkling() {
         assert!(message.contains(expected), "{message}");
     }
 }
+
+/// A spherical cap of 30 m radius and 40° as a designer's mesh: a pole and `rings` rings of
+/// `spokes` vertices, the quads' diagonals alternating (its vertices symmetric across a plane
+/// through every spoke and between every two; its faces across those at right angles when
+/// `spokes` is a multiple of four).
+fn cap_obj(rings: usize, spokes: usize, path: &Path) {
+    let (r, cap) = (30_000.0_f64, 40f64.to_radians());
+    let mut text = format!("v 0 0 {r}\n");
+    for j in 1..=rings {
+        let t = cap * j as f64 / rings as f64;
+        for i in 0..spokes {
+            let a = std::f64::consts::TAU * i as f64 / spokes as f64;
+            text += &format!("v {} {} {}\n", r * t.sin() * a.cos(), r * t.sin() * a.sin(), r * t.cos());
+        }
+    }
+    let id = |j: usize, i: usize| 2 + (j - 1) * spokes + i % spokes;
+    for i in 0..spokes {
+        text += &format!("f 1 {} {}\n", id(1, i), id(1, i + 1));
+        for j in 1..rings {
+            let [a, b, c, d] = [id(j, i), id(j + 1, i), id(j + 1, i + 1), id(j, i + 1)];
+            text += &if (i + j) % 2 == 1 {
+                format!("f {a} {b} {c}\nf {a} {c} {d}\n")
+            } else {
+                format!("f {a} {b} {d}\nf {b} {c} {d}\n")
+            };
+        }
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// Issue 19: a design symmetric across two planes at right angles (a spherical cap with 24
+/// spokes, as a designer's mesh) laid out by `--layout quarter`: one quarter triangulated with
+/// both mirror lines as constraints, mirrored across both, moved as the quarter and unfolded.
+/// Recounted from panels.obj: every node's image across either plane is a node (to 1e-6 mm), the
+/// layout is whole (one disc), every panel has three congruent twins (types at most a quarter of
+/// the panels), every node within the budget, the groups recounted; auto lists the quarter among
+/// its candidates; a design with one mirror is refused by name.
+#[test]
+fn the_quarter_layout_is_exactly_symmetric_across_two_mirrors() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("cap.obj");
+    cap_obj(12, 24, &input);
+    let out = dir.path().join("quarter");
+    let budget = 10.0;
+    let report = run(&input, &out, &["--layout", "quarter", "--edge-length", "1500", "--max-deviation", "10"], None);
+    let t = &report["tessellation"];
+    assert_eq!(t["method"], "quarter", "{t}");
+    let vec = |v: &Value| DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap());
+    let planes: Vec<(DVec3, DVec3)> = ["used", "second"]
+        .iter()
+        .map(|k| (vec(&t["symmetry"][k]["point"]), vec(&t["symmetry"][k]["normal"])))
+        .collect();
+    assert!(planes[0].1.dot(planes[1].1).abs() < 1e-3, "{}", t["symmetry"]);
+    assert!(report["symmetry_error_mm"]["final"].as_f64().unwrap() < 1e-6, "{}", report["symmetry_error_mm"]);
+    let (positions, faces) = read_obj(&out.join("panels.obj"));
+    for (point, normal) in &planes {
+        for p in &positions {
+            let image = *p - 2.0 * (*p - *point).dot(*normal) * *normal;
+            let nearest = positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
+            assert!(nearest <= 1e-6, "the image of {p} is {nearest} mm from the nearest node");
+        }
+    }
+    // one disc: every edge in one or two panels, V - E + F = 1
+    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
+    for (_, f) in &faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
+    let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
+    assert_eq!(used.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    let types = recount_types(&positions, &faces, 1.0);
+    assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
+    assert!(4 * types <= faces.len(), "{types} types of {} panels", faces.len());
+    let surface = obj_triangles(&input);
+    let worst = positions
+        .iter()
+        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
+        .fold(0.0, f64::max);
+    assert!(worst <= budget + 1e-6, "a node is {worst} mm from the design mesh");
+    // auto tries the quarter too
+    let report = run(&input, &dir.path().join("auto"), &["--edge-length", "1500", "--max-deviation", "10"], None);
+    let candidates = report["tessellation"]["candidates"].as_array().unwrap();
+    let quarter = candidates.iter().find(|c| c["layout"] == "quarter").expect("auto lists the quarter layout");
+    assert!(quarter["refused"].is_null(), "{quarter}");
+    // one mirror only: refused by name
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", fixture("dome.json").to_str().unwrap(), "-o"])
+        .arg(dir.path().join("dome"))
+        .args(["--layout", "quarter", "--edge-length", "1500"])
+        .output()
+        .unwrap();
+    let message = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{message}");
+    assert!(message.contains("one mirror plane") && message.contains("not two at right angles"), "{message}");
+}
