@@ -86,6 +86,10 @@ pub enum Defect {
     /// is shorter than [`SEAM_EDGES`] panel edges of the layout's typical length (mm), so the two
     /// sides of the seam cannot be laid out as a strip that welds back into the design's shape.
     CoarseSeam { strand_mm: f64, edge_mm: f64 },
+    /// A layout of a design cut open whose seam does not weld, with a panel edge (of `edge_mm`,
+    /// its middle `at`) running inside the layout from one side of the seam to the other: the
+    /// design is narrower there than the panels are long.
+    AcrossSeam { at: DVec3, edge_mm: f64 },
     /// A corner below the limit.
     Sliver { panel: usize, at: DVec3, angle_deg: f64, limit_deg: f64 },
     /// An edge past the limit.
@@ -106,6 +110,7 @@ impl Defect {
                 | Self::TurnedSliver { .. }
                 | Self::Warped { .. }
                 | Self::CoarseSeam { .. }
+                | Self::AcrossSeam { .. }
                 | Self::Sliver { .. }
                 | Self::LongEdge { .. }
                 | Self::More { shape: true, .. }
@@ -165,6 +170,13 @@ impl std::fmt::Display for Defect {
                  soundly: the seam's shortest strand is {strand_mm:.0} mm, under {SEAM_EDGES} panels of {edge_mm:.0} \
                  mm (give an --edge-length below {:.0} mm)",
                 strand_mm / SEAM_EDGES as f64
+            ),
+            Self::AcrossSeam { at: p, edge_mm } => write!(
+                f,
+                "the panels are too long for the design's width at the seam the cut opened, so the layout cannot close \
+                 up along it: a panel edge of {edge_mm:.0} mm runs across the design from one side of the seam to the \
+                 other near {} (give a shorter --edge-length)",
+                at(p)
             ),
             Self::Sliver { panel, at: p, angle_deg, limit_deg } => {
                 write!(f, "panel {panel} at {} has a corner of {angle_deg:.2} deg (the limit is {limit_deg:.2})", at(p))

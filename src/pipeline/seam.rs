@@ -15,8 +15,8 @@ use glam::DVec3;
 
 use super::run::PipelineError;
 use crate::geometry::cut::CutReport;
-use crate::geometry::soundness;
-use crate::geometry::{Mesh, Topology};
+use crate::geometry::soundness::{self, Defect};
+use crate::geometry::{Mesh, Topology, NO_FACE};
 
 /// The nodes of a layout on the seam of a cut design.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,11 +99,28 @@ impl LayoutSeam {
         let seam = Self { welded_index, welded_count: welded_count as usize, on_seam, tolerance_mm };
         match seam.weld(mesh).and_then(|welded| seam.check_topology(&welded, cut)) {
             Ok(()) => Ok(seam),
-            Err(e) => Err(match soundness::coarse_seam(mesh, cut.shortest_strand_mm) {
-                Some(coarse) => PipelineError::of_defects("the seam".into(), &[coarse]),
-                None => e,
-            }),
+            Err(e) => {
+                Err(match soundness::coarse_seam(mesh, cut.shortest_strand_mm).or_else(|| seam.across(mesh, topo)) {
+                    Some(coarse) => PipelineError::of_defects("the seam".into(), &[coarse]),
+                    None => e,
+                })
+            }
         }
+    }
+
+    /// A layout whose seam did not weld is the edge length's fault when one of its panel edges
+    /// (not on the boundary) runs between two nodes of the seam: the panels reach across the
+    /// opened design from seam to seam (found by the `pipeline` fuzz target: a torus of 4 × 3
+    /// quads with a tube of 210 mm, cut open and laid out at 884 mm, whose welded layout shared
+    /// an edge among four panels). The longest such edge.
+    fn across(&self, mesh: &Mesh, topo: &Topology) -> Option<Defect> {
+        topo.edges
+            .iter()
+            .zip(&topo.edge_faces)
+            .filter(|(e, f)| f[1] != NO_FACE && e.iter().all(|v| self.on_seam[*v as usize]))
+            .map(|(e, _)| e.map(|v| mesh.positions[v as usize]))
+            .max_by(|a, b| a[0].distance(a[1]).total_cmp(&b[0].distance(b[1])))
+            .map(|[a, b]| Defect::AcrossSeam { at: 0.5 * (a + b), edge_mm: a.distance(b) })
     }
 
     /// The nodes merged into their twins.

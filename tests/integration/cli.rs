@@ -903,7 +903,8 @@ fn the_congruence_solve_holds_the_total_area() {
 /// round the tube, whose welded seam shared an edge among four panels (a flat torus of 10 × 4
 /// quads at 1.3-3.2 m), opened a hole (3 × 10 quads swollen by a metre, Delaunay at 1,925 mm) or
 /// turned a panel over in (u, v) (10 × 10 quads at 2.5 m), each exit 1. A layout whose panels
-/// are too long for the seam's shortest strand is the edge length's fault (exit 2, naming the
+/// are too long for the seam's shortest strand, or reach across the design from seam to seam
+/// where the seam does not weld, is the edge length's fault (exit 2, naming the
 /// strand and an edge length that fits); at a shorter edge length the same design is panelised.
 #[test]
 fn a_layout_too_coarse_for_the_seam_is_the_edge_lengths_fault() {
@@ -927,6 +928,13 @@ fn a_layout_too_coarse_for_the_seam_is_the_edge_lengths_fault() {
         assert_eq!(o.status.code(), Some(2), "{name} at {edge} mm: {e}");
         assert!(e.contains("cannot close up along it") && e.contains("give an --edge-length below"), "{e}");
     }
+    // a torus of 4 × 3 quads with a tube of 210 mm at 884 mm (found 2026-12-24): the welded seam
+    // shared an edge among four panels (exit 1), its panels reaching across the tube from seam
+    // to seam
+    let o = run("tiny", (4, 3), &[-59], "delaunay", "884");
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("runs across the design from one side of the seam to the other"), "{e}");
     let o = run("thin", (10, 10), &[-3], "auto", "1500");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let o = run("flat", (10, 4), &[69, 0], "auto", "1000");
