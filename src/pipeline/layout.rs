@@ -543,17 +543,39 @@ fn design_region(design: &Design) -> Result<(&dyn ReferenceSurface, UvRegion), P
     })
 }
 
+/// What a mirrored layout (`symmetric`, `quarter`) is built from: its edge length, the design's
+/// surface and region, and the deviation budget its exact twins must leave room in.
+struct Mirrored<'a> {
+    mm: f64,
+    surface: &'a dyn ReferenceSurface,
+    region: UvRegion,
+    budget: f64,
+}
+
+impl<'a> Mirrored<'a> {
+    /// # Errors
+    /// [`PipelineError::Options`] when the layout does not apply (a design cut open, the
+    /// designer's own triangles kept, no edge length).
+    fn of(design: &'a Design, options: &PanelizeOptions, layout: &str) -> Result<Self, PipelineError> {
+        let mm = retriangulation_edge(options, layout)?;
+        if design.cut().is_some() {
+            return Err(PipelineError::Options(format!(
+                "--layout {layout} does not apply to a mesh cut open along a seam (--cut auto): the seam is not \
+                 mirrored in its (u, v) domain; use delaunay, chebyshev or auto"
+            )));
+        }
+        let (surface, region) = design_region(design)?;
+        let budget = match options.method {
+            Method::Congruence => options.congruence.max_deviation_mm,
+            Method::Release => options.release.max_deviation_mm.unwrap_or(options.symmetry_tolerance_mm),
+        };
+        Ok(Self { mm, surface, region, budget })
+    }
+}
+
 /// One half of the domain, on one side of the best mirror plane, triangulated and mirrored.
 fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> Result<Tessellation, PipelineError> {
-    let mm = retriangulation_edge(options, "symmetric")?;
-    if design.cut().is_some() {
-        return Err(PipelineError::Options(
-            "--layout symmetric does not apply to a mesh cut open along a seam (--cut auto): the seam is not mirrored \
-             in its (u, v) domain; use delaunay, chebyshev or auto"
-                .into(),
-        ));
-    }
-    let (surface, region) = design_region(design)?;
+    let Mirrored { mm, surface, region, budget } = Mirrored::of(design, options, "symmetric")?;
     let tol = options.symmetry_tolerance_mm;
     // the best mirror the (u, v) parametrisation carries
     let chosen = found.mirrors.iter().find_map(|m| uv_mirror(surface, m, tol).map(|uv| (*m, uv)));
@@ -568,10 +590,6 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
         return Err(PipelineError::Options(format!("--layout symmetric: {why}")));
     };
     let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
-    let budget = match options.method {
-        Method::Congruence => options.congruence.max_deviation_mm,
-        Method::Release => options.release.max_deviation_mm.unwrap_or(options.symmetry_tolerance_mm),
-    };
     // the half filled by constrained Delaunay, and by a Chebyshev net seeded on the mirror line
     // and along it (so the net is itself symmetric where the design is): the sound one with the
     // fewer panel types is kept
@@ -640,15 +658,7 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
 /// One quarter of the domain, between two mirror planes at right angles, triangulated and
 /// mirrored across both: every panel has three congruent twins (two of them mirror images).
 fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> Result<Tessellation, PipelineError> {
-    let mm = retriangulation_edge(options, "quarter")?;
-    if design.cut().is_some() {
-        return Err(PipelineError::Options(
-            "--layout quarter does not apply to a mesh cut open along a seam (--cut auto): the seam is not mirrored \
-             in its (u, v) domain; use delaunay, chebyshev or auto"
-                .into(),
-        ));
-    }
-    let (surface, region) = design_region(design)?;
+    let Mirrored { mm, surface, region, budget } = Mirrored::of(design, options, "quarter")?;
     let tol = options.symmetry_tolerance_mm;
     let Some([(m0, uv0), (m1, uv1)]) = mirrors_at_right_angles(surface, &region, &found, tol) else {
         let planes = found.mirrors.iter().filter(|m| matches!(m, Symmetry::Mirror { .. })).count();
@@ -664,10 +674,6 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
             ),
         };
         return Err(PipelineError::Options(format!("--layout quarter: {why}")));
-    };
-    let budget = match options.method {
-        Method::Congruence => options.congruence.max_deviation_mm,
-        Method::Release => options.release.max_deviation_mm.unwrap_or(options.symmetry_tolerance_mm),
     };
     let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
     let seen = HalfSurface { surface, mirrors: vec![(m0, uv0), (m1, uv1)] };
