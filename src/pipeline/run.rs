@@ -463,7 +463,23 @@ pub fn congruence_stage(
     })?;
     progress.finish();
     let start = report.chosen.map_or(0, |c| c.start);
-    check_stage("the congruence method", &mesh, starts[start], surface, prepared.limits, true)?;
+    let mut mesh = mesh;
+    if let Err(e) = check_stage("the congruence method", &mesh, starts[start], surface, prepared.limits, true) {
+        // the check sees more of a panel than the solve's guard (the normals over the whole
+        // panel, not at its centre: found by the `pipeline` fuzz target, a folded bilinear net
+        // whose solved panels faced away where the surface turns by 130° within them): the
+        // result falls back to the best start as it was, which the layout's check passed
+        let unchanged = report
+            .trials
+            .iter()
+            .filter(|t| t.clustering == crate::optimise::congruence::Clustering::None && t.folded_panels == 0)
+            .min_by_key(|t| (t.types, t.start))
+            .copied();
+        let Some(trial) = unchanged else { return Err(e) };
+        mesh = starts[trial.start].clone();
+        report.chosen = Some(trial);
+        report.types_after = trial.types;
+    }
     report.starts = names;
     Ok(Released { mesh, report: None, congruence: Some(report), unbounded: None, seconds: t.elapsed().as_secs_f64() })
 }
