@@ -747,6 +747,9 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
     }
 }
 
+/// Two mirror planes are at right angles when their normals are within this of it, degrees.
+const RIGHT_ANGLE_SLACK_DEG: f64 = 0.1;
+
 /// The first two mirror planes `found` at right angles (normals within 0.1° of it) whose maps
 /// of the (u, v) domain the parametrisation carries and which commute there (their images of the
 /// region's corners agree to 1e-9 of its size), with those maps.
@@ -769,7 +772,7 @@ fn mirrors_at_right_angles(
     let corners = [b.min, DVec2::new(b.max.x, b.min.y), b.max, DVec2::new(b.min.x, b.max.y)];
     for (i, (a, na, ua)) in planes.iter().enumerate() {
         for (b, nb, ub) in &planes[i + 1..] {
-            let square = na.dot(*nb).abs() <= 0.1f64.to_radians().sin();
+            let square = na.dot(*nb).abs() <= RIGHT_ANGLE_SLACK_DEG.to_radians().sin();
             let commute =
                 corners.iter().all(|c| ua.apply(ub.apply(*c)).distance(ub.apply(ua.apply(*c))) <= 1e-9 * size);
             if square && commute {
@@ -912,9 +915,20 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
         };
         consider(applies(symmetric(design, options, found.clone()))?, Layout::Symmetric.name())?;
         // two mirrors at right angles: the quarter too
-        let right_angles = design_region(design).is_ok_and(|(surface, region)| {
-            mirrors_at_right_angles(surface, &region, &found, options.symmetry_tolerance_mm).is_some()
-        });
+        // (by the planes' normals alone: the quarter fits their (u, v) maps itself, and lists
+        // itself refused when the parametrisation does not carry two of them)
+        let normals: Vec<DVec3> = found
+            .mirrors
+            .iter()
+            .filter_map(|m| match m {
+                Symmetry::Mirror { normal, .. } => Some(*normal),
+                Symmetry::Rotation { .. } => None,
+            })
+            .collect();
+        let right_angles = normals
+            .iter()
+            .enumerate()
+            .any(|(i, a)| normals[i + 1..].iter().any(|b| a.dot(*b).abs() <= RIGHT_ANGLE_SLACK_DEG.to_radians().sin()));
         if right_angles {
             consider(applies(quarter(design, options, found.clone()))?, Layout::Quarter.name())?;
         }
