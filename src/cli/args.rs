@@ -52,12 +52,14 @@ pub struct StageArgs {
     /// Tessellation: grid (equal parameter steps, NURBS), lattice (equal arc length: congruent
     /// rows on surfaces of revolution, NURBS), delaunay, symmetric (one half of a
     /// mirror-symmetric design triangulated and mirrored), quarter (one quarter of a design with
-    /// two mirrors at right angles, mirrored across both), chebyshev (a net of equal edges: every
+    /// two mirrors at right angles, mirrored across both), wedge (one wedge of a design with a
+    /// rotational symmetry of order k, turned k times), chebyshev (a net of equal edges: every
     /// net panel (L, L, d)) or auto (each that applies, keeping the fewest types) [default: grid
     /// with --method release, auto with --method congruence].
     #[arg(long)]
     pub layout: Option<Layout>,
-    /// Symmetries are searched within this distance, mm (symmetric, quarter and auto layouts).
+    /// Symmetries are searched within this distance, mm (symmetric, quarter, wedge and auto
+    /// layouts).
     #[arg(long, default_value_t = 5.0, value_name = "MM")]
     pub symmetry_tolerance: f64,
     /// For a mesh input: keep its own triangles and only move their vertices (instead of

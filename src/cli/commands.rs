@@ -265,16 +265,25 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
             format!("{} {u} x {v} quads ({p}), rows closing at the pole on {}", t.method, t.poles.join(" and "))
         }
         (Some(u), Some(v), Some(p), _) => format!("{} {u} x {v} quads ({p})", t.method),
-        (_, _, _, Some(d)) if t.method == "symmetric" || t.method == "quarter" => {
+        (_, _, _, Some(d)) if ["symmetric", "quarter", "wedge"].contains(&t.method.as_str()) => {
             let fill = match t.symmetry.as_ref().and_then(|s| s.half.as_deref()) {
                 Some("chebyshev") if t.method == "quarter" => {
                     "a Chebyshev net from the mirror lines, constrained Delaunay along the boundary"
+                }
+                Some("chebyshev") if t.method == "wedge" => {
+                    "a Chebyshev net from the axis, constrained Delaunay along the boundary"
                 }
                 Some("chebyshev") => "a Chebyshev net from the mirror line, constrained Delaunay along the boundary",
                 _ => "constrained Delaunay",
             };
             if t.method == "quarter" {
                 format!("one quarter at {} mm ({fill}) and its images across two mirrors", d.target_edge_mm)
+            } else if t.method == "wedge" {
+                let turns = match t.symmetry.as_ref().and_then(|s| s.used) {
+                    Some(crate::geometry::Symmetry::Rotation { order, .. }) => format!("{order} turns"),
+                    _ => "its turns".into(),
+                };
+                format!("one wedge at {} mm ({fill}) in {turns} about the axis", d.target_edge_mm)
             } else {
                 format!("one half at {} mm ({fill}) and its mirror image", d.target_edge_mm)
             }

@@ -24,6 +24,6 @@ pub use nurbs::{ClosestPoint, NurbsError, NurbsSurface};
 pub use param::{ParametrisationError, ParametrisationMethod, ParametrisationReport};
 pub use region::{RegionError, UvRegion};
 pub use surface::{DomainSides, ReferenceSurface, UvRect, SIDE_NAMES};
-pub use symmetry::{Symmetry, SymmetryReport, UvMirror};
+pub use symmetry::{Symmetry, SymmetryReport, UvLine, UvMirror, UvRotation};
 pub use trimmed::TrimmedSurface;
 pub use units::LengthUnit;

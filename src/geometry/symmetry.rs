@@ -14,7 +14,7 @@
 //! map fitted to the samples' images and checked against them, with the line it fixes.
 
 use faer::{Mat, Side};
-use glam::{DMat3, DQuat, DVec2, DVec3};
+use glam::{DAffine2, DAffine3, DMat2, DMat3, DQuat, DVec2, DVec3};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -38,6 +38,27 @@ impl Symmetry {
             Self::Mirror { point, normal, .. } => p - 2.0 * (p - point).dot(normal) * normal,
             Self::Rotation { point, axis, order, .. } => {
                 point + DQuat::from_axis_angle(axis, std::f64::consts::TAU / f64::from(order)) * (p - point)
+            }
+        }
+    }
+
+    /// The symmetry applied `times` times, as an affine map (a rotation by `times` · 2π / order
+    /// computed at once, not by repetition; a mirror applied an even number of times is the
+    /// identity).
+    pub fn power(&self, times: u32) -> DAffine3 {
+        match *self {
+            Self::Mirror { point, normal, .. } => {
+                if times % 2 == 0 {
+                    return DAffine3::IDENTITY;
+                }
+                let linear =
+                    DMat3::IDENTITY - 2.0 * DMat3::from_cols(normal * normal.x, normal * normal.y, normal * normal.z);
+                DAffine3::from_mat3_translation(linear, point - linear * point)
+            }
+            Self::Rotation { point, axis, order, .. } => {
+                let angle = std::f64::consts::TAU * f64::from(times % order.max(1)) / f64::from(order.max(1));
+                let linear = DMat3::from_quat(DQuat::from_axis_angle(axis, angle));
+                DAffine3::from_mat3_translation(linear, point - linear * point)
             }
         }
     }
@@ -485,15 +506,68 @@ impl UvMirror {
 
     /// Signed distance of `uv` from the fixed line (positive on the side the normal points to).
     pub fn side(&self, uv: DVec2) -> f64 {
-        (uv - self.line_point).dot(self.line_normal)
+        self.line().side(uv)
     }
 
     /// Where this mirror's fixed line crosses `other`'s; `None` when they are parallel.
     pub fn crossing(&self, other: &UvMirror) -> Option<DVec2> {
-        let (m, n) = (self.line_normal, other.line_normal);
+        self.line().crossing(&other.line())
+    }
+
+    /// The line the mirror fixes.
+    pub fn line(&self) -> UvLine {
+        UvLine { point: self.line_point, normal: self.line_normal }
+    }
+
+    /// The map as an affine map of the (u, v) plane.
+    pub fn affine(&self) -> DAffine2 {
+        DAffine2::from_mat2_translation(self.a, self.b)
+    }
+}
+
+/// A line of the (u, v) plane through `point` with unit `normal`, bounding the half-plane the
+/// normal points into (a symmetric layout's part lies on that side of each of its lines).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvLine {
+    pub point: DVec2,
+    pub normal: DVec2,
+}
+
+impl UvLine {
+    /// Signed distance of `uv` from the line (positive on the side the normal points to).
+    pub fn side(&self, uv: DVec2) -> f64 {
+        (uv - self.point).dot(self.normal)
+    }
+
+    /// Where this line crosses `other`; `None` when they are parallel.
+    pub fn crossing(&self, other: &UvLine) -> Option<DVec2> {
+        let (m, n) = (self.normal, other.normal);
         let det = m.perp_dot(n);
-        let (c, d) = (m.dot(self.line_point), n.dot(other.line_point));
+        let (c, d) = (m.dot(self.point), n.dot(other.point));
         (det.abs() > 1e-9).then(|| DVec2::new(c * n.y - d * m.y, d * m.x - c * n.x) / det)
+    }
+}
+
+/// A rotation of order `order` as an affine map of the (u, v) domain, `uv ↦ a · uv + b`, with
+/// the point it fixes (where the axis meets the surface).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvRotation {
+    pub a: DMat2,
+    pub b: DVec2,
+    pub centre: DVec2,
+    pub order: u32,
+}
+
+impl UvRotation {
+    /// The image of `uv`.
+    pub fn apply(&self, uv: DVec2) -> DVec2 {
+        self.a * uv + self.b
+    }
+
+    /// The map applied `times` times.
+    pub fn power(&self, times: u32) -> DAffine2 {
+        let one = DAffine2::from_mat2_translation(self.a, self.b);
+        (0..times % self.order.max(1)).fold(DAffine2::IDENTITY, |m, _| one * m)
     }
 }
 
@@ -516,6 +590,63 @@ fn uv_mirror_on(
     samples: &[Sample],
     tolerance_mm: f64,
 ) -> Option<UvMirror> {
+    let (a, b) = fit_uv_map(surface, symmetry, samples, tolerance_mm, |a| {
+        // a reflection: a² = 1, det a = −1
+        (a.determinant() + 1.0).abs() <= 1e-3
+            && (a * a - DMat2::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3)
+    })?;
+    // the fixed line: direction along a + 1 (rank one for a reflection), through the midpoints
+    let fix = a + DMat2::IDENTITY;
+    let dir = if fix.x_axis.length() >= fix.y_axis.length() { fix.x_axis } else { fix.y_axis }.normalize();
+    let line_normal = dir.perp();
+    let line_point = samples.iter().map(|s| 0.5 * (s.uv + a * s.uv + b)).sum::<DVec2>() / samples.len() as f64;
+    Some(UvMirror { a, b, line_point, line_normal })
+}
+
+/// The rotation `symmetry` as an affine map of `surface`'s (u, v) domain, when the
+/// parametrisation carries it (a plane projection, a rotationally symmetric control net) and
+/// its fixed point lies in the domain: every sample's mapped (u, v) must land within
+/// `tolerance_mm` (in 3D) of the surface point closest to the sample's image. `None` otherwise
+/// (a mirror; a surface of revolution parametrised by its angle, whose rotation shifts the
+/// domain and fixes no point of it).
+pub fn uv_rotation(surface: &dyn ReferenceSurface, symmetry: &Symmetry, tolerance_mm: f64) -> Option<UvRotation> {
+    let Symmetry::Rotation { order, .. } = *symmetry else {
+        return None;
+    };
+    if order < 2 {
+        return None;
+    }
+    sample_sets(surface).into_iter().find_map(|set| {
+        let samples = thinned(set);
+        let (a, b) = fit_uv_map(surface, symmetry, &samples, tolerance_mm, |a| {
+            // orientation kept, and a^order = 1
+            let power = (0..order).fold(DMat2::IDENTITY, |m, _| a * m);
+            (a.determinant() - 1.0).abs() <= 1e-3
+                && (power - DMat2::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3)
+                && (DMat2::IDENTITY - a).determinant().abs() > 1e-6
+        })?;
+        // the fixed point: (1 − a) c = b
+        let centre = (DMat2::IDENTITY - a).inverse() * b;
+        let d = surface.domain();
+        (centre.is_finite() && centre.cmpge(d.min).all() && centre.cmple(d.max).all()).then_some(UvRotation {
+            a,
+            b,
+            centre,
+            order,
+        })
+    })
+}
+
+/// The affine map of the (u, v) domain that carries `symmetry` on `samples`, least squares over
+/// the (u, v) of each sample's image's closest point, when its linear part passes `accept` and
+/// it reproduces the closest-point map within `tolerance_mm` at every sample.
+fn fit_uv_map(
+    surface: &dyn ReferenceSurface,
+    symmetry: &Symmetry,
+    samples: &[Sample],
+    tolerance_mm: f64,
+    accept: impl Fn(DMat2) -> bool,
+) -> Option<(DMat2, DVec2)> {
     if samples.len() < 16 {
         return None;
     }
@@ -526,7 +657,6 @@ fn uv_mirror_on(
             (c.uv, c.point)
         })
         .collect();
-    let images: Vec<DVec2> = closest.iter().map(|c| c.0).collect();
     // least squares for each image coordinate as a + b u + c v
     let mut ata = DMat3::ZERO;
     let (mut atx, mut aty) = (DVec3::ZERO, DVec3::ZERO);
@@ -535,7 +665,7 @@ fn uv_mirror_on(
         b.size().max_element().max(f64::MIN_POSITIVE)
     };
     let origin = samples[0].uv;
-    for (s, im) in samples.iter().zip(&images) {
+    for (s, (im, _)) in samples.iter().zip(&closest) {
         let r = DVec3::new(1.0, (s.uv.x - origin.x) / scale, (s.uv.y - origin.y) / scale);
         ata += DMat3::from_cols(r * r.x, r * r.y, r * r.z);
         atx += r * ((im.x - origin.x) / scale);
@@ -547,25 +677,14 @@ fn uv_mirror_on(
     let inv = ata.inverse();
     let (cx, cy) = (inv * atx, inv * aty);
     // in unscaled coordinates: im = origin + scale * (c0 + c1 (u - o) / scale + c2 (v - o) / scale)
-    let a = glam::DMat2::from_cols(DVec2::new(cx.y, cy.y), DVec2::new(cx.z, cy.z));
+    let a = DMat2::from_cols(DVec2::new(cx.y, cy.y), DVec2::new(cx.z, cy.z));
     let b = origin + scale * DVec2::new(cx.x, cy.x) - a * origin;
-    // a reflection: a² = 1, det a = −1
-    if (a.determinant() + 1.0).abs() > 1e-3
-        || !(a * a - glam::DMat2::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3)
-    {
+    if !accept(a) {
         return None;
     }
-    // the affine map must reproduce the closest-point map of the mirror
+    // the affine map must reproduce the closest-point map of the symmetry
     let fits = samples.par_iter().zip(&closest).all(|(s, c)| surface.point(a * s.uv + b).distance(c.1) <= tolerance_mm);
-    if !fits {
-        return None;
-    }
-    // the fixed line: direction along a + 1 (rank one for a reflection), through the midpoints
-    let fix = a + glam::DMat2::IDENTITY;
-    let dir = if fix.x_axis.length() >= fix.y_axis.length() { fix.x_axis } else { fix.y_axis }.normalize();
-    let line_normal = dir.perp();
-    let line_point = samples.iter().map(|s| 0.5 * (s.uv + a * s.uv + b)).sum::<DVec2>() / samples.len() as f64;
-    Some(UvMirror { a, b, line_point, line_normal })
+    fits.then_some((a, b))
 }
 
 #[cfg(test)]

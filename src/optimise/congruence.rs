@@ -33,7 +33,7 @@
 
 use std::time::{Duration, Instant};
 
-use glam::{DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -42,7 +42,7 @@ use super::budget::{deviations_and_feet, project_onto_budget};
 use super::edge_system::EdgeSystem;
 use super::matching::{self, Matching};
 use crate::geometry::soundness::{ShapeLimits, AREA_TOLERANCE};
-use crate::geometry::{Mesh, ReferenceSurface, Symmetry, Topology};
+use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::panels::{bin, panel_key, BinError, PanelKey};
 
 /// Options of [`congruence`].
@@ -106,11 +106,12 @@ pub struct CongruenceOptions {
     /// bends where the panels around it kink) is held to what it was at the trial's start, so
     /// that matched panels do not wrinkle (default 0: off).
     pub fairness: f64,
-    /// The mirrors of a symmetric layout's half (or a quarter layout's quarter), when the
-    /// meshes are that part: the kink across a mirror line (between a panel on it and its
-    /// mirror image) is held to the limits too (set by the pipeline; none by default).
+    /// The boundary edges of a symmetric layout's part (a half, quarter or wedge) that the whole
+    /// joins to images of the part's panels, when the meshes are that part: the kink across each
+    /// (between its panel and the image) is held to the limits too (set by the pipeline; none by
+    /// default).
     #[serde(skip)]
-    pub mirrors: Vec<Symmetry>,
+    pub glued: Vec<Glued>,
     /// No panel's smallest corner may fall below the limit or below what it was at the start,
     /// whichever is lower, nor its longest edge grow past the limit or what it was (set by the
     /// pipeline from its own shape limits; none by default).
@@ -141,7 +142,7 @@ impl Default for CongruenceOptions {
             max_kink_change_deg: None,
             max_kink_deg: None,
             fairness: 0.0,
-            mirrors: Vec::new(),
+            glued: Vec::new(),
         }
     }
 }
@@ -655,12 +656,22 @@ pub(super) struct PanelGuard<'a> {
     kinks: Option<KinkGuard>,
 }
 
+/// A boundary edge of a symmetric layout's part that the whole joins to an image of a panel of
+/// the part: the kink across it is between `face` and the image (under the linear map `turn`) of
+/// `across`'s normal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Glued {
+    pub face: u32,
+    pub across: u32,
+    pub turn: DMat3,
+}
+
 /// What a panel's edge kinks against: the panel across the edge, or (on a symmetric layout's
-/// mirror line) the panel's own mirror image across that mirror (its index).
+/// mirror line or wedge side) the image of a panel of the part, its normal under the map.
 #[derive(Debug, Clone, Copy)]
 enum Across {
     Panel(u32),
-    Mirror(usize),
+    Image(u32, DMat3),
 }
 
 /// The kink limits of [`CongruenceOptions`]: per guarded edge its panel, what it kinks against,
@@ -668,7 +679,6 @@ enum Across {
 pub(super) struct KinkGuard {
     edges: Vec<(u32, Across)>,
     range: Vec<(f64, f64)>,
-    mirrors: Vec<Symmetry>,
 }
 
 /// Unit normal of `faces[f]` at `x` (zero when degenerate).
@@ -678,28 +688,20 @@ fn face_normal(faces: &[[u32; 3]], x: &[DVec3], f: u32) -> DVec3 {
 }
 
 impl KinkGuard {
-    /// The limits of `o` over `topo`'s interior edges (and, with a mirror, the boundary edges on
-    /// its plane), from the kinks of `reference`; `None` without limits.
+    /// The limits of `o` over `topo`'s interior edges (and the part's glued boundary edges),
+    /// from the kinks of `reference`; `None` without limits.
     fn new(o: &CongruenceOptions, topo: &Topology, faces: &[[u32; 3]], reference: &[DVec3]) -> Option<Self> {
         if o.max_kink_change_deg.is_none() && o.max_kink_deg.is_none() {
             return None;
         }
-        let (lo, hi) =
-            reference.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), p| (l.min(*p), h.max(*p)));
-        let eps = 1e-9 * (hi - lo).length().max(1.0);
-        let on_plane = |k: usize, v: u32| match o.mirrors[k] {
-            Symmetry::Mirror { point, normal, .. } => (reference[v as usize] - point).dot(normal).abs() <= eps,
-            Symmetry::Rotation { .. } => false,
-        };
-        let mut edges = Vec::new();
-        for (e, [f, g]) in topo.edge_faces.iter().enumerate() {
-            if *g != crate::geometry::mesh::NO_FACE {
-                edges.push((*f, Across::Panel(*g)));
-            } else if let Some(k) = (0..o.mirrors.len()).find(|k| topo.edges[e].iter().all(|v| on_plane(*k, *v))) {
-                edges.push((*f, Across::Mirror(k)));
-            }
-        }
-        let mut guard = Self { edges, range: Vec::new(), mirrors: o.mirrors.clone() };
+        let mut edges: Vec<(u32, Across)> = topo
+            .edge_faces
+            .iter()
+            .filter(|[_, g]| *g != crate::geometry::mesh::NO_FACE)
+            .map(|[f, g]| (*f, Across::Panel(*g)))
+            .collect();
+        edges.extend(o.glued.iter().map(|g| (g.face, Across::Image(g.across, g.turn))));
+        let mut guard = Self { edges, range: Vec::new() };
         let kinks = guard.kinks(faces, reference);
         guard.range = kinks
             .iter()
@@ -727,12 +729,9 @@ impl KinkGuard {
         let n = face_normal(faces, x, f);
         let m = match across {
             Across::Panel(g) => face_normal(faces, x, g),
-            // the mirror image of a panel has the reflected normal (a reflection reverses the
-            // orientation, and the image's corners are listed reversed)
-            Across::Mirror(k) => match self.mirrors[k] {
-                Symmetry::Mirror { normal, .. } => n - 2.0 * n.dot(normal) * normal,
-                Symmetry::Rotation { .. } => n,
-            },
+            // the image of a panel has the mapped normal (a reflection reverses the orientation,
+            // and a mirror image's corners are listed reversed)
+            Across::Image(g, turn) => turn * face_normal(faces, x, g),
         };
         n.dot(m).clamp(-1.0, 1.0).acos().to_degrees()
     }

@@ -3,7 +3,7 @@
 //! half of a mirror-symmetric design triangulated and mirrored (`symmetric`), or the layout
 //! with the fewest panel types among those that apply (`auto`).
 
-use glam::{DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -11,21 +11,181 @@ use super::input::Design;
 use super::options::{Layout, Method, PanelizeOptions};
 use super::report::TessellationReport;
 use super::run::{type_count, PipelineError};
+use crate::geometry::mesh::Topology;
 use crate::geometry::soundness::{self, Defect, ShapeLimits};
 use crate::geometry::symmetry::{self, uv_mirror};
-use crate::geometry::{DomainSides, Mesh, ReferenceSurface, Symmetry, SymmetryReport, UvMirror, UvRegion, SIDE_NAMES};
+use crate::geometry::{
+    DomainSides, Mesh, ReferenceSurface, Symmetry, SymmetryReport, UvMirror, UvRegion, UvRotation, SIDE_NAMES,
+};
+use crate::optimise::congruence::Glued;
 use crate::tessellation::{
     chebyshev, chebyshev_net_from, delaunay, delaunay_half, delaunay_half_with_net, delaunay_quarter,
-    delaunay_quarter_with_net, grid, half_of, mirror_half, mirror_quarter, quad_counts, symmetry_error_mm, unfold,
-    DelaunayOptions, Density, GridOptions, HalfSurface, Spacing,
+    delaunay_quarter_with_net, delaunay_wedge, delaunay_wedge_with_net, grid, half_of, mirror_half, mirror_quarter,
+    quad_counts, rotate_wedge, rotation_error_mm, symmetry_error_mm, turn_wedge, unfold, DelaunayOptions, Density,
+    GridOptions, HalfSurface, Spacing, WedgedMesh,
 };
 
-/// The initial mesh, what made it, and (symmetric layout) each vertex's mirror twin.
+/// The initial mesh, what made it, and (symmetric, quarter and wedge layouts) the symmetry it
+/// was built with.
 #[derive(Debug, Clone)]
 pub struct Tessellation {
     pub mesh: Mesh,
     pub report: TessellationReport,
-    pub mirror: Option<MeshMirror>,
+    pub fold: Option<MeshFold>,
+}
+
+/// The symmetry a symmetric layout was built with: the part of the mesh the moving stages move,
+/// and how the whole is made from it.
+#[derive(Debug, Clone)]
+pub enum MeshFold {
+    /// A half mirrored (`symmetric`), or a quarter mirrored twice (`quarter`).
+    Mirror(MeshMirror),
+    /// A wedge turned about a rotation's axis (`wedge`).
+    Wedge(MeshWedge),
+}
+
+/// The rotation a wedge layout was built with, and how its copies share vertices.
+#[derive(Debug, Clone)]
+pub struct MeshWedge {
+    pub symmetry: Symmetry,
+    /// The rotation in the (u, v) domain.
+    pub uv: UvRotation,
+    /// Copy `j`'s vertex of the wedge's vertex `v`: `index[j * n + v]` ([`WedgedMesh`]).
+    pub index: Vec<u32>,
+    /// Which side each of the wedge's vertices lies on (bit 0 the first, bit 1 the second).
+    pub sides: Vec<u8>,
+    /// Whether each of the wedge's vertices lies on a side (held by the moving stages).
+    pub on_line: Vec<bool>,
+}
+
+impl MeshFold {
+    /// The part of `mesh` (this layout, or one moved from it) the rest is made from: the half,
+    /// the quarter or the wedge.
+    pub fn part(&self, mesh: &Mesh) -> Mesh {
+        match self {
+            Self::Mirror(m) => m.half(mesh),
+            Self::Wedge(w) => {
+                let n = w.sides.len();
+                let k = (w.index.len() / n.max(1)).max(1);
+                Mesh {
+                    positions: mesh.positions[..n].to_vec(),
+                    uvs: mesh.uvs.as_ref().map(|uvs| uvs[..n].to_vec()),
+                    faces: mesh.faces[..mesh.faces.len() / k].to_vec(),
+                }
+            }
+        }
+    }
+
+    /// The whole mesh from its part, exactly symmetric.
+    pub fn unfold(&self, part: &Mesh) -> Mesh {
+        match self {
+            Self::Mirror(m) => m.unfold(part),
+            Self::Wedge(w) => turn_wedge(part, &w.index, &w.symmetry, &w.uv),
+        }
+    }
+
+    /// Whether each vertex of the part lies on a mirror line or a side of the wedge.
+    pub fn on_line(&self) -> &[bool] {
+        match self {
+            Self::Mirror(m) => &m.on_line,
+            Self::Wedge(w) => &w.on_line,
+        }
+    }
+
+    /// The largest distance between a vertex's image and its twin in the whole `mesh`, mm: 0
+    /// for an exactly symmetric mesh.
+    pub fn error_mm(&self, mesh: &Mesh) -> f64 {
+        match self {
+            Self::Mirror(m) => m.error_mm(mesh),
+            Self::Wedge(w) => rotation_error_mm(mesh, &w.index, w.sides.len(), &w.symmetry),
+        }
+    }
+
+    /// The design as the part sees it ([`HalfSurface`]).
+    pub fn seen<'a>(&self, surface: &'a dyn ReferenceSurface) -> HalfSurface<'a> {
+        match self {
+            Self::Mirror(m) => HalfSurface::mirrored(surface, &m.mirrors()),
+            Self::Wedge(w) => HalfSurface::turned(surface, w.symmetry, &w.uv),
+        }
+    }
+
+    /// The symmetry the layout was built with (a quarter's first mirror).
+    pub fn symmetry(&self) -> Symmetry {
+        match self {
+            Self::Mirror(m) => m.symmetry,
+            Self::Wedge(w) => w.symmetry,
+        }
+    }
+
+    /// A quarter layout's second mirror.
+    pub fn second(&self) -> Option<Symmetry> {
+        match self {
+            Self::Mirror(m) => m.second.as_ref().map(|s| s.symmetry),
+            Self::Wedge(_) => None,
+        }
+    }
+
+    /// The boundary edges of the `part` (with its topology) the whole joins to an image of a
+    /// panel of the part: on a mirror's plane, the panel's own mirror image; on the wedge's first
+    /// side, the last copy's panel on its second side.
+    pub fn glued(&self, part: &Mesh, topo: &Topology) -> Vec<Glued> {
+        let boundary = topo.edge_faces.iter().enumerate().filter(|(_, [_, g])| *g == crate::geometry::mesh::NO_FACE);
+        match self {
+            Self::Mirror(m) => {
+                let (lo, hi) = part.bounds();
+                let eps = 1e-9 * (hi - lo).length().max(1.0);
+                let planes: Vec<(DVec3, DVec3, DMat3)> = m
+                    .mirrors()
+                    .iter()
+                    .filter_map(|(s, _)| match *s {
+                        Symmetry::Mirror { point, normal, .. } => Some((point, normal, s.power(1).matrix3)),
+                        Symmetry::Rotation { .. } => None,
+                    })
+                    .collect();
+                boundary
+                    .filter_map(|(e, [f, _])| {
+                        let on = |(point, normal, _): &&(DVec3, DVec3, DMat3)| {
+                            topo.edges[e]
+                                .iter()
+                                .all(|v| (part.positions[*v as usize] - *point).dot(*normal).abs() <= eps)
+                        };
+                        planes.iter().find(on).map(|(_, _, turn)| Glued { face: *f, across: *f, turn: *turn })
+                    })
+                    .collect()
+            }
+            Self::Wedge(w) => {
+                let pair = wedge_pairs(w);
+                let faces_at: std::collections::HashMap<[u32; 2], u32> =
+                    boundary.clone().map(|(e, [f, _])| (topo.edges[e], *f)).collect();
+                let turn = w.symmetry.power(w.uv.order - 1).matrix3;
+                boundary
+                    .filter_map(|(e, [f, _])| {
+                        let [a, b] = topo.edges[e];
+                        if w.sides[a as usize] & 1 == 0 || w.sides[b as usize] & 1 == 0 {
+                            return None;
+                        }
+                        let (pa, pb) = (pair[a as usize], pair[b as usize]);
+                        let across = faces_at.get(&[pa.min(pb), pa.max(pb)])?;
+                        Some(Glued { face: *f, across: *across, turn })
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+/// Each of a wedge's vertices' twin on its other side: a first side's vertex's on the second
+/// (where the first copy's is), the axis's itself; `u32::MAX` elsewhere.
+fn wedge_pairs(w: &MeshWedge) -> Vec<u32> {
+    let n = w.sides.len();
+    // copy 1's first side is copy 0's second: index[n + v] for v on the first side
+    (0..n)
+        .map(|v| match w.sides[v] {
+            3 => v as u32,
+            1 => w.index.get(n + v).copied().filter(|i| (*i as usize) < n).unwrap_or(u32::MAX),
+            _ => u32::MAX,
+        })
+        .collect()
 }
 
 /// The mirror a symmetric layout was built with, and each vertex's twin across it; a quarter
@@ -139,6 +299,10 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
         Layout::Quarter => {
             let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
             quarter(design, options, found)?
+        }
+        Layout::Wedge => {
+            let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
+            wedge(design, options, found)?
         }
         layout => plain(design, options, layout)?,
     };
@@ -486,7 +650,7 @@ fn plain(design: &Design, options: &PanelizeOptions, layout: Layout) -> Result<T
             "--grid applies to NURBS surfaces: a mesh is retriangulated at --edge-length MM (or kept with --keep-topology)",
         )?,
     };
-    Ok(Tessellation { mesh, report, mirror: None })
+    Ok(Tessellation { mesh, report, fold: None })
 }
 
 /// The edge length of a layout that retriangulates the design (`symmetric`, `chebyshev`): it
@@ -635,7 +799,7 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
             on_line,
             second: None,
         };
-        let t = Tessellation { mesh: mirrored.mesh, report, mirror: Some(mirror) };
+        let t = Tessellation { mesh: mirrored.mesh, report, fold: Some(MeshFold::Mirror(mirror)) };
         let defects = check(design, &t.mesh, shape_limits(options, &t), None);
         if !defects.is_empty() {
             // the first unsound fill is the layout's when no fill is sound (its defects are
@@ -676,7 +840,7 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
         return Err(PipelineError::Options(format!("--layout quarter: {why}")));
     };
     let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
-    let seen = HalfSurface { surface, mirrors: vec![(m0, uv0), (m1, uv1)] };
+    let seen = HalfSurface::mirrored(surface, &[(m0, uv0), (m1, uv1)]);
     // the quarter filled by constrained Delaunay, and by a Chebyshev net seeded where the lines
     // cross (or on the first line) and along the first: the sound one with the fewer panel
     // types is kept, as for the half
@@ -730,7 +894,7 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
                 quarter_vertices: q.half.half_vertices,
             }),
         };
-        let t = Tessellation { mesh: q.whole.mesh, report, mirror: Some(mirror) };
+        let t = Tessellation { mesh: q.whole.mesh, report, fold: Some(MeshFold::Mirror(mirror)) };
         if !check(design, &t.mesh, shape_limits(options, &t), None).is_empty() {
             unsound = unsound.or(Some(t));
             continue;
@@ -744,6 +908,89 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
         (Some((_, t)), _, _) | (None, Some(t), _) => Ok(t),
         (None, None, Some(why)) => Err(PipelineError::Options(format!("--layout quarter: {why}"))),
         (None, None, None) => Err(PipelineError::Options("--layout quarter: no quarter could be laid out".into())),
+    }
+}
+
+/// One wedge of the domain, a sector of 2π / k about the axis of the design's rotation of order
+/// k, triangulated and turned k times: every panel has k − 1 congruent twins, all of its hand.
+fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> Result<Tessellation, PipelineError> {
+    let Mirrored { mm, surface, region, budget } = Mirrored::of(design, options, "wedge")?;
+    let tol = options.symmetry_tolerance_mm;
+    let refuse = |why: String| PipelineError::Options(format!("--layout wedge: {why}"));
+    let Some(rotation) = found.rotation else {
+        return Err(refuse(format!("the design has no rotational symmetry within {tol} mm (--symmetry-tolerance)")));
+    };
+    let Some(uv) = symmetry::uv_rotation(surface, &rotation, tol) else {
+        let order = match rotation {
+            Symmetry::Rotation { order, .. } => order,
+            Symmetry::Mirror { .. } => 1,
+        };
+        return Err(refuse(format!(
+            "the design has a {order}-fold rotational symmetry but its (u, v) parametrisation does not carry it about a \
+             point of its domain, so the wedges cannot be laid out in it"
+        )));
+    };
+    let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
+    let seen = HalfSurface::turned(surface, rotation, &uv);
+    // the wedge filled by constrained Delaunay, and by a Chebyshev net seeded on the axis and
+    // along the first side: the sound one with the fewer panel types is kept, as for the half
+    let mut best: Option<(usize, Tessellation)> = None;
+    let mut unsound: Option<Tessellation> = None;
+    let mut refusal = None;
+    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev] {
+        let part = match fill {
+            HalfFill::Delaunay => delaunay_wedge(surface, &region, &o, &uv),
+            HalfFill::Chebyshev => {
+                if !region.contains(uv.centre) {
+                    continue;
+                }
+                let (uvs, edges) = chebyshev_net_from(surface, &region, mm, uv.centre, Some(DVec2::X));
+                delaunay_wedge_with_net(surface, &region, &o, &uv, &uvs, &edges)
+            }
+        };
+        let (part, r, sides) = match part {
+            Ok(p) => p,
+            Err(_) if fill == HalfFill::Chebyshev => continue,
+            Err(crate::tessellation::DelaunayError::Wedge(why)) => return Err(refuse(why)),
+            Err(e) => return Err(e.into()),
+        };
+        let turned = rotate_wedge(&part, &sides, surface, &uv, &rotation).and_then(|w| {
+            exact_twins_fit(&seen, &w.mesh, part.vertex_count(), budget)?;
+            Ok(w)
+        });
+        let WedgedMesh { mesh, index, sides } = match turned {
+            Ok(w) => w,
+            Err(why) => {
+                refusal = refusal.or(Some(why));
+                continue;
+            }
+        };
+        let report = TessellationReport {
+            delaunay: Some(r),
+            symmetry: Some(SymmetryLayoutReport {
+                found: found.clone(),
+                used: Some(rotation),
+                second: None,
+                half: Some(fill.name().into()),
+            }),
+            ..TessellationReport::new("wedge", &mesh)
+        };
+        let on_line = sides.iter().map(|s| *s != 0).collect();
+        let fold = MeshWedge { symmetry: rotation, uv, index, sides, on_line };
+        let t = Tessellation { mesh, report, fold: Some(MeshFold::Wedge(fold)) };
+        if !check(design, &t.mesh, shape_limits(options, &t), None).is_empty() {
+            unsound = unsound.or(Some(t));
+            continue;
+        }
+        let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
+        if best.as_ref().is_none_or(|(b, _)| types < *b) {
+            best = Some((types, t));
+        }
+    }
+    match (best, unsound, refusal) {
+        (Some((_, t)), _, _) | (None, Some(t), _) => Ok(t),
+        (None, None, Some(why)) => Err(refuse(why)),
+        (None, None, None) => Err(refuse("no wedge could be laid out".into())),
     }
 }
 
@@ -815,8 +1062,8 @@ fn exact_twins_fit(seen: &HalfSurface<'_>, mesh: &Mesh, part: usize, budget: f64
     let p = mesh.positions[at];
     Err(format!(
         "the design is not symmetric enough for exact twins within the {budget} mm budget: near ({:.0}, {:.0}, \
-         {:.0}) mm a node and its mirror image cannot both lie within {:.1} mm of it (its mirror image is off it by \
-         about {:.0} mm there, as a mesh whose faces do not mirror onto its faces is); give a larger \
+         {:.0}) mm a node and its twins cannot all lie within {:.1} mm of it (a twin is off it by about {:.0} mm \
+         there, as on a mesh whose faces do not map onto its faces under the symmetry); give a larger \
          --max-deviation, or use auto, delaunay or chebyshev",
         p.x,
         p.y,
@@ -905,14 +1152,14 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     for layout in layouts {
         consider(Ok(plain(design, options, layout)?), layout.name())?;
     }
+    // a symmetry the parametrisation does not carry, or a design not symmetric enough for
+    // exact twins within the budget, is not an error here: auto lists the layout as refused
+    let applies = |made: Result<Tessellation, PipelineError>| match made {
+        Ok(t) => Ok(Ok(t)),
+        Err(PipelineError::Options(why)) => Ok(Err(why)),
+        Err(e) => Err(e),
+    };
     if by_edge_length && !pole && !found.mirrors.is_empty() && design.cut().is_none() {
-        // a mirror the parametrisation does not carry, or a design not symmetric enough for
-        // exact twins within the budget, is not an error here: auto lists it as refused
-        let applies = |made: Result<Tessellation, PipelineError>| match made {
-            Ok(t) => Ok(Ok(t)),
-            Err(PipelineError::Options(why)) => Ok(Err(why)),
-            Err(e) => Err(e),
-        };
         consider(applies(symmetric(design, options, found.clone()))?, Layout::Symmetric.name())?;
         // two mirrors at right angles: the quarter too
         // (by the planes' normals alone: the quarter fits their (u, v) maps itself, and lists
@@ -933,6 +1180,10 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
             consider(applies(quarter(design, options, found.clone()))?, Layout::Quarter.name())?;
         }
     }
+    // a rotation: the wedge too (its own reasons listed when it does not apply)
+    if by_edge_length && !pole && found.rotation.is_some() && design.cut().is_none() {
+        consider(applies(wedge(design, options, found.clone()))?, Layout::Wedge.name())?;
+    }
     let Some((_, mut chosen)) = best else {
         let list: Vec<String> =
             candidates.iter().map(|c| format!("{}: {}", c.layout, c.refused.as_deref().unwrap_or(""))).collect();
@@ -944,8 +1195,8 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
         });
     };
     chosen.report.candidates = candidates;
-    let used = chosen.mirror.as_ref().map(|m| m.symmetry);
-    let second = chosen.mirror.as_ref().and_then(|m| m.second.as_ref().map(|s| s.symmetry));
+    let used = chosen.fold.as_ref().map(MeshFold::symmetry);
+    let second = chosen.fold.as_ref().and_then(MeshFold::second);
     let half = chosen.report.symmetry.as_ref().and_then(|s| s.half.clone());
     chosen.report.symmetry = Some(SymmetryLayoutReport { found, used, second, half });
     Ok(chosen)

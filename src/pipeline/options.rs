@@ -343,6 +343,10 @@ pub enum Layout {
     /// One quarter of a design symmetric across two planes at right angles triangulated at the
     /// edge length and mirrored across both, so that every panel has three congruent twins.
     Quarter,
+    /// One wedge of a design with a rotational symmetry of order k (a sector of 2π / k about its
+    /// axis) triangulated at the edge length and turned k times, so that every panel has k − 1
+    /// congruent twins of the same hand.
+    Wedge,
     /// A Chebyshev net of equal edges laid on the surface from its centre (every net panel is
     /// (L, L, d): one free length), with a Delaunay strip along the boundary.
     Chebyshev,
@@ -359,6 +363,7 @@ impl Layout {
             Self::Delaunay => "delaunay",
             Self::Symmetric => "symmetric",
             Self::Quarter => "quarter",
+            Self::Wedge => "wedge",
             Self::Chebyshev => "chebyshev",
             Self::Auto => "auto",
         }
@@ -375,10 +380,11 @@ impl std::str::FromStr for Layout {
             "delaunay" => Ok(Self::Delaunay),
             "symmetric" => Ok(Self::Symmetric),
             "quarter" => Ok(Self::Quarter),
+            "wedge" => Ok(Self::Wedge),
             "chebyshev" => Ok(Self::Chebyshev),
             "auto" => Ok(Self::Auto),
             _ => Err(format!(
-                "unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, quarter, chebyshev or auto)"
+                "unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, quarter, wedge, chebyshev or auto)"
             )),
         }
     }

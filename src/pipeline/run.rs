@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 use super::input::Design;
-use super::layout::{check, shape_limits, tessellate, MeshMirror, Tessellation};
+use super::layout::{check, shape_limits, tessellate, MeshFold, Tessellation};
 use super::options::Method;
 use super::options::PanelizeOptions;
 use super::progress::{Progress, Stage};
@@ -20,9 +20,10 @@ use super::seam::LayoutSeam;
 use crate::analysis::frame::{frame_from_mesh, solve_frame, FrameError, FrameOptions, StructureReport};
 use crate::analysis::{deviations, kink_angles_deg, EdgeStats, HeatScale, Summary};
 use crate::geometry::soundness::{self, Defect, ShapeLimits};
-use crate::geometry::{Mesh, ReferenceSurface, Symmetry, Topology};
+use crate::geometry::{Mesh, ReferenceSurface, Topology};
 use crate::io::import::ImportError;
 use crate::optimise::budget::project_onto_budget;
+use crate::optimise::congruence::Glued;
 use crate::optimise::{
     congruence, relax_pinned, release_pinned, CongruenceError, CongruenceReport, RelaxError, ReleaseBudget,
     ReleaseError, ReleaseOptions, ReleaseReport,
@@ -117,11 +118,12 @@ pub struct Prepared {
     pub relaxed: Mesh,
     pub topology: Topology,
     pub tessellation: TessellationReport,
-    /// The mirror of a symmetric layout, with each vertex's twin.
-    pub mirror: Option<MeshMirror>,
-    /// Whether the meshes (and the topology) are the symmetric layout's half, which the stages
-    /// move with its nodes on the mirror line held, and which is unfolded into the whole once
-    /// they have moved (so the result is exactly symmetric).
+    /// The symmetry of a symmetric, quarter or wedge layout, with each vertex's twins.
+    pub fold: Option<MeshFold>,
+    /// Whether the meshes (and the topology) are such a layout's part (the half, quarter or
+    /// wedge), which the stages move with its nodes on the mirror lines (the wedge's sides)
+    /// held, and which is unfolded into the whole once they have moved (so the result is
+    /// exactly symmetric).
     pub halved: bool,
     pub relax: RelaxSection,
     /// The panel shape limits every stage is held to.
@@ -149,21 +151,22 @@ impl Prepared {
         if let Some(seam) = &self.seam {
             return &seam.on_seam;
         }
-        match &self.mirror {
-            Some(m) if self.halved => &m.on_line,
+        match &self.fold {
+            Some(f) if self.halved => f.on_line(),
             _ => &[],
         }
     }
 
-    /// The mirrors of the symmetric (or quarter) layout's part, while the meshes are that part.
-    pub fn half_mirrors(&self) -> Vec<Symmetry> {
-        self.mirror.as_ref().filter(|_| self.halved).map_or(Vec::new(), |m| m.mirrors().iter().map(|m| m.0).collect())
+    /// The part's boundary edges the whole joins to images of its panels (mirror lines, the
+    /// wedge's first side), while the meshes are a symmetric layout's part.
+    pub fn glued(&self) -> Vec<Glued> {
+        self.fold.as_ref().filter(|_| self.halved).map_or(Vec::new(), |f| f.glued(&self.initial, &self.topology))
     }
 
     /// The design as the symmetric layout's half sees it (each node as far from it as the
     /// farther of the node and its twin), while the meshes are the half; `None` otherwise.
     pub fn half_surface<'a>(&self, surface: &'a dyn ReferenceSurface) -> Option<HalfSurface<'a>> {
-        self.mirror.as_ref().filter(|_| self.halved).map(|m| HalfSurface { surface, mirrors: m.mirrors() })
+        self.fold.as_ref().filter(|_| self.halved).map(|f| f.seen(surface))
     }
 
     /// `mesh` (one of this layout's meshes, moved or not) welded across the seam, or unfolded
@@ -172,9 +175,9 @@ impl Prepared {
     /// # Errors
     /// [`PipelineError::Unsound`] when twins across the seam moved apart.
     pub fn weld(&self, mesh: Mesh) -> Result<Mesh, PipelineError> {
-        match (&self.seam, &self.mirror) {
+        match (&self.seam, &self.fold) {
             (Some(seam), _) => seam.weld(&mesh),
-            (None, Some(m)) if self.halved => Ok(m.unfold(&mesh)),
+            (None, Some(f)) if self.halved => Ok(f.unfold(&mesh)),
             _ => Ok(mesh),
         }
     }
@@ -204,14 +207,14 @@ impl Prepared {
         let initial = self.weld(self.initial.clone())?;
         let relaxed = self.weld(self.relaxed.clone())?;
         let topology = initial.topology();
-        let mirror = if self.halved { self.mirror } else { None };
-        Ok(Self { initial, relaxed, topology, seam: None, mirror, halved: false, ..self })
+        let fold = if self.halved { self.fold } else { None };
+        Ok(Self { initial, relaxed, topology, seam: None, fold, halved: false, ..self })
     }
 }
 
 /// Layouts built to repeat, which the relaxation would even out (and so lose their repetition):
 /// they are not relaxed unless asked.
-const REPEATING_LAYOUTS: [&str; 4] = ["lattice", "chebyshev", "symmetric", "quarter"];
+const REPEATING_LAYOUTS: [&str; 5] = ["lattice", "chebyshev", "symmetric", "quarter", "wedge"];
 
 /// Tessellates and relaxes.
 ///
@@ -228,23 +231,23 @@ pub fn prepare(
     progress.start(Stage::Tessellate, 0);
     let laid_out = tessellate(design, options)?;
     let limits = shape_limits(options, &laid_out);
-    let Tessellation { mesh: initial, report: tessellation, mirror } = laid_out;
+    let Tessellation { mesh: initial, report: tessellation, fold } = laid_out;
     let defects = initial.validate();
     if !defects.is_empty() {
         let list: Vec<String> = defects.iter().take(5).map(ToString::to_string).collect();
         return Err(PipelineError::InvalidMesh(list.join("; ")));
     }
     // a symmetric layout is moved as its half, and unfolded into the whole afterwards
-    let initial = match &mirror {
-        Some(m) => m.half(&initial),
+    let initial = match &fold {
+        Some(f) => f.part(&initial),
         None => initial,
     };
-    let halved = mirror.is_some();
+    let halved = fold.is_some();
     let topology = initial.topology();
     let seam = design.cut().map(|cut| LayoutSeam::find(&initial, &topology, cut)).transpose()?;
     // the relaxation holds the seam's nodes, the half's on the mirror line, and the nodes laid
     // on the design's creases
-    let on_line = |v: usize| mirror.as_ref().is_some_and(|m| m.on_line[v]);
+    let on_line = |v: usize| fold.as_ref().is_some_and(|f| f.on_line()[v]);
     let pinned: Vec<bool> = match &initial.uvs {
         Some(uvs) if seam.is_some() || halved || !surface.creases().is_empty() => uvs
             .iter()
@@ -282,18 +285,7 @@ pub fn prepare(
         }
     };
     timings.relax = t.elapsed().as_secs_f64();
-    Ok(Prepared {
-        initial,
-        relaxed,
-        topology,
-        tessellation,
-        mirror,
-        halved,
-        relax: relax_section,
-        limits,
-        timings,
-        seam,
-    })
+    Ok(Prepared { initial, relaxed, topology, tessellation, fold, halved, relax: relax_section, limits, timings, seam })
 }
 
 /// Whether the mesh a moving stage (`stage`) returns is sound against the mesh it started from
@@ -452,7 +444,7 @@ pub fn congruence_stage(
     let (starts, names) = prepared.starts();
     let options = &crate::optimise::CongruenceOptions {
         shape_limits: prepared.limits,
-        mirrors: prepared.half_mirrors(),
+        glued: prepared.glued(),
         ..options.clone()
     };
     let (mesh, mut report) = congruence(&starts, &prepared.topology, surface, options, &mut |done, _, best| {
@@ -698,9 +690,9 @@ pub fn panelize(
         },
         structure,
         symmetry_error_mm: prepared
-            .mirror
+            .fold
             .as_ref()
-            .map(|m| SymmetryError { initial: m.error_mm(&prepared.initial), after: m.error_mm(&released.mesh) }),
+            .map(|f| SymmetryError { initial: f.error_mm(&prepared.initial), after: f.error_mm(&released.mesh) }),
         timings_s: timings,
     };
     Ok(RunResult {

@@ -159,7 +159,7 @@ pub fn congruence_sweep(
                     tolerance_mm: tol,
                     max_deviation_mm: budget,
                     shape_limits: prepared.limits,
-                    mirrors: prepared.half_mirrors(),
+                    glued: prepared.glued(),
                     ..options.congruence.clone()
                 };
                 let (starts, _) = prepared.starts();

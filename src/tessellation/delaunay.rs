@@ -17,7 +17,7 @@ use spade::{AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementPara
 use thiserror::Error;
 
 use crate::geometry::cut::SeamRole;
-use crate::geometry::{Mesh, ReferenceSurface, RegionError, UvMirror, UvRegion};
+use crate::geometry::{Mesh, ReferenceSurface, RegionError, UvLine, UvMirror, UvRegion, UvRotation};
 
 /// Options of [`delaunay`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,6 +67,9 @@ pub enum DelaunayError {
     Boundary(RegionError),
     #[error("spade could not triangulate: {0}")]
     Spade(String),
+    /// The wedge's two sides cannot be laid out as images of each other.
+    #[error("{0}")]
+    Wedge(String),
 }
 
 /// Most vertices of one triangulation.
@@ -101,7 +104,7 @@ pub fn delaunay_half(
     options: &DelaunayOptions,
     mirror: &UvMirror,
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate(surface, region, options, std::slice::from_ref(mirror)).map(|(m, r, on)| (m, r, lines(&on)))
+    triangulate(surface, region, options, &[mirror.line()]).map(|(m, r, on)| (m, r, lines(&on)))
 }
 
 /// Triangulates the part of `region` on the positive side of both `mirrors`' fixed lines (a
@@ -118,7 +121,91 @@ pub fn delaunay_quarter(
     options: &DelaunayOptions,
     mirrors: &[UvMirror; 2],
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
-    triangulate(surface, region, options, mirrors)
+    triangulate(surface, region, options, &mirrors.map(|m| m.line()))
+}
+
+/// Triangulates one wedge of `region` for the rotation `rotation` of order k (a sector of angle
+/// 2π / k about its fixed point, from the +u direction; a half-plane for k = 2), whose second side
+/// is laid out as the rotation's image of the first (the same points, mapped), so that k copies
+/// of the wedge, each the rotation's image of the one before, join side to side. Returns the
+/// wedge, the report, and for each vertex which side it lies on (bit 0: the first, bit 1: the
+/// second; both: the fixed point).
+///
+/// # Errors
+/// As [`delaunay`]; [`DelaunayError::Wedge`] when the region's boundary does not cross the two
+/// sides alike (it is not symmetric under the rotation in (u, v)) or a crease crosses a side.
+pub fn delaunay_wedge(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    rotation: &UvRotation,
+) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
+    let sides = WedgeSides::new(rotation)?;
+    triangulate_with(surface, region, options, &sides.lines(), None, Some(&sides))
+}
+
+/// As [`delaunay_wedge`], with the wedge filled by a net's points and edges (as
+/// [`delaunay_with_net`]) where they are clear of the boundary and the sides.
+///
+/// # Errors
+/// As [`delaunay_wedge`].
+pub fn delaunay_wedge_with_net(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    rotation: &UvRotation,
+    uvs: &[DVec2],
+    edges: &[[u32; 2]],
+) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
+    let sides = WedgeSides::new(rotation)?;
+    triangulate_with(surface, region, options, &sides.lines(), Some((uvs, edges)), Some(&sides))
+}
+
+/// The two sides of a wedge: rays from the rotation's fixed point along `dirs[0]` (+u) and its
+/// image `dirs[1]`.
+struct WedgeSides {
+    rotation: UvRotation,
+    dirs: [DVec2; 2],
+}
+
+impl WedgeSides {
+    fn new(rotation: &UvRotation) -> Result<Self, DelaunayError> {
+        let d0 = DVec2::X;
+        let d1 = (rotation.a * d0).normalize_or_zero();
+        if rotation.order < 2 || d1 == DVec2::ZERO || !rotation.centre.is_finite() {
+            return Err(DelaunayError::Wedge(format!(
+                "the rotation of order {} has no wedge in (u, v) to lay out",
+                rotation.order
+            )));
+        }
+        Ok(Self { rotation: *rotation, dirs: [d0, d1] })
+    }
+
+    /// The lines bounding the wedge, normals pointing into it: the line of the first side (for
+    /// k = 2 the only one, holding both sides), and for k ≥ 3 that of the second.
+    fn lines(&self) -> Vec<UvLine> {
+        let c = self.rotation.centre;
+        let [d0, d1] = self.dirs;
+        let toward = |n: DVec2, d: DVec2| if n.dot(d) < 0.0 { -n } else { n };
+        if self.rotation.order == 2 {
+            vec![UvLine { point: c, normal: d0.perp() }]
+        } else {
+            vec![UvLine { point: c, normal: toward(d0.perp(), d1) }, UvLine { point: c, normal: toward(d1.perp(), d0) }]
+        }
+    }
+
+    /// Which side `uv` lies on (bit 0 the first, bit 1 the second, both at the fixed point),
+    /// points within `eps` of a line being on it.
+    fn side_bits(&self, lines: &[UvLine], uv: DVec2, eps: f64) -> u8 {
+        let c = self.rotation.centre;
+        if uv.distance(c) <= eps {
+            return 3;
+        }
+        let line = |k: usize| lines[if lines.len() == 1 { 0 } else { k }];
+        (0..2)
+            .filter(|k| line(*k).side(uv).abs() <= eps && (uv - c).dot(self.dirs[*k]) > 0.0)
+            .fold(0u8, |b, k| b | 1 << k)
+    }
 }
 
 /// As [`delaunay_quarter`], with the quarter filled by a net's points and edges (as
@@ -134,7 +221,7 @@ pub fn delaunay_quarter_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
-    triangulate_with(surface, region, options, mirrors, Some((uvs, edges)))
+    triangulate_with(surface, region, options, &mirrors.map(|m| m.line()), Some((uvs, edges)), None)
 }
 
 /// Whether each vertex lies on a cut line, from the vertices' line bits.
@@ -155,7 +242,7 @@ pub fn delaunay_half_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate_with(surface, region, options, std::slice::from_ref(mirror), Some((uvs, edges)))
+    triangulate_with(surface, region, options, &[mirror.line()], Some((uvs, edges)), None)
         .map(|(m, r, on)| (m, r, lines(&on)))
 }
 
@@ -176,13 +263,13 @@ pub fn delaunay_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport), DelaunayError> {
-    triangulate_with(surface, region, options, &[], Some((uvs, edges))).map(|(m, r, _)| (m, r))
+    triangulate_with(surface, region, options, &[], Some((uvs, edges)), None).map(|(m, r, _)| (m, r))
 }
 
 /// The runs of `creases` on the kept side of `mirror`'s line, each cut where it meets the line
 /// (at the point it crosses, which the line's resampling then passes through), and those
 /// points; points on the line itself are dropped (the line is a constraint of its own).
-fn clip_to_half(creases: &[Vec<DVec2>], mirror: &UvMirror, eps: f64) -> (Vec<Vec<DVec2>>, Vec<DVec2>) {
+fn clip_to_half(creases: &[Vec<DVec2>], mirror: &UvLine, eps: f64) -> (Vec<Vec<DVec2>>, Vec<DVec2>) {
     let (mut runs, mut on_line) = (Vec::new(), Vec::new());
     for chain in creases {
         let mut run: Vec<DVec2> = Vec::new();
@@ -224,20 +311,22 @@ fn triangulate(
     surface: &dyn ReferenceSurface,
     region: &UvRegion,
     options: &DelaunayOptions,
-    cuts: &[UvMirror],
+    cuts: &[UvLine],
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
-    triangulate_with(surface, region, options, cuts, None)
+    triangulate_with(surface, region, options, cuts, None, None)
 }
 
 /// The triangulation of the part of `region` on the positive side of every line of `cuts` (none:
 /// the whole region), with `net` inside when given: the mesh, the report, and for each vertex
-/// which lines it lies on (bit `k` for `cuts[k]`).
+/// which lines it lies on (bit `k` for `cuts[k]`). With `wedge`, the cuts are its lines: the
+/// second side is laid out as the rotation's image of the first, and the bits are its sides'.
 fn triangulate_with(
     surface: &dyn ReferenceSurface,
     region: &UvRegion,
     options: &DelaunayOptions,
-    cuts: &[UvMirror],
+    cuts: &[UvLine],
     net: Option<Net<'_>>,
+    wedge: Option<&WedgeSides>,
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
     let h = options.edge_length_mm;
     if !(h.is_finite() && h > 0.0) {
@@ -248,6 +337,7 @@ fn triangulate_with(
     if estimate.is_nan() || estimate >= MAX_VERTICES as f64 {
         return Err(DelaunayError::TooMany { estimate, max: MAX_VERTICES });
     }
+    let bits = |uv: DVec2| [uv.x.to_bits(), uv.y.to_bits()];
     // points closer to the cut line than this (in (u, v)) are on it
     let on_line_eps = 1e-9 * region.bounds().size().max_element();
     // how far inside the kept part (the nearest cut line's signed distance)
@@ -268,6 +358,47 @@ fn triangulate_with(
             })
         })
         .unzip();
+    // a wedge's second side crosses the loops where the rotation takes the first side's
+    // crossings: those points are moved onto the images (by at most a tenth of an edge), and
+    // remembered for laying out the second side
+    let mut loops = loops;
+    let mut images: std::collections::HashMap<[u64; 2], DVec2> = std::collections::HashMap::new();
+    if let Some(w) = wedge {
+        let c = w.rotation.centre;
+        let mut crossings: [Vec<(f64, usize, usize)>; 2] = [Vec::new(), Vec::new()];
+        for (l, (lp, f)) in loops.iter().zip(&forced).enumerate() {
+            for (i, uv) in lp.iter().enumerate() {
+                let b = w.side_bits(cuts, *uv, on_line_eps);
+                if f[i] && (b == 1 || b == 2) {
+                    crossings[usize::from(b - 1)].push(((*uv - c).length(), l, i));
+                }
+            }
+        }
+        for side in &mut crossings {
+            side.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        if crossings[0].len() != crossings[1].len() {
+            return Err(DelaunayError::Wedge(format!(
+                "the boundary crosses the wedge's sides {} and {} times: it is not symmetric under the rotation in \
+                 (u, v)",
+                crossings[0].len(),
+                crossings[1].len()
+            )));
+        }
+        for (&(_, l0, i0), &(_, l1, i1)) in crossings[0].iter().zip(&crossings[1]) {
+            let (from, to) = (loops[l0][i0], w.rotation.apply(loops[l0][i0]));
+            let off = surface.point(to).distance(surface.point(loops[l1][i1]));
+            if off.is_nan() || off > 0.1 * h {
+                return Err(DelaunayError::Wedge(format!(
+                    "the rotation takes the boundary's crossing of the wedge's first side {off:.0} mm from its \
+                     crossing of the second: the boundary is not symmetric under the rotation in (u, v)"
+                )));
+            }
+            loops[l1][i1] = to;
+            images.insert(bits(from), to);
+        }
+        images.insert(bits(c), c);
+    }
     // boundary loops resampled on the surface: (u, v) on the original loop, and the same points
     // in the flattened plane
     // creases of the design the layout follows; in the symmetric layout's half, their runs
@@ -283,7 +414,12 @@ fn triangulate_with(
     // (a run's crossing of one line on the far side of another is no crossing of the part's)
     crease_crossings.retain(|uv| side(*uv) >= -on_line_eps);
     let creases: &[Vec<DVec2>] = if cuts.is_empty() { surface.creases() } else { &clipped };
-    let bits = |uv: DVec2| [uv.x.to_bits(), uv.y.to_bits()];
+    if wedge.is_some() && !crease_crossings.is_empty() {
+        return Err(DelaunayError::Wedge(format!(
+            "{} of the design's creases cross the wedge's sides, which the wedge layout does not follow",
+            crease_crossings.len()
+        )));
+    }
     let crease_ends: std::collections::HashSet<[u64; 2]> =
         creases.iter().flat_map(|c| [bits(c[0]), bits(c[c.len() - 1])]).collect();
     let forced: Vec<Vec<bool>> = loops
@@ -339,10 +475,12 @@ fn triangulate_with(
     // the loops' crossings (their forced corners on the line: a crease's end is forced too, off
     // it) and the creases'; two lines share the point where they cross inside the region
     let mut line_points = crease_crossings.clone();
-    if let Some(x) = match cuts {
-        [m, n] => m.crossing(n),
+    let centre = match (wedge, cuts) {
+        (Some(w), _) => Some(w.rotation.centre),
+        (None, [m, n]) => m.crossing(n),
         _ => None,
-    } {
+    };
+    if let Some(x) = centre {
         if region.contains(x) && !region.is_within_of_boundary(x, on_line_eps) {
             line_points.push(x);
         }
@@ -356,20 +494,25 @@ fn triangulate_with(
         }
     }
     for m in cuts {
-        let dir = -m.line_normal.perp();
+        let dir = -m.normal.perp();
         let mut crossings: Vec<(f64, DVec2)> = loops
             .iter()
             .zip(&forced)
             .flat_map(|(lp, f)| lp.iter().zip(f).filter(|(_, f)| **f).map(|(uv, _)| *uv))
             .filter(|uv| m.side(*uv).abs() <= on_line_eps && side(*uv) >= -on_line_eps)
             .chain(line_points.iter().copied().filter(|uv| m.side(*uv).abs() <= on_line_eps))
-            .map(|uv| ((uv - m.line_point).dot(dir), uv))
+            .map(|uv| ((uv - m.point).dot(dir), uv))
             .collect();
         crossings.sort_by(|a, b| a.0.total_cmp(&b.0));
         for pair in crossings.windows(2) {
             let ((t0, a), (t1, b)) = (pair[0], pair[1]);
-            let mid = m.line_point + dir * (0.5 * (t0 + t1));
+            let mid = m.point + dir * (0.5 * (t0 + t1));
             if t1 - t0 <= on_line_eps || !region.contains(mid) || side(mid) < -on_line_eps {
+                continue;
+            }
+            // a wedge's second side is laid out with its first
+            let on_side = wedge.map(|w| w.side_bits(cuts, mid, on_line_eps));
+            if on_side == Some(2) {
                 continue;
             }
             let (Some(&first), Some(&last)) = (
@@ -394,6 +537,27 @@ fn triangulate_with(
                 previous = vertices.len() - 1;
             }
             edges.push([previous, last]);
+            // the stretch of the second side the rotation takes this one to
+            if let (Some(1), Some(w)) = (on_side, wedge) {
+                let image = |uv: DVec2| images.get(&bits(uv)).and_then(|im| crossing_vertex.get(&bits(*im)).copied());
+                let (Some(first), Some(last)) = (image(a), image(b)) else {
+                    return Err(DelaunayError::Wedge(
+                        "a stretch of the wedge's first side has no image on the second (the boundary is not \
+                         symmetric under the rotation in (u, v))"
+                            .into(),
+                    ));
+                };
+                let mut previous = first;
+                for k in 1..pieces {
+                    let uv = w.rotation.apply(a.lerp(b, k as f64 / pieces as f64));
+                    let p = metric.to_plane(uv);
+                    vertices.push(Point2::new(p.x, p.y));
+                    known_uv.push(uv);
+                    edges.push([previous, vertices.len() - 1]);
+                    previous = vertices.len() - 1;
+                }
+                edges.push([previous, last]);
+            }
         }
     }
     // the boundary's and the cut line's edges come first: they must hold
@@ -448,7 +612,7 @@ fn triangulate_with(
         }
         cuts.iter().all(|m| {
             let s = m.side(uv);
-            s > 0.0 && p.distance(metric.to_plane(uv - s * m.line_normal)) >= CLEARANCE * h
+            s > 0.0 && p.distance(metric.to_plane(uv - s * m.normal)) >= CLEARANCE * h
         })
     };
     // with a net, constraint edges also run inside the region, so spade's parity rule for outer
@@ -564,7 +728,10 @@ fn triangulate_with(
     };
     let on_line = uvs
         .iter()
-        .map(|uv| (0..cuts.len()).filter(|k| cuts[*k].side(*uv).abs() <= on_line_eps).fold(0u8, |b, k| b | 1 << k))
+        .map(|uv| match wedge {
+            Some(w) => w.side_bits(cuts, *uv, on_line_eps),
+            None => (0..cuts.len()).filter(|k| cuts[*k].side(*uv).abs() <= on_line_eps).fold(0u8, |b, k| b | 1 << k),
+        })
         .collect();
     Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
 }
@@ -769,7 +936,7 @@ struct Triangulated {
 
 /// `lp` with its crossings of `mirror`'s fixed line inserted, and which points are kept as
 /// corners by the resampling: those on the line, and those `forced` already.
-fn insert_crossings(lp: &[DVec2], forced: &[bool], mirror: &UvMirror, eps: f64) -> (Vec<DVec2>, Vec<bool>) {
+fn insert_crossings(lp: &[DVec2], forced: &[bool], mirror: &UvLine, eps: f64) -> (Vec<DVec2>, Vec<bool>) {
     let mut points = Vec::with_capacity(lp.len() + 4);
     let mut on = Vec::with_capacity(lp.len() + 4);
     for k in 0..lp.len() {
@@ -780,7 +947,7 @@ fn insert_crossings(lp: &[DVec2], forced: &[bool], mirror: &UvMirror, eps: f64) 
         if (sa > eps && sb < -eps) || (sa < -eps && sb > eps) {
             let q = a.lerp(b, sa / (sa - sb));
             // exactly on the line
-            points.push(q - mirror.side(q) * mirror.line_normal);
+            points.push(q - mirror.side(q) * mirror.normal);
             on.push(true);
         }
     }

@@ -1,9 +1,10 @@
-//! The symmetric layout: one half of the domain triangulated, the other half its mirror image, so
-//! that every panel has a congruent twin across the mirror plane.
+//! The symmetric layouts: one half of the domain triangulated, the other half its mirror image, so
+//! that every panel has a congruent twin across the mirror plane; a quarter mirrored across two
+//! planes; a wedge turned about a rotation's axis.
 
-use glam::DVec3;
+use glam::{DAffine2, DAffine3, DVec2, DVec3};
 
-use crate::geometry::{Mesh, ReferenceSurface, Symmetry, UvMirror};
+use crate::geometry::{Mesh, ReferenceSurface, Symmetry, UvMirror, UvRotation};
 
 /// A mesh made of a half and its mirror image, with each vertex's twin (itself on the line).
 /// The half is the first `half_vertices` vertices and the first half of the faces.
@@ -141,6 +142,168 @@ pub fn mirror_quarter(
     }
 }
 
+/// A wedge layout: k copies of a wedge, each the rotation's image of the one before, joined
+/// side to side.
+#[derive(Debug, Clone)]
+pub struct WedgedMesh {
+    pub mesh: Mesh,
+    /// Copy `j`'s vertex of the wedge's vertex `v`: `index[j * n + v]` for a wedge of `n`
+    /// vertices (copy 0 is the wedge itself).
+    pub index: Vec<u32>,
+    /// Which side each of the wedge's vertices lies on (bit 0 the first, bit 1 the second,
+    /// both: on the axis).
+    pub sides: Vec<u8>,
+}
+
+/// Turns `wedge` (with (u, v); `sides[v]`: which of its sides vertex `v` lies on, the second
+/// laid out as the image of the first) about the axis of `rotation` (order k), whose map of the
+/// (u, v) domain is `uv`: k copies, each turned once more, copy j's second side shared with copy
+/// j + 1's first (the last copy's with the wedge's). Each vertex of the wedge moves to the mean
+/// of its k images turned back (each lifted onto the surface at its turned (u, v)), a vertex on
+/// the axis onto it, and a vertex of the second side to the image of its twin on the first, so
+/// the whole is exactly symmetric under the rotation.
+///
+/// # Errors
+/// When the two sides do not hold the same number of vertices, or the second's are not the
+/// images of the first's.
+///
+/// # Complexity
+/// O(k (V + F)).
+pub fn rotate_wedge(
+    wedge: &Mesh,
+    sides: &[u8],
+    surface: &dyn ReferenceSurface,
+    uv: &UvRotation,
+    rotation: &Symmetry,
+) -> Result<WedgedMesh, String> {
+    let n = wedge.vertex_count();
+    let k = uv.order as usize;
+    let uvs = wedge.uvs.as_deref().expect("a triangulated wedge has (u, v)");
+    let pair = side_pairs(uvs, sides, uv)?;
+    let turns: Vec<(DAffine3, DAffine2)> = (0..uv.order).map(|j| (rotation.power(j), uv.power(j))).collect();
+    let mut positions: Vec<DVec3> = (0..n)
+        .map(|v| {
+            let sum: DVec3 = turns
+                .iter()
+                .map(|(r, a)| r.inverse().transform_point3(surface.point(a.transform_point2(uvs[v]))))
+                .sum();
+            let p = sum / k as f64;
+            match (sides[v], *rotation) {
+                (3, Symmetry::Rotation { point, axis, .. }) => point + axis * (p - point).dot(axis),
+                _ => p,
+            }
+        })
+        .collect();
+    for v in 0..n {
+        if sides[v] == 1 {
+            positions[pair[v] as usize] = turns[1].0.transform_point3(positions[v]);
+        }
+    }
+    let part = Mesh { positions, uvs: wedge.uvs.clone(), faces: wedge.faces.clone() };
+    let index = wedge_index(sides, &pair, k);
+    let mesh = turn_wedge(&part, &index, rotation, uv);
+    Ok(WedgedMesh { mesh, index, sides: sides.to_vec() })
+}
+
+/// Each vertex of the wedge's first side's twin on the second (`u32::MAX` elsewhere): the
+/// sides' vertices in order of their distance from the fixed point, which the rotation keeps.
+fn side_pairs(uvs: &[DVec2], sides: &[u8], uv: &UvRotation) -> Result<Vec<u32>, String> {
+    let along = |bit: u8| {
+        let mut v: Vec<u32> = (0..uvs.len() as u32).filter(|v| sides[*v as usize] == bit).collect();
+        v.sort_by(|a, b| {
+            uvs[*a as usize].distance_squared(uv.centre).total_cmp(&uvs[*b as usize].distance_squared(uv.centre))
+        });
+        v
+    };
+    let (first, second) = (along(1), along(2));
+    if first.len() != second.len() {
+        return Err(format!(
+            "the wedge's sides hold {} and {} vertices: the second is not the image of the first",
+            first.len(),
+            second.len()
+        ));
+    }
+    let scale = uvs.iter().fold(0.0f64, |m, p| m.max((*p - uv.centre).abs().max_element())).max(f64::MIN_POSITIVE);
+    let mut pair = vec![u32::MAX; uvs.len()];
+    for (a, b) in first.iter().zip(&second) {
+        if uv.apply(uvs[*a as usize]).distance(uvs[*b as usize]) > 1e-6 * scale {
+            return Err("the wedge's second side is not the image of its first".into());
+        }
+        pair[*a as usize] = *b;
+    }
+    Ok(pair)
+}
+
+/// Copy `j`'s vertex of each wedge vertex `v` (`index[j * n + v]`): the wedge's own in copy 0; in
+/// copy j ≥ 1 a first side's vertex is copy j − 1's of its twin on the second, a vertex on the
+/// axis the wedge's, the last copy's second side the wedge's first, the rest new vertices in
+/// order.
+fn wedge_index(sides: &[u8], pair: &[u32], k: usize) -> Vec<u32> {
+    let n = sides.len();
+    let mut back = vec![u32::MAX; n];
+    for (v, w) in pair.iter().enumerate() {
+        if *w != u32::MAX {
+            back[*w as usize] = v as u32;
+        }
+    }
+    let mut index: Vec<u32> = (0..n as u32).collect();
+    let mut next = n as u32;
+    for j in 1..k {
+        for v in 0..n {
+            let i = match sides[v] {
+                3 => v as u32,
+                1 => index[(j - 1) * n + pair[v] as usize],
+                2 if j == k - 1 => back[v],
+                _ => {
+                    next += 1;
+                    next - 1
+                }
+            };
+            index.push(i);
+        }
+    }
+    index
+}
+
+/// The whole mesh from its wedge (moved or not): copy j the wedge turned j times, at the
+/// turned (u, v); a shared vertex takes the lowest copy's position (the wedge's own where it is
+/// one of them).
+///
+/// # Complexity
+/// O(k (V + F)).
+pub fn turn_wedge(part: &Mesh, index: &[u32], rotation: &Symmetry, uv: &UvRotation) -> Mesh {
+    let n = part.vertex_count();
+    let k = index.len() / n.max(1);
+    let total = index.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let mut positions = vec![DVec3::ZERO; total];
+    let mut uvs = part.uvs.as_ref().map(|_| vec![DVec2::ZERO; total]);
+    for j in (0..k).rev() {
+        let (r, a) = (rotation.power(j as u32), uv.power(j as u32));
+        for v in 0..n {
+            let i = index[j * n + v] as usize;
+            positions[i] = if j == 0 { part.positions[v] } else { r.transform_point3(part.positions[v]) };
+            if let (Some(all), Some(own)) = (uvs.as_mut(), part.uvs.as_ref()) {
+                all[i] = if j == 0 { own[v] } else { a.transform_point2(own[v]) };
+            }
+        }
+    }
+    let faces = (0..k).flat_map(|j| part.faces.iter().map(move |f| f.map(|v| index[j * n + v as usize]))).collect();
+    Mesh { positions, uvs, faces }
+}
+
+/// The largest distance between a vertex's image under `rotation` and its twin in the next copy
+/// of a wedge layout's whole `mesh`, mm: 0 for an exactly symmetric mesh.
+pub fn rotation_error_mm(mesh: &Mesh, index: &[u32], n: usize, rotation: &Symmetry) -> f64 {
+    let k = index.len() / n.max(1);
+    let r = rotation.power(1);
+    (0..k * n)
+        .map(|i| {
+            let next = index[((i / n + 1) % k) * n + i % n] as usize;
+            r.transform_point3(mesh.positions[index[i] as usize]).distance(mesh.positions[next])
+        })
+        .fold(0.0, f64::max)
+}
+
 /// The projection of `p` onto the plane of the mirror `symmetry` (itself for a rotation).
 fn on_plane(p: DVec3, symmetry: &Symmetry) -> DVec3 {
     match *symmetry {
@@ -200,16 +363,52 @@ pub fn unfold(half: &Mesh, twin: &[u32], symmetry: &Symmetry, uv: &UvMirror) -> 
 /// design's.
 pub struct HalfSurface<'a> {
     pub surface: &'a dyn ReferenceSurface,
-    /// The mirrors the part is unfolded across (one for a half, two at right angles for a
-    /// quarter), each with its map of the (u, v) domain: a node's twins are its images across
-    /// every combination of them.
-    pub mirrors: Vec<(Symmetry, UvMirror)>,
+    /// Where the part's nodes have twins: the images of a half across its mirror, of a quarter
+    /// across either mirror and both, of a wedge turned once to k − 1 times.
+    pub images: Vec<Image>,
+}
+
+/// One image of a symmetric layout's part: the isometry `map` (and its inverse `back`) that
+/// takes a node to its twin, and the map of the (u, v) domain that goes with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Image {
+    pub map: DAffine3,
+    pub back: DAffine3,
+    pub uv: DAffine2,
+}
+
+impl Image {
+    fn new(map: DAffine3, uv: DAffine2) -> Self {
+        Self { map, back: map.inverse(), uv }
+    }
 }
 
 impl<'a> HalfSurface<'a> {
     /// The design as the half across one mirror sees it.
     pub fn new(surface: &'a dyn ReferenceSurface, symmetry: Symmetry, uv: UvMirror) -> Self {
-        Self { surface, mirrors: vec![(symmetry, uv)] }
+        Self::mirrored(surface, &[(symmetry, uv)])
+    }
+
+    /// The design as the part mirrored across `mirrors` (at right angles: they commute) sees
+    /// it: a node's twins are its images across every non-empty combination of them.
+    pub fn mirrored(surface: &'a dyn ReferenceSurface, mirrors: &[(Symmetry, UvMirror)]) -> Self {
+        let images = (1..1u32 << mirrors.len())
+            .map(|set| {
+                let chosen = mirrors.iter().enumerate().filter(|(k, _)| set & (1 << k) != 0).map(|(_, m)| m);
+                let (map, uv) = chosen.fold((DAffine3::IDENTITY, DAffine2::IDENTITY), |(m, u), (s, uv)| {
+                    (s.power(1) * m, uv.affine() * u)
+                });
+                Image::new(map, uv)
+            })
+            .collect();
+        Self { surface, images }
+    }
+
+    /// The design as a wedge turned about the axis of `rotation` (order k) sees it: a node's
+    /// twins are its images turned once to k − 1 times.
+    pub fn turned(surface: &'a dyn ReferenceSurface, rotation: Symmetry, uv: &UvRotation) -> Self {
+        let images = (1..uv.order).map(|j| Image::new(rotation.power(j), uv.power(j))).collect();
+        Self { surface, images }
     }
 }
 
@@ -232,13 +431,11 @@ impl ReferenceSurface for HalfSurface<'_> {
     fn closest_point(&self, target: DVec3, hint: Option<glam::DVec2>) -> crate::geometry::ClosestPoint {
         let own = self.surface.closest_point(target, hint);
         let mut best = own;
-        // each non-empty combination of the mirrors (reflections at right angles commute)
-        for set in 1..1u32 << self.mirrors.len() {
-            let chosen = || self.mirrors.iter().enumerate().filter(move |(k, _)| set & (1 << k) != 0).map(|(_, m)| m);
-            let (p, h) = chosen().fold((target, hint), |(p, h), (s, uv)| (s.apply(p), h.map(|h| uv.apply(h))));
-            let image = self.surface.closest_point(p, h);
+        for im in &self.images {
+            let image =
+                self.surface.closest_point(im.map.transform_point3(target), hint.map(|h| im.uv.transform_point2(h)));
             if image.distance > best.distance {
-                let back = chosen().fold(image.point, |q, (s, _)| s.apply(q));
+                let back = im.back.transform_point3(image.point);
                 best = crate::geometry::ClosestPoint { uv: own.uv, point: back, distance: image.distance };
             }
         }
