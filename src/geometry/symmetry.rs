@@ -80,6 +80,9 @@ pub struct SymmetryReport {
     pub mirrors: Vec<Symmetry>,
     /// The rotation of highest order found, if any.
     pub rotation: Option<Symmetry>,
+    /// Every axis's rotation of highest order found, highest order first (a design may turn
+    /// about more than one: a hyperbolic paraboloid by half a turn about each of three axes).
+    pub rotations: Vec<Symmetry>,
 }
 
 impl SymmetryReport {
@@ -388,24 +391,55 @@ pub fn detect(surface: &dyn ReferenceSurface, tolerance_mm: f64) -> SymmetryRepo
                 if order(&found.rotation) > order(&m.rotation) {
                     m.rotation = found.rotation;
                 }
+                // an axis found on both sets once, at the higher order
+                for r in found.rotations {
+                    let Symmetry::Rotation { axis: a, .. } = r else { continue };
+                    let same = m.rotations.iter().position(
+                        |f| matches!(f, Symmetry::Rotation { axis, .. } if axis.dot(a).abs() >= SAME_PLANE_COS),
+                    );
+                    match same {
+                        Some(k) if order(&Some(m.rotations[k])) >= order(&Some(r)) => {}
+                        Some(k) => m.rotations[k] = r,
+                        None => m.rotations.push(r),
+                    }
+                }
+                m.rotations.sort_by_key(|r| std::cmp::Reverse(order(&Some(*r))));
                 m.samples = m.samples.max(found.samples);
                 m
             }
         });
     }
-    merged.unwrap_or(SymmetryReport { tolerance_mm, samples: 0, mirrors: Vec::new(), rotation: None })
+    merged.unwrap_or(SymmetryReport {
+        tolerance_mm,
+        samples: 0,
+        mirrors: Vec::new(),
+        rotation: None,
+        rotations: Vec::new(),
+    })
 }
 
 /// [`detect`] on one sample set.
 fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64) -> SymmetryReport {
     if all.len() < 16 {
-        return SymmetryReport { tolerance_mm, samples: all.len(), mirrors: Vec::new(), rotation: None };
+        return SymmetryReport {
+            tolerance_mm,
+            samples: all.len(),
+            mirrors: Vec::new(),
+            rotation: None,
+            rotations: Vec::new(),
+        };
     }
     // the frame from every sample, the checks on at most MAX_SAMPLES of them
     let (centroid, axes, moments) = principal_frame(&all);
     let set = SampleSet::new(thinned(all));
     let samples = &set.samples;
-    let mut report = SymmetryReport { tolerance_mm, samples: samples.len(), mirrors: Vec::new(), rotation: None };
+    let mut report = SymmetryReport {
+        tolerance_mm,
+        samples: samples.len(),
+        mirrors: Vec::new(),
+        rotation: None,
+        rotations: Vec::new(),
+    };
     // candidates are refined from within REFINE_FROM tolerances, but never from farther than a
     // tenth of the design's size: on a design a few tolerances across every plane through it
     // would pass, and each be refined for nothing (found by the fuzzer: 0.6 s for a 120 mm net)
@@ -478,13 +512,20 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
                     Some(Symmetry::Rotation { order: o, .. }) => order > o,
                     _ => true,
                 };
+                let found = Symmetry::Rotation { point: centroid, axis: *axis, order, max_error_mm: e };
                 if better {
-                    report.rotation = Some(Symmetry::Rotation { point: centroid, axis: *axis, order, max_error_mm: e });
+                    report.rotation = Some(found);
                 }
+                report.rotations.push(found);
                 break;
             }
         }
     }
+    let order = |r: &Symmetry| match r {
+        Symmetry::Rotation { order, .. } => *order,
+        Symmetry::Mirror { .. } => 0,
+    };
+    report.rotations.sort_by_key(|r| std::cmp::Reverse(order(r)));
     report
 }
 

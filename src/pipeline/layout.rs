@@ -917,17 +917,25 @@ fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> R
     let Mirrored { mm, surface, region, budget } = Mirrored::of(design, options, "wedge")?;
     let tol = options.symmetry_tolerance_mm;
     let refuse = |why: String| PipelineError::Options(format!("--layout wedge: {why}"));
-    let Some(rotation) = found.rotation else {
+    if found.rotations.is_empty() {
         return Err(refuse(format!("the design has no rotational symmetry within {tol} mm (--symmetry-tolerance)")));
-    };
-    let Some(uv) = symmetry::uv_rotation(surface, &rotation, tol) else {
-        let order = match rotation {
-            Symmetry::Rotation { order, .. } => order,
-            Symmetry::Mirror { .. } => 1,
-        };
+    }
+    // the rotation of highest order the (u, v) parametrisation carries about a point of its
+    // domain (a half turn about an axis in the surface's plane turns it over: (u, v) mirrors)
+    let carried = found.rotations.iter().find_map(|r| symmetry::uv_rotation(surface, r, tol).map(|uv| (*r, uv)));
+    let Some((rotation, uv)) = carried else {
+        let orders: Vec<String> = found
+            .rotations
+            .iter()
+            .filter_map(|r| match r {
+                Symmetry::Rotation { order, .. } => Some(format!("{order}-fold")),
+                Symmetry::Mirror { .. } => None,
+            })
+            .collect();
         return Err(refuse(format!(
-            "the design has a {order}-fold rotational symmetry but its (u, v) parametrisation does not carry it about a \
-             point of its domain, so the wedges cannot be laid out in it"
+            "the design has rotational symmetry ({}) but its (u, v) parametrisation does not carry it about a point of \
+             its domain, so the wedges cannot be laid out in it",
+            orders.join(", ")
         )));
     };
     let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
@@ -1181,7 +1189,7 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
         }
     }
     // a rotation: the wedge too (its own reasons listed when it does not apply)
-    if by_edge_length && !pole && found.rotation.is_some() && design.cut().is_none() {
+    if by_edge_length && !pole && !found.rotations.is_empty() && design.cut().is_none() {
         consider(applies(wedge(design, options, found.clone()))?, Layout::Wedge.name())?;
     }
     let Some((_, mut chosen)) = best else {

@@ -15,7 +15,7 @@ pub mod sweep;
 pub use config::{default_config_text, load_config, parse_config, ConfigError};
 pub use convert::{convert, ConvertSummary};
 pub use input::{load_design, read_document, read_mesh, Design, MeshFile, MeshInputReport};
-pub use layout::{tessellate, Tessellation};
+pub use layout::{tessellate, MeshFold, Tessellation};
 pub use options::{Layout, Method, PanelizeOptions};
 pub use progress::{NoProgress, Progress, Stage};
 pub use report::Report;

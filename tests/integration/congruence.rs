@@ -657,12 +657,20 @@ fn the_fairness_term_keeps_the_panels_from_wrinkling() {
 /// through every spoke and between every two; its faces across those at right angles when
 /// `spokes` is a multiple of four).
 fn cap_obj(rings: usize, spokes: usize, path: &Path) {
+    lobed_cap_obj(rings, spokes, 0, path);
+}
+
+/// As [`cap_obj`], its radius waving by 800 mm · (t / cap)² · cos(lobes · a) round the axis
+/// (none for 0 lobes): a design with a rotational symmetry of order `lobes` (spokes a multiple
+/// of it) and as many mirror planes.
+fn lobed_cap_obj(rings: usize, spokes: usize, lobes: u32, path: &Path) {
     let (r, cap) = (30_000.0_f64, 40f64.to_radians());
     let mut text = format!("v 0 0 {r}\n");
     for j in 1..=rings {
         let t = cap * j as f64 / rings as f64;
         for i in 0..spokes {
             let a = std::f64::consts::TAU * i as f64 / spokes as f64;
+            let r = if lobes == 0 { r } else { r + 800.0 * (t / cap).powi(2) * (f64::from(lobes) * a).cos() };
             text += &format!("v {} {} {}\n", r * t.sin() * a.cos(), r * t.sin() * a.sin(), r * t.cos());
         }
     }
@@ -748,4 +756,150 @@ fn the_quarter_layout_is_exactly_symmetric_across_two_mirrors() {
     let message = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{message}");
     assert!(message.contains("one mirror plane") && message.contains("not two at right angles"), "{message}");
+}
+
+/// Issue 19: a design with a rotational symmetry of order 6 (a spherical cap waving in six lobes
+/// round its axis, as a designer's mesh of 36 spokes) laid out by `--layout wedge`: one sector of
+/// 60° triangulated, its second side the image of its first, turned six times, moved as the wedge
+/// and turned again. Recounted from panels.obj: every node's image under the rotation is a node
+/// (to 1e-6 mm), the layout is whole (one disc), every panel has five congruent twins (types at
+/// most a sixth of the panels), every node within the budget; the kink limits hold on every edge,
+/// those across the wedges' sides among them; auto lists the wedge; a design without a rotation
+/// is refused by name.
+#[test]
+fn the_wedge_layout_is_exactly_symmetric_under_its_rotation() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("lobed.obj");
+    lobed_cap_obj(12, 36, 6, &input);
+    let common = ["--layout", "wedge", "--edge-length", "1500", "--max-deviation", "10"];
+    let out = dir.path().join("wedge");
+    let report = run(&input, &out, &common, None);
+    let t = &report["tessellation"];
+    assert_eq!(t["method"], "wedge", "{t}");
+    let used = &t["symmetry"]["used"];
+    assert_eq!(used["kind"], "rotation", "{used}");
+    assert_eq!(used["order"], 6, "{used}");
+    let vec = |v: &Value| DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap());
+    let (point, axis) = (vec(&used["point"]), vec(&used["axis"]));
+    assert!(report["symmetry_error_mm"]["final"].as_f64().unwrap() < 1e-6, "{}", report["symmetry_error_mm"]);
+    let (positions, faces) = read_obj(&out.join("panels.obj"));
+    let turn = glam::DQuat::from_axis_angle(axis, std::f64::consts::TAU / 6.0);
+    for p in &positions {
+        let image = point + turn * (*p - point);
+        let nearest = positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
+        assert!(nearest <= 1e-6, "the image of {p} is {nearest} mm from the nearest node");
+    }
+    // one disc: every edge in one or two panels, V - E + F = 1
+    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
+    for (_, f) in &faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
+    let used_nodes: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
+    assert_eq!(used_nodes.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    let types = recount_types(&positions, &faces, 1.0);
+    assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
+    assert!(6 * types <= faces.len(), "{types} types of {} panels", faces.len());
+    let surface = obj_triangles(&input);
+    let worst = positions
+        .iter()
+        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
+        .fold(0.0, f64::max);
+    assert!(worst <= 10.0 + 1e-6, "a node is {worst} mm from the design mesh");
+    // the kink limits on every edge of the whole, against the layout the solve started from
+    let kinks = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let report = run(&input, &out, &[&common[..], extra].concat(), None);
+        let (positions, faces) = read_obj(&out.join("panels.obj"));
+        (report, kinks_by_edge(&positions, &faces))
+    };
+    let (_, layout) = kinks("layout", &["--types", "1000000"]);
+    let (_, free) = kinks("free", &[]);
+    let (limited_report, limited) = kinks("limited", &["--max-kink-change", "0.03", "--max-kink", "4"]);
+    assert_eq!(layout.len(), limited.len());
+    let change = |k: &HashMap<(usize, usize), f64>| k.iter().map(|(e, d)| (d - layout[e]).abs()).fold(0.0, f64::max);
+    // the limit binds: without it the solve turns some edge by more
+    assert!(change(&free) > 0.03, "the free run's largest kink change is {}", change(&free));
+    assert!(change(&limited) <= 0.03 + 1e-6, "a kink changed by {} degrees", change(&limited));
+    for (e, d) in &limited {
+        assert!(*d <= layout[e].max(4.0) + 1e-6, "edge {e:?}: kink {d} from {} at the start", layout[e]);
+    }
+    assert!(limited_report["symmetry_error_mm"]["final"].as_f64().unwrap() < 1e-6);
+    // auto tries the wedge too
+    let report = run(&input, &dir.path().join("auto"), &["--edge-length", "1500", "--max-deviation", "10"], None);
+    let candidates = report["tessellation"]["candidates"].as_array().unwrap();
+    let wedge = candidates.iter().find(|c| c["layout"] == "wedge").expect("auto lists the wedge layout");
+    assert!(wedge["refused"].is_null(), "{wedge}");
+    // no rotation: refused by name
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", fixture("dome.json").to_str().unwrap(), "-o"])
+        .arg(dir.path().join("dome"))
+        .args(["--layout", "wedge", "--edge-length", "1500"])
+        .output()
+        .unwrap();
+    let message = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{message}");
+    assert!(message.contains("--layout wedge: the design has no rotational symmetry"), "{message}");
+}
+
+/// The wedge layout's glued edges (what the kink limits see across the wedge's first side, where
+/// the whole joins the wedge to the last copy's panels): one per edge of the first side, each
+/// giving the kink the unfolded whole has across that edge, also once the wedge's nodes have
+/// moved off their places.
+#[test]
+fn the_wedge_sees_the_kink_across_its_side_that_the_whole_has() {
+    use tessera::pipeline::{load_design, tessellate, MeshFold, PanelizeOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("lobed.obj");
+    lobed_cap_obj(8, 24, 6, &input);
+    let design =
+        load_design(&input, tessera::geometry::units::LengthUnit::Mm, 0, tessera::geometry::cut::CutMode::None)
+            .unwrap();
+    let options = PanelizeOptions {
+        grid: tessera::tessellation::GridOptions {
+            density: tessera::tessellation::Density::EdgeLength { mm: 2_000.0 },
+            ..Default::default()
+        },
+        layout: Some(tessera::pipeline::Layout::Wedge),
+        ..Default::default()
+    };
+    let t = tessellate(&design, &options).unwrap();
+    let Some(fold @ MeshFold::Wedge(w)) = &t.fold else { panic!("no wedge: {:?}", t.report.method) };
+    let mut part = fold.part(&t.mesh);
+    // the free nodes moved (deterministically) by up to 50 mm
+    for (v, p) in part.positions.iter_mut().enumerate() {
+        if !w.on_line[v] {
+            let s = (v as f64 * 0.618_034).fract() - 0.5;
+            *p += DVec3::new(100.0 * s, -60.0 * s, 80.0 * s);
+        }
+    }
+    let topo = part.topology();
+    let glued = fold.glued(&part, &topo);
+    let first_side = topo.edges.iter().filter(|e| e.iter().all(|v| w.sides[*v as usize] & 1 != 0)).count();
+    assert!(first_side >= 3, "{first_side} edges on the first side");
+    assert_eq!(glued.len(), first_side, "one glued edge per edge of the first side");
+    let whole = fold.unfold(&part);
+    let whole_topo = whole.topology();
+    let normal = |m: &tessera::geometry::Mesh, f: u32| m.face_normal(f as usize);
+    for g in &glued {
+        let seen = normal(&part, g.face).dot(g.turn * normal(&part, g.across)).clamp(-1.0, 1.0).acos();
+        // the whole's edge: the wedge's face's edge on the first side, interior in the whole
+        let f = part.faces[g.face as usize];
+        let e = whole_topo.face_edges[g.face as usize]
+            .iter()
+            .find(|e| {
+                whole_topo.edges[**e as usize]
+                    .iter()
+                    .all(|v| (*v as usize) < part.vertex_count() && w.sides[*v as usize] & 1 != 0)
+            })
+            .copied()
+            .unwrap_or_else(|| panic!("face {f:?} has no edge on the first side"));
+        let [a, b] = whole_topo.edge_faces[e as usize];
+        assert!(b != tessera::geometry::NO_FACE, "the first side's edge is interior in the whole");
+        let actual = normal(&whole, a).dot(normal(&whole, b)).clamp(-1.0, 1.0).acos();
+        assert!((seen - actual).abs() < 1e-9, "kink {seen} seen from the wedge, {actual} in the whole");
+    }
 }
