@@ -737,6 +737,75 @@ impl<'a> Mirrored<'a> {
     }
 }
 
+/// What one fill of a symmetric layout's part made: the whole, or why it does not apply (the
+/// fill skipped: its failure is the first fill's to answer for).
+enum Filled {
+    Made(Box<Tessellation>),
+    Skipped,
+    Refused(String),
+}
+
+/// The sound fill (Delaunay, then a Chebyshev net) of a symmetric layout (`layout`, whose part
+/// is a `part`) with the fewer panel types; the first unsound one when none is sound (its
+/// defects are reported by the caller); else the first refusal.
+fn best_fill(
+    design: &Design,
+    options: &PanelizeOptions,
+    layout: &str,
+    part: &str,
+    mut make: impl FnMut(HalfFill) -> Result<Filled, PipelineError>,
+) -> Result<Tessellation, PipelineError> {
+    let mut best: Option<(usize, Tessellation)> = None;
+    let mut unsound: Option<Tessellation> = None;
+    let mut refusal = None;
+    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev] {
+        let t = match make(fill)? {
+            Filled::Made(t) => *t,
+            Filled::Skipped => continue,
+            Filled::Refused(why) => {
+                refusal = refusal.or(Some(why));
+                continue;
+            }
+        };
+        if !check(design, &t.mesh, shape_limits(options, &t), None).is_empty() {
+            unsound = unsound.or(Some(t));
+            continue;
+        }
+        let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
+        if best.as_ref().is_none_or(|(b, _)| types < *b) {
+            best = Some((types, t));
+        }
+    }
+    match (best, unsound, refusal) {
+        (Some((_, t)), _, _) | (None, Some(t), _) => Ok(t),
+        (None, None, Some(why)) => Err(PipelineError::Options(format!("--layout {layout}: {why}"))),
+        (None, None, None) => Err(PipelineError::Options(format!("--layout {layout}: no {part} could be laid out"))),
+    }
+}
+
+/// A part's triangulation, or the fill skipped (a Chebyshev fill's failure is the Delaunay
+/// fill's to answer for).
+fn filled<T>(
+    fill: HalfFill,
+    made: Result<T, crate::tessellation::DelaunayError>,
+) -> Result<Option<T>, crate::tessellation::DelaunayError> {
+    match made {
+        Ok(t) => Ok(Some(t)),
+        Err(_) if fill == HalfFill::Chebyshev => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
+/// The symmetry report of a symmetric layout's tessellation.
+fn symmetry_report(
+    found: &SymmetryReport,
+    used: Symmetry,
+    second: Option<Symmetry>,
+    fill: HalfFill,
+) -> SymmetryLayoutReport {
+    SymmetryLayoutReport { found: found.clone(), used: Some(used), second, half: Some(fill.name().into()) }
+}
+
 /// One half of the domain, on one side of the best mirror plane, triangulated and mirrored.
 fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> Result<Tessellation, PipelineError> {
     let Mirrored { mm, surface, region, budget } = Mirrored::of(design, options, "symmetric")?;
@@ -754,44 +823,29 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
         return Err(PipelineError::Options(format!("--layout symmetric: {why}")));
     };
     let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
+    let seen = HalfSurface::new(surface, mirror, uv);
     // the half filled by constrained Delaunay, and by a Chebyshev net seeded on the mirror line
-    // and along it (so the net is itself symmetric where the design is): the sound one with the
-    // fewer panel types is kept
-    let mut best: Option<(usize, Tessellation)> = None;
-    let mut unsound: Option<Tessellation> = None;
-    let mut refusals = Vec::new();
-    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev] {
+    // and along it (so the net is itself symmetric where the design is)
+    best_fill(design, options, "symmetric", "half", |fill| {
         let half = match fill {
             HalfFill::Delaunay => delaunay_half(surface, &region, &o, &uv),
             HalfFill::Chebyshev => {
-                let Some((seed, along)) = line_seed(&region, &uv) else { continue };
+                let Some((seed, along)) = line_seed(&region, &uv) else { return Ok(Filled::Skipped) };
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, seed, Some(along));
                 delaunay_half_with_net(surface, &region, &o, &uv, &uvs, &edges)
             }
         };
-        let (half, r, on_line) = match half {
-            Ok(h) => h,
-            // the net's fill is a second try: its failure is the Delaunay fill's to answer for
-            Err(_) if fill == HalfFill::Chebyshev => continue,
-            Err(e) => return Err(e.into()),
-        };
+        let Some((half, r, on_line)) = filled(fill, half)? else { return Ok(Filled::Skipped) };
         let mirrored = mirror_half(&half, &on_line, surface, &uv, &mirror);
-        let seen = HalfSurface::new(surface, mirror, uv);
         if let Err(why) = exact_twins_fit(&seen, &mirrored.mesh, mirrored.half_vertices, budget) {
-            refusals.push(why);
-            continue;
+            return Ok(Filled::Refused(why));
         }
         let report = TessellationReport {
             delaunay: Some(r),
-            symmetry: Some(SymmetryLayoutReport {
-                found: found.clone(),
-                used: Some(mirror),
-                second: None,
-                half: Some(fill.name().into()),
-            }),
+            symmetry: Some(symmetry_report(&found, mirror, None, fill)),
             ..TessellationReport::new("symmetric", &mirrored.mesh)
         };
-        let mirror = MeshMirror {
+        let fold = MeshMirror {
             symmetry: mirror,
             uv,
             twin: mirrored.twin,
@@ -799,24 +853,8 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
             on_line,
             second: None,
         };
-        let t = Tessellation { mesh: mirrored.mesh, report, fold: Some(MeshFold::Mirror(mirror)) };
-        let defects = check(design, &t.mesh, shape_limits(options, &t), None);
-        if !defects.is_empty() {
-            // the first unsound fill is the layout's when no fill is sound (its defects are
-            // reported by the caller)
-            unsound = unsound.or(Some(t));
-            continue;
-        }
-        let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
-        if best.as_ref().is_none_or(|(b, _)| types < *b) {
-            best = Some((types, t));
-        }
-    }
-    match (best, unsound, refusals.into_iter().next()) {
-        (Some((_, t)), _, _) | (None, Some(t), _) => Ok(t),
-        (None, None, Some(why)) => Err(PipelineError::Options(format!("--layout symmetric: {why}"))),
-        (None, None, None) => Err(PipelineError::Options("--layout symmetric: no half could be laid out".into())),
-    }
+        Ok(Filled::Made(Box::new(Tessellation { mesh: mirrored.mesh, report, fold: Some(MeshFold::Mirror(fold)) })))
+    })
 }
 
 /// One quarter of the domain, between two mirror planes at right angles, triangulated and
@@ -842,12 +880,8 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
     let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
     let seen = HalfSurface::mirrored(surface, &[(m0, uv0), (m1, uv1)]);
     // the quarter filled by constrained Delaunay, and by a Chebyshev net seeded where the lines
-    // cross (or on the first line) and along the first: the sound one with the fewer panel
-    // types is kept, as for the half
-    let mut best: Option<(usize, Tessellation)> = None;
-    let mut unsound: Option<Tessellation> = None;
-    let mut refusal = None;
-    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev] {
+    // cross (or on the first line) and along the first
+    best_fill(design, options, "quarter", "quarter", |fill| {
         let part = match fill {
             HalfFill::Delaunay => delaunay_quarter(surface, &region, &o, &[uv0, uv1]),
             HalfFill::Chebyshev => {
@@ -856,32 +890,22 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
                     .crossing(&uv1)
                     .filter(|x| region.contains(*x))
                     .or_else(|| line_seed(&region, &uv0).map(|(seed, _)| seed));
-                let Some(seed) = seed else { continue };
+                let Some(seed) = seed else { return Ok(Filled::Skipped) };
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, seed, Some(along));
                 delaunay_quarter_with_net(surface, &region, &o, &[uv0, uv1], &uvs, &edges)
             }
         };
-        let (part, r, on) = match part {
-            Ok(p) => p,
-            Err(_) if fill == HalfFill::Chebyshev => continue,
-            Err(e) => return Err(e.into()),
-        };
+        let Some((part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
         let q = mirror_quarter(&part, &on, surface, &[uv0, uv1], &[m0, m1]);
         if let Err(why) = exact_twins_fit(&seen, &q.whole.mesh, q.half.half_vertices, budget) {
-            refusal = refusal.or(Some(why));
-            continue;
+            return Ok(Filled::Refused(why));
         }
         let report = TessellationReport {
             delaunay: Some(r),
-            symmetry: Some(SymmetryLayoutReport {
-                found: found.clone(),
-                used: Some(m0),
-                second: Some(m1),
-                half: Some(fill.name().into()),
-            }),
+            symmetry: Some(symmetry_report(&found, m0, Some(m1), fill)),
             ..TessellationReport::new("quarter", &q.whole.mesh)
         };
-        let mirror = MeshMirror {
+        let fold = MeshMirror {
             symmetry: m0,
             uv: uv0,
             twin: q.whole.twin,
@@ -894,21 +918,8 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
                 quarter_vertices: q.half.half_vertices,
             }),
         };
-        let t = Tessellation { mesh: q.whole.mesh, report, fold: Some(MeshFold::Mirror(mirror)) };
-        if !check(design, &t.mesh, shape_limits(options, &t), None).is_empty() {
-            unsound = unsound.or(Some(t));
-            continue;
-        }
-        let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
-        if best.as_ref().is_none_or(|(b, _)| types < *b) {
-            best = Some((types, t));
-        }
-    }
-    match (best, unsound, refusal) {
-        (Some((_, t)), _, _) | (None, Some(t), _) => Ok(t),
-        (None, None, Some(why)) => Err(PipelineError::Options(format!("--layout quarter: {why}"))),
-        (None, None, None) => Err(PipelineError::Options("--layout quarter: no quarter could be laid out".into())),
-    }
+        Ok(Filled::Made(Box::new(Tessellation { mesh: q.whole.mesh, report, fold: Some(MeshFold::Mirror(fold)) })))
+    })
 }
 
 /// One wedge of the domain, a sector of 2π / k about the axis of the design's rotation of order
@@ -941,25 +952,22 @@ fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> R
     let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
     let seen = HalfSurface::turned(surface, rotation, &uv);
     // the wedge filled by constrained Delaunay, and by a Chebyshev net seeded on the axis and
-    // along the first side: the sound one with the fewer panel types is kept, as for the half
-    let mut best: Option<(usize, Tessellation)> = None;
-    let mut unsound: Option<Tessellation> = None;
-    let mut refusal = None;
-    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev] {
+    // along the first side
+    best_fill(design, options, "wedge", "wedge", |fill| {
         let part = match fill {
             HalfFill::Delaunay => delaunay_wedge(surface, &region, &o, &uv),
             HalfFill::Chebyshev => {
                 if !region.contains(uv.centre) {
-                    continue;
+                    return Ok(Filled::Skipped);
                 }
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, uv.centre, Some(DVec2::X));
                 delaunay_wedge_with_net(surface, &region, &o, &uv, &uvs, &edges)
             }
         };
-        let (part, r, sides) = match part {
-            Ok(p) => p,
-            Err(_) if fill == HalfFill::Chebyshev => continue,
-            Err(crate::tessellation::DelaunayError::Wedge(why)) => return Err(refuse(why)),
+        let (part, r, sides) = match filled(fill, part) {
+            Ok(Some(p)) => p,
+            Ok(None) => return Ok(Filled::Skipped),
+            Err(crate::tessellation::DelaunayError::Wedge(why)) => return Ok(Filled::Refused(why)),
             Err(e) => return Err(e.into()),
         };
         let turned = rotate_wedge(&part, &sides, surface, &uv, &rotation).and_then(|w| {
@@ -968,38 +976,17 @@ fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> R
         });
         let WedgedMesh { mesh, index, sides } = match turned {
             Ok(w) => w,
-            Err(why) => {
-                refusal = refusal.or(Some(why));
-                continue;
-            }
+            Err(why) => return Ok(Filled::Refused(why)),
         };
         let report = TessellationReport {
             delaunay: Some(r),
-            symmetry: Some(SymmetryLayoutReport {
-                found: found.clone(),
-                used: Some(rotation),
-                second: None,
-                half: Some(fill.name().into()),
-            }),
+            symmetry: Some(symmetry_report(&found, rotation, None, fill)),
             ..TessellationReport::new("wedge", &mesh)
         };
         let on_line = sides.iter().map(|s| *s != 0).collect();
         let fold = MeshWedge { symmetry: rotation, uv, index, sides, on_line };
-        let t = Tessellation { mesh, report, fold: Some(MeshFold::Wedge(fold)) };
-        if !check(design, &t.mesh, shape_limits(options, &t), None).is_empty() {
-            unsound = unsound.or(Some(t));
-            continue;
-        }
-        let types = type_count(&t.mesh, options.tolerance_mm, options.handedness)?;
-        if best.as_ref().is_none_or(|(b, _)| types < *b) {
-            best = Some((types, t));
-        }
-    }
-    match (best, unsound, refusal) {
-        (Some((_, t)), _, _) | (None, Some(t), _) => Ok(t),
-        (None, None, Some(why)) => Err(refuse(why)),
-        (None, None, None) => Err(refuse("no wedge could be laid out".into())),
-    }
+        Ok(Filled::Made(Box::new(Tessellation { mesh, report, fold: Some(MeshFold::Wedge(fold)) })))
+    })
 }
 
 /// Two mirror planes are at right angles when their normals are within this of it, degrees.
