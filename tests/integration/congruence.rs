@@ -903,3 +903,51 @@ fn the_wedge_sees_the_kink_across_its_side_that_the_whole_has() {
         assert!((seen - actual).abs() < 1e-9, "kink {seen} seen from the wedge, {actual} in the whole");
     }
 }
+
+/// A wedge of order 2 (a half-plane turned half a turn): a hyperbolic paraboloid (a bilinear-like
+/// NURBS z = xy, as a degree-2 patch) turns half a turn about each of three axes; the two in its
+/// plane turn it over (their (u, v) maps are reflections), so the wedge is laid out about the
+/// vertical one. Recounted from panels.obj: every node's image under the half turn is a node,
+/// one disc, types at most half the panels.
+#[test]
+fn a_half_turn_wedge_lays_out_a_hyperbolic_paraboloid_about_its_vertical_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("hypar.json");
+    let (l, h) = (10_000.0, 3_000.0);
+    let net = serde_json::json!([
+        [[-l, -l, h], [-l, 0.0, 0.0], [-l, l, -h]],
+        [[0.0, -l, 0.0], [0.0, 0.0, 0.0], [0.0, l, 0.0]],
+        [[l, -l, -h], [l, 0.0, 0.0], [l, l, h]]
+    ]);
+    let doc = serde_json::json!({"name": "hypar", "units": "mm", "degree_u": 2, "degree_v": 2,
+        "knots_u": [0, 0, 0, 1, 1, 1], "knots_v": [0, 0, 0, 1, 1, 1], "control_points": net});
+    std::fs::write(&input, doc.to_string()).unwrap();
+    let out = dir.path().join("wedge");
+    let report = run(&input, &out, &["--layout", "wedge", "--edge-length", "1200", "--max-deviation", "10"], None);
+    let s = &report["tessellation"]["symmetry"];
+    assert_eq!(s["found"]["rotations"].as_array().unwrap().len(), 3, "{s}");
+    assert_eq!(s["used"]["order"], 2, "{s}");
+    let vec = |v: &Value| DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap());
+    let (point, axis) = (vec(&s["used"]["point"]), vec(&s["used"]["axis"]));
+    assert!(axis.z.abs() > 0.999, "the wedge turns about {axis}");
+    assert!(report["symmetry_error_mm"]["final"].as_f64().unwrap() < 1e-6, "{}", report["symmetry_error_mm"]);
+    let (positions, faces) = read_obj(&out.join("panels.obj"));
+    let turn = glam::DQuat::from_axis_angle(axis, std::f64::consts::PI);
+    for p in &positions {
+        let image = point + turn * (*p - point);
+        let nearest = positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
+        assert!(nearest <= 1e-6, "the image of {p} is {nearest} mm from the nearest node");
+    }
+    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
+    for (_, f) in &faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
+    let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
+    assert_eq!(used.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    let types = recount_types(&positions, &faces, 1.0);
+    assert!(2 * types <= faces.len(), "{types} types of {} panels", faces.len());
+}
