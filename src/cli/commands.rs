@@ -265,12 +265,12 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
             format!("{} {u} x {v} quads ({p}), rows closing at the pole on {}", t.method, t.poles.join(" and "))
         }
         (Some(u), Some(v), Some(p), _) => format!("{} {u} x {v} quads ({p})", t.method),
-        (_, _, _, Some(d)) if ["symmetric", "quarter", "wedge"].contains(&t.method.as_str()) => {
+        (_, _, _, Some(d)) if ["symmetric", "quarter", "wedge", "kaleidoscope"].contains(&t.method.as_str()) => {
             let fill = match t.symmetry.as_ref().and_then(|s| s.half.as_deref()) {
                 Some("chebyshev") if t.method == "quarter" => {
                     "a Chebyshev net from the mirror lines, constrained Delaunay along the boundary"
                 }
-                Some("chebyshev") if t.method == "wedge" => {
+                Some("chebyshev") if t.method == "wedge" || t.method == "kaleidoscope" => {
                     "a Chebyshev net from the axis, constrained Delaunay along the boundary"
                 }
                 Some("chebyshev") => "a Chebyshev net from the mirror line, constrained Delaunay along the boundary",
@@ -278,6 +278,16 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
             };
             if t.method == "quarter" {
                 format!("one quarter at {} mm ({fill}) and its images across two mirrors", d.target_edge_mm)
+            } else if t.method == "kaleidoscope" {
+                let k = match t.symmetry.as_ref().map(|s| &s.found.rotations) {
+                    Some(r) => r.iter().find_map(|r| match r {
+                        crate::geometry::Symmetry::Rotation { order, .. } => Some(*order),
+                        crate::geometry::Symmetry::Mirror { .. } => None,
+                    }),
+                    None => None,
+                };
+                let images = k.map_or("its images".into(), |k| format!("its {} images", 2 * k - 1));
+                format!("one sector at {} mm ({fill}) between two mirrors and {images}", d.target_edge_mm)
             } else if t.method == "wedge" {
                 let turns = match t.symmetry.as_ref().and_then(|s| s.used) {
                     Some(crate::geometry::Symmetry::Rotation { order, .. }) => format!("{order} turns"),

@@ -19,10 +19,10 @@ use crate::geometry::{
 };
 use crate::optimise::congruence::Glued;
 use crate::tessellation::{
-    chebyshev, chebyshev_net_from, delaunay, delaunay_half, delaunay_half_with_net, delaunay_quarter,
-    delaunay_quarter_with_net, delaunay_wedge, delaunay_wedge_with_net, grid, half_of, mirror_half, mirror_quarter,
-    quad_counts, rotate_wedge, rotation_error_mm, symmetry_error_mm, turn_wedge, unfold, DelaunayOptions, Density,
-    GridOptions, HalfSurface, Spacing, WedgedMesh,
+    chebyshev, chebyshev_net_from, delaunay, delaunay_between, delaunay_half, delaunay_half_with_net, delaunay_quarter,
+    delaunay_quarter_with_net, delaunay_wedge, delaunay_wedge_with_net, grid, half_of, kaleidoscope,
+    kaleidoscope_images, mirror_half, mirror_quarter, quad_counts, rotate_wedge, rotation_error_mm, symmetry_error_mm,
+    turn_wedge, unfold, DelaunayOptions, Density, GridOptions, HalfSurface, Spacing, WedgedMesh,
 };
 
 /// The initial mesh, what made it, and (symmetric, quarter and wedge layouts) the symmetry it
@@ -42,6 +42,25 @@ pub enum MeshFold {
     Mirror(MeshMirror),
     /// A wedge turned about a rotation's axis (`wedge`).
     Wedge(MeshWedge),
+    /// A sector between two mirrors mirrored into a wedge and turned (`kaleidoscope`).
+    Kaleidoscope(MeshKaleidoscope),
+}
+
+/// The two mirrors a kaleidoscope layout was built with (at an angle of π / k), the rotation
+/// they compose to, and how the sector, the wedge and its copies share vertices.
+#[derive(Debug, Clone)]
+pub struct MeshKaleidoscope {
+    pub mirrors: [(Symmetry, UvMirror); 2],
+    pub rotation: Symmetry,
+    pub uv: UvRotation,
+    /// Each of the wedge's vertices' twin across the second mirror.
+    pub twin: Vec<u32>,
+    pub sector_vertices: usize,
+    /// The wedge's copies' vertices ([`WedgedMesh::index`]) and the wedge's sides.
+    pub index: Vec<u32>,
+    pub sides: Vec<u8>,
+    /// Whether each of the sector's vertices lies on a mirror line.
+    pub on_line: Vec<bool>,
 }
 
 /// The rotation a wedge layout was built with, and how its copies share vertices.
@@ -64,15 +83,8 @@ impl MeshFold {
     pub fn part(&self, mesh: &Mesh) -> Mesh {
         match self {
             Self::Mirror(m) => m.half(mesh),
-            Self::Wedge(w) => {
-                let n = w.sides.len();
-                let k = (w.index.len() / n.max(1)).max(1);
-                Mesh {
-                    positions: mesh.positions[..n].to_vec(),
-                    uvs: mesh.uvs.as_ref().map(|uvs| uvs[..n].to_vec()),
-                    faces: mesh.faces[..mesh.faces.len() / k].to_vec(),
-                }
-            }
+            Self::Wedge(w) => first_part(mesh, w.sides.len(), w.index.len() / w.sides.len().max(1)),
+            Self::Kaleidoscope(k) => first_part(mesh, k.sector_vertices, 2 * (k.index.len() / k.sides.len().max(1))),
         }
     }
 
@@ -81,6 +93,10 @@ impl MeshFold {
         match self {
             Self::Mirror(m) => m.unfold(part),
             Self::Wedge(w) => turn_wedge(part, &w.index, &w.symmetry, &w.uv),
+            Self::Kaleidoscope(k) => {
+                let wedge = unfold(part, &k.twin, &k.mirrors[1].0, &k.mirrors[1].1);
+                turn_wedge(&wedge, &k.index, &k.rotation, &k.uv)
+            }
         }
     }
 
@@ -89,6 +105,7 @@ impl MeshFold {
         match self {
             Self::Mirror(m) => &m.on_line,
             Self::Wedge(w) => &w.on_line,
+            Self::Kaleidoscope(k) => &k.on_line,
         }
     }
 
@@ -98,6 +115,14 @@ impl MeshFold {
         match self {
             Self::Mirror(m) => m.error_mm(mesh),
             Self::Wedge(w) => rotation_error_mm(mesh, &w.index, w.sides.len(), &w.symmetry),
+            Self::Kaleidoscope(k) => {
+                // the whole is closed under the rotation and the second mirror (and so the first)
+                let s1 = k.mirrors[1].0;
+                let across = (0..k.twin.len())
+                    .map(|v| s1.apply(mesh.positions[v]).distance(mesh.positions[k.twin[v] as usize]))
+                    .fold(0.0, f64::max);
+                across.max(rotation_error_mm(mesh, &k.index, k.sides.len(), &k.rotation))
+            }
         }
     }
 
@@ -106,6 +131,9 @@ impl MeshFold {
         match self {
             Self::Mirror(m) => HalfSurface::mirrored(surface, &m.mirrors()),
             Self::Wedge(w) => HalfSurface::turned(surface, w.symmetry, &w.uv),
+            Self::Kaleidoscope(k) => {
+                HalfSurface { surface, images: kaleidoscope_images(&k.mirrors, &k.rotation, &k.uv) }
+            }
         }
     }
 
@@ -114,6 +142,7 @@ impl MeshFold {
         match self {
             Self::Mirror(m) => m.symmetry,
             Self::Wedge(w) => w.symmetry,
+            Self::Kaleidoscope(k) => k.mirrors[0].0,
         }
     }
 
@@ -122,6 +151,7 @@ impl MeshFold {
         match self {
             Self::Mirror(m) => m.second.as_ref().map(|s| s.symmetry),
             Self::Wedge(_) => None,
+            Self::Kaleidoscope(k) => Some(k.mirrors[1].0),
         }
     }
 
@@ -131,28 +161,8 @@ impl MeshFold {
     pub fn glued(&self, part: &Mesh, topo: &Topology) -> Vec<Glued> {
         let boundary = topo.edge_faces.iter().enumerate().filter(|(_, [_, g])| *g == crate::geometry::mesh::NO_FACE);
         match self {
-            Self::Mirror(m) => {
-                let (lo, hi) = part.bounds();
-                let eps = 1e-9 * (hi - lo).length().max(1.0);
-                let planes: Vec<(DVec3, DVec3, DMat3)> = m
-                    .mirrors()
-                    .iter()
-                    .filter_map(|(s, _)| match *s {
-                        Symmetry::Mirror { point, normal, .. } => Some((point, normal, s.power(1).matrix3)),
-                        Symmetry::Rotation { .. } => None,
-                    })
-                    .collect();
-                boundary
-                    .filter_map(|(e, [f, _])| {
-                        let on = |(point, normal, _): &&(DVec3, DVec3, DMat3)| {
-                            topo.edges[e]
-                                .iter()
-                                .all(|v| (part.positions[*v as usize] - *point).dot(*normal).abs() <= eps)
-                        };
-                        planes.iter().find(on).map(|(_, _, turn)| Glued { face: *f, across: *f, turn: *turn })
-                    })
-                    .collect()
-            }
+            Self::Mirror(m) => glued_on_planes(part, topo, &m.mirrors().iter().map(|m| m.0).collect::<Vec<_>>()),
+            Self::Kaleidoscope(k) => glued_on_planes(part, topo, &k.mirrors.map(|m| m.0)),
             Self::Wedge(w) => {
                 let pair = wedge_pairs(w);
                 let faces_at: std::collections::HashMap<[u32; 2], u32> =
@@ -172,6 +182,41 @@ impl MeshFold {
             }
         }
     }
+}
+
+/// The first `vertices` vertices of `mesh` and the first of its `copies` equal runs of faces: the
+/// part of a wedge or kaleidoscope layout.
+fn first_part(mesh: &Mesh, vertices: usize, copies: usize) -> Mesh {
+    Mesh {
+        positions: mesh.positions[..vertices].to_vec(),
+        uvs: mesh.uvs.as_ref().map(|uvs| uvs[..vertices].to_vec()),
+        faces: mesh.faces[..mesh.faces.len() / copies.max(1)].to_vec(),
+    }
+}
+
+/// The boundary edges of `part` (with its topology) on the plane of one of `mirrors`, each
+/// glued to its own panel's mirror image across that plane.
+fn glued_on_planes(part: &Mesh, topo: &Topology, mirrors: &[Symmetry]) -> Vec<Glued> {
+    let (lo, hi) = part.bounds();
+    let eps = 1e-9 * (hi - lo).length().max(1.0);
+    let planes: Vec<(DVec3, DVec3, DMat3)> = mirrors
+        .iter()
+        .filter_map(|s| match *s {
+            Symmetry::Mirror { point, normal, .. } => Some((point, normal, s.power(1).matrix3)),
+            Symmetry::Rotation { .. } => None,
+        })
+        .collect();
+    topo.edge_faces
+        .iter()
+        .enumerate()
+        .filter(|(_, [_, g])| *g == crate::geometry::mesh::NO_FACE)
+        .filter_map(|(e, [f, _])| {
+            let on = |(point, normal, _): &&(DVec3, DVec3, DMat3)| {
+                topo.edges[e].iter().all(|v| (part.positions[*v as usize] - *point).dot(*normal).abs() <= eps)
+            };
+            planes.iter().find(on).map(|(_, _, turn)| Glued { face: *f, across: *f, turn: *turn })
+        })
+        .collect()
 }
 
 /// Each of a wedge's vertices' twin on its other side: a first side's vertex's on the second
@@ -304,6 +349,10 @@ pub fn tessellate(design: &Design, options: &PanelizeOptions) -> Result<Tessella
             let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
             wedge(design, options, found)?
         }
+        Layout::Kaleidoscope => {
+            let found = symmetry::detect(design.surface(), options.symmetry_tolerance_mm);
+            kaleidoscope_layout(design, options, found)?
+        }
         layout => plain(design, options, layout)?,
     };
     let defects = check(design, &t.mesh, shape_limits(options, &t), None);
@@ -405,7 +454,15 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
             names.join(", ")
         )));
     }
-    if matches!(layout, Layout::Delaunay | Layout::Chebyshev | Layout::Symmetric | Layout::Quarter) {
+    if matches!(
+        layout,
+        Layout::Delaunay
+            | Layout::Chebyshev
+            | Layout::Symmetric
+            | Layout::Quarter
+            | Layout::Wedge
+            | Layout::Kaleidoscope
+    ) {
         return Err(PipelineError::Options(format!(
             "{pole}: --layout {} triangulates the (u, v) domain, which squashes the panels at a pole; --layout \
              grid or lattice closes it in a fan of panels (--layout auto tries both)",
@@ -989,6 +1046,139 @@ fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> R
     })
 }
 
+/// One sector of the domain between two mirror planes at an angle of π / k (k = 3 to 12; the
+/// quarter is k = 2), triangulated, mirrored across the second into a wedge and turned k times:
+/// every panel has 2k − 1 congruent twins.
+fn kaleidoscope_layout(
+    design: &Design,
+    options: &PanelizeOptions,
+    found: SymmetryReport,
+) -> Result<Tessellation, PipelineError> {
+    let Mirrored { mm, surface, region, budget } = Mirrored::of(design, options, "kaleidoscope")?;
+    let tol = options.symmetry_tolerance_mm;
+    let Some((mirrors, rotation, uv)) = mirrors_at_angle(surface, &found, tol) else {
+        let planes = found.mirrors.len();
+        return Err(PipelineError::Options(format!(
+            "--layout kaleidoscope: the design has {planes} mirror plane(s) within {tol} mm (--symmetry-tolerance) but \
+             no two at an angle of 180°/k (k = 3 to 12) whose (u, v) maps its parametrisation carries and whose lines \
+             cross in its domain; --layout quarter takes two at right angles, wedge a rotation"
+        )));
+    };
+    // the sector: both lines' normals into it, the angle between them obtuse
+    let l0 = mirrors[0].1.line();
+    let mut l1 = mirrors[1].1.line();
+    if l0.normal.dot(l1.normal) > 0.0 {
+        l1.normal = -l1.normal;
+    }
+    let o = DelaunayOptions { edge_length_mm: mm, ..Default::default() };
+    let seen = HalfSurface { surface, images: kaleidoscope_images(&mirrors, &rotation, &uv) };
+    // the sector filled by constrained Delaunay, and by a Chebyshev net seeded where the lines
+    // cross and along the first
+    best_fill(design, options, "kaleidoscope", "sector", |fill| {
+        let part = match fill {
+            HalfFill::Delaunay => delaunay_between(surface, &region, &o, &[l0, l1], None),
+            HalfFill::Chebyshev => {
+                if !region.contains(uv.centre) {
+                    return Ok(Filled::Skipped);
+                }
+                let (uvs, edges) = chebyshev_net_from(surface, &region, mm, uv.centre, Some(l0.normal.perp()));
+                delaunay_between(surface, &region, &o, &[l0, l1], Some((&uvs, &edges)))
+            }
+        };
+        let Some((part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
+        let k = kaleidoscope(&part, &on, surface, &mirrors, &rotation, &uv);
+        if let Err(why) = exact_twins_fit(&seen, &k.mesh, k.sector_vertices, budget) {
+            return Ok(Filled::Refused(why));
+        }
+        let report = TessellationReport {
+            delaunay: Some(r),
+            symmetry: Some(symmetry_report(&found, mirrors[0].0, Some(mirrors[1].0), fill)),
+            ..TessellationReport::new("kaleidoscope", &k.mesh)
+        };
+        let fold = MeshKaleidoscope {
+            mirrors,
+            rotation,
+            uv,
+            twin: k.twin,
+            sector_vertices: k.sector_vertices,
+            index: k.index,
+            sides: k.sides,
+            on_line: on.iter().map(|b| *b != 0).collect(),
+        };
+        Ok(Filled::Made(Box::new(Tessellation { mesh: k.mesh, report, fold: Some(MeshFold::Kaleidoscope(fold)) })))
+    })
+}
+
+/// Two mirrors, each with its map of the (u, v) domain, and the rotation they compose to (the
+/// second after the first) with its map.
+type Kaleidoscope = ([(Symmetry, UvMirror); 2], Symmetry, UvRotation);
+
+/// Two mirror planes `found` at an angle of π / k (k = 3 to 12, within 0.1°; the largest k
+/// kept) whose maps of the (u, v) domain the parametrisation carries and whose lines cross in
+/// the domain: the second mirror through the line where the planes meet, the first made exact
+/// for the rotation of exactly 2π / k they compose to (second after first), and that rotation
+/// with its map of the domain.
+fn mirrors_at_angle(surface: &dyn ReferenceSurface, found: &SymmetryReport, tol: f64) -> Option<Kaleidoscope> {
+    let planes: Vec<(Symmetry, UvMirror)> =
+        found.mirrors.iter().filter_map(|m| uv_mirror(surface, m, tol).map(|uv| (*m, uv))).collect();
+    let slack = RIGHT_ANGLE_SLACK_DEG.to_radians();
+    let domain = surface.domain();
+    let mut best: Option<Kaleidoscope> = None;
+    for (i, a) in planes.iter().enumerate() {
+        for b in &planes[i + 1..] {
+            let (
+                Symmetry::Mirror { point: p0, normal: n0, max_error_mm: e0 },
+                Symmetry::Mirror { point: p1, normal: n1, max_error_mm: e1 },
+            ) = (a.0, b.0)
+            else {
+                continue;
+            };
+            let angle = n0.dot(n1).abs().clamp(0.0, 1.0).acos();
+            let k = (std::f64::consts::PI / angle).round();
+            if !(3.0..=12.0).contains(&k) || (angle - std::f64::consts::PI / k).abs() > slack {
+                continue;
+            }
+            let k = k as u32;
+            if best.as_ref().is_some_and(|(_, r, _)| matches!(r, Symmetry::Rotation { order, .. } if *order >= k)) {
+                continue;
+            }
+            let Some(centre) = a.1.crossing(&b.1) else { continue };
+            if !(centre.cmpge(domain.min).all() && centre.cmple(domain.max).all()) {
+                continue;
+            }
+            // the axis: the line both planes hold, through its point nearest the second's point
+            let d = n0.cross(n1).normalize_or_zero();
+            let rows = DMat3::from_cols(n0, n1, d).transpose();
+            if d == DVec3::ZERO || rows.determinant().abs() < 1e-12 {
+                continue;
+            }
+            let on_axis = rows.inverse() * DVec3::new(n0.dot(p0), n1.dot(p1), d.dot(p1));
+            let second = Symmetry::Mirror { point: on_axis, normal: n1, max_error_mm: e1 };
+            let first_found = Symmetry::Mirror { point: on_axis, normal: n0, max_error_mm: e0 };
+            // the rotation the two compose to (the second after the first), exactly of order k
+            let composed = second.power(1) * first_found.power(1);
+            let probe = on_axis + n0.cross(d).normalize_or_zero() * (p1 - on_axis).length().max(1_000.0);
+            let off = |r: &Symmetry| r.apply(probe).distance(composed.transform_point3(probe));
+            let rotation = [d, -d]
+                .into_iter()
+                .map(|axis| Symmetry::Rotation { point: on_axis, axis, order: k, max_error_mm: e0.max(e1) })
+                .min_by(|r, s| off(r).total_cmp(&off(s)))?;
+            // the first mirror exactly the second after the rotation: its normal the direction
+            // that map reverses
+            let linear = second.power(1).matrix3 * rotation.power(1).matrix3;
+            let first_normal = (n0 - linear * n0).normalize_or_zero();
+            if first_normal == DVec3::ZERO {
+                continue;
+            }
+            let first = Symmetry::Mirror { point: on_axis, normal: first_normal, max_error_mm: e0 };
+            let (u0, u1) = (a.1, b.1);
+            let uv = UvRotation { a: u1.a * u0.a, b: u1.a * u0.b + u1.b, centre, order: k };
+            best = Some(([(first, u0), (second, u1)], rotation, uv));
+        }
+    }
+    best
+}
+
 /// Two mirror planes are at right angles when their normals are within this of it, degrees.
 const RIGHT_ANGLE_SLACK_DEG: f64 = 0.1;
 
@@ -1178,6 +1368,10 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     // a rotation: the wedge too (its own reasons listed when it does not apply)
     if by_edge_length && !pole && !found.rotations.is_empty() && design.cut().is_none() {
         consider(applies(wedge(design, options, found.clone()))?, Layout::Wedge.name())?;
+        // mirrors through the rotation's axis: the kaleidoscope too (three or more planes)
+        if found.mirrors.len() >= 3 {
+            consider(applies(kaleidoscope_layout(design, options, found.clone()))?, Layout::Kaleidoscope.name())?;
+        }
     }
     let Some((_, mut chosen)) = best else {
         let list: Vec<String> =

@@ -347,6 +347,10 @@ pub enum Layout {
     /// axis) triangulated at the edge length and turned k times, so that every panel has k − 1
     /// congruent twins of the same hand.
     Wedge,
+    /// One sector between two mirror planes at an angle of π / k (k = 3 to 12) triangulated at the
+    /// edge length and reflected 2k times, so that every panel has 2k − 1 congruent twins (k
+    /// of them mirror images).
+    Kaleidoscope,
     /// A Chebyshev net of equal edges laid on the surface from its centre (every net panel is
     /// (L, L, d): one free length), with a Delaunay strip along the boundary.
     Chebyshev,
@@ -364,6 +368,7 @@ impl Layout {
             Self::Symmetric => "symmetric",
             Self::Quarter => "quarter",
             Self::Wedge => "wedge",
+            Self::Kaleidoscope => "kaleidoscope",
             Self::Chebyshev => "chebyshev",
             Self::Auto => "auto",
         }
@@ -381,10 +386,11 @@ impl std::str::FromStr for Layout {
             "symmetric" => Ok(Self::Symmetric),
             "quarter" => Ok(Self::Quarter),
             "wedge" => Ok(Self::Wedge),
+            "kaleidoscope" => Ok(Self::Kaleidoscope),
             "chebyshev" => Ok(Self::Chebyshev),
             "auto" => Ok(Self::Auto),
             _ => Err(format!(
-                "unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, quarter, wedge, chebyshev or auto)"
+                "unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, quarter, wedge, kaleidoscope, chebyshev or auto)"
             )),
         }
     }

@@ -124,6 +124,24 @@ pub fn delaunay_quarter(
     triangulate(surface, region, options, &mirrors.map(|m| m.line()))
 }
 
+/// Triangulates the part of `region` on the positive side of both `lines` (the sector between two
+/// mirror lines; the lines are constraints, resampled at the edge length like the boundary, and
+/// meet at a shared vertex where they cross inside the region), filled by a net's points and
+/// edges where given (as [`delaunay_with_net`]); returns the part, the report, and for each vertex
+/// which lines it lies on (bit `k` for `lines[k]`).
+///
+/// # Errors
+/// As [`delaunay`].
+pub fn delaunay_between(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    lines: &[UvLine; 2],
+    net: Option<(&[DVec2], &[[u32; 2]])>,
+) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
+    triangulate_with(surface, region, options, lines, net, None)
+}
+
 /// Triangulates one wedge of `region` for the rotation `rotation` of order k (a sector of angle
 /// 2π / k about its fixed point, from the +u direction; a half-plane for k = 2), whose second side
 /// is laid out as the rotation's image of the first (the same points, mapped), so that k copies

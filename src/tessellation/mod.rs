@@ -11,11 +11,12 @@ pub mod symmetric;
 
 pub use chebyshev::{chebyshev, chebyshev_net, chebyshev_net_from, NetReport};
 pub use delaunay::{
-    delaunay, delaunay_half, delaunay_half_with_net, delaunay_quarter, delaunay_quarter_with_net, delaunay_wedge,
-    delaunay_wedge_with_net, delaunay_with_net, DelaunayError, DelaunayOptions, DelaunayReport,
+    delaunay, delaunay_between, delaunay_half, delaunay_half_with_net, delaunay_quarter, delaunay_quarter_with_net,
+    delaunay_wedge, delaunay_wedge_with_net, delaunay_with_net, DelaunayError, DelaunayOptions, DelaunayReport,
 };
 pub use grid::{grid, quad_counts, Density, DiagonalPattern, GridError, GridOptions, Spacing};
 pub use symmetric::{
-    half_of, mirror_half, mirror_quarter, rotate_wedge, rotation_error_mm, symmetry_error_mm, turn_wedge, unfold,
-    HalfSurface, Image, MirroredMesh, QuarteredMesh, WedgedMesh,
+    half_of, kaleidoscope, kaleidoscope_images, mirror_half, mirror_quarter, rotate_wedge, rotation_error_mm,
+    symmetry_error_mm, turn_wedge, unfold, HalfSurface, Image, KaleidoscopeMesh, MirroredMesh, QuarteredMesh,
+    WedgedMesh,
 };

@@ -304,6 +304,93 @@ pub fn rotation_error_mm(mesh: &Mesh, index: &[u32], n: usize, rotation: &Symmet
         .fold(0.0, f64::max)
 }
 
+/// A kaleidoscope layout: a sector between two mirrors at an angle of π / k, mirrored across the
+/// second into a wedge of 2π / k, and the wedge turned k times about the line where the planes
+/// meet (the rotation `second ∘ first`).
+#[derive(Debug, Clone)]
+pub struct KaleidoscopeMesh {
+    pub mesh: Mesh,
+    /// Each of the wedge's vertices' twin across the second mirror (the sector is the wedge's
+    /// first `sector_vertices`).
+    pub twin: Vec<u32>,
+    pub sector_vertices: usize,
+    /// The wedge's copies' vertices (as [`WedgedMesh::index`]) and the wedge's sides.
+    pub index: Vec<u32>,
+    pub sides: Vec<u8>,
+}
+
+/// The images of a kaleidoscope's sector under every element of its group but the identity:
+/// the rotation's powers, and each of them after the second mirror.
+pub fn kaleidoscope_images(mirrors: &[(Symmetry, UvMirror); 2], rotation: &Symmetry, uv: &UvRotation) -> Vec<Image> {
+    let (s1, m1) = mirrors[1];
+    (0..uv.order)
+        .flat_map(|j| {
+            let (r, a) = (rotation.power(j), uv.power(j));
+            [(j > 0).then(|| Image::new(r, a)), Some(Image::new(r * s1.power(1), a * m1.affine()))]
+        })
+        .flatten()
+        .collect()
+}
+
+/// Builds a kaleidoscope layout from `sector` (with (u, v); `on[v]`: bit `k` set when the vertex
+/// lies on mirror `k`'s line), between the two `mirrors` (each with its map of the (u, v) domain)
+/// whose composition is `rotation` of order k (`uv` in the domain). Each vertex of the sector
+/// moves to the mean of its 2k images taken back (each lifted onto the surface at its mapped
+/// (u, v)), onto the plane of each mirror whose line it lies on; the sector is mirrored across
+/// the second mirror into a wedge, whose first side is the first mirror's line, and the wedge is
+/// turned k times: the whole is exactly symmetric under both mirrors and the rotation.
+///
+/// # Complexity
+/// O(k (V + F)).
+pub fn kaleidoscope(
+    sector: &Mesh,
+    on: &[u8],
+    surface: &dyn ReferenceSurface,
+    mirrors: &[(Symmetry, UvMirror); 2],
+    rotation: &Symmetry,
+    uv: &UvRotation,
+) -> KaleidoscopeMesh {
+    let n = sector.vertex_count();
+    let uvs = sector.uvs.as_deref().expect("a triangulated sector has (u, v)");
+    let images = kaleidoscope_images(mirrors, rotation, uv);
+    let positions: Vec<DVec3> = (0..n)
+        .map(|v| {
+            let sum: DVec3 = images
+                .iter()
+                .map(|im| im.back.transform_point3(surface.point(im.uv.transform_point2(uvs[v]))))
+                .sum::<DVec3>()
+                + sector.positions[v];
+            let mut p = sum / (images.len() + 1) as f64;
+            for (k, (s, _)) in mirrors.iter().enumerate() {
+                if on[v] & (1 << k) != 0 {
+                    p = on_plane(p, s);
+                }
+            }
+            p
+        })
+        .collect();
+    let part = Mesh { positions, uvs: sector.uvs.clone(), faces: sector.faces.clone() };
+    let twin = twins(n, |v| on[v] & 2 != 0);
+    let wedge = unfold(&part, &twin, &mirrors[1].0, &mirrors[1].1);
+    // the wedge's sides: the first mirror's line in the sector, and its image across the second
+    let mut sides = vec![0u8; wedge.vertex_count()];
+    let mut pair = vec![u32::MAX; wedge.vertex_count()];
+    for v in 0..n {
+        match on[v] {
+            3 => sides[v] = 3,
+            1 => {
+                sides[v] = 1;
+                sides[twin[v] as usize] = 2;
+                pair[v] = twin[v];
+            }
+            _ => {}
+        }
+    }
+    let index = wedge_index(&sides, &pair, uv.order as usize);
+    let mesh = turn_wedge(&wedge, &index, rotation, uv);
+    KaleidoscopeMesh { mesh, twin, sector_vertices: n, index, sides }
+}
+
 /// The projection of `p` onto the plane of the mirror `symmetry` (itself for a rotation).
 fn on_plane(p: DVec3, symmetry: &Symmetry) -> DVec3 {
     match *symmetry {

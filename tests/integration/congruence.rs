@@ -951,3 +951,73 @@ fn a_half_turn_wedge_lays_out_a_hyperbolic_paraboloid_about_its_vertical_axis() 
     let types = recount_types(&positions, &faces, 1.0);
     assert!(2 * types <= faces.len(), "{types} types of {} panels", faces.len());
 }
+
+/// Issue 19: the kaleidoscope layout on the cap waving in six lobes (six mirror planes through
+/// its axis, 30° apart, and the 6-fold rotation they compose to): one sector of 30° between two
+/// of the planes triangulated, mirrored into a wedge and turned six times. Recounted from
+/// panels.obj: every node's image across both planes and under the rotation is a node (to
+/// 1e-6 mm), one disc, types at most a twelfth of the panels, every node within the budget;
+/// auto lists it; a design with one mirror is refused by name.
+#[test]
+fn the_kaleidoscope_layout_is_exactly_symmetric_across_its_mirrors_and_rotation() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("lobed.obj");
+    lobed_cap_obj(12, 36, 6, &input);
+    let common = ["--edge-length", "1500", "--max-deviation", "10"];
+    let out = dir.path().join("kaleidoscope");
+    let report = run(&input, &out, &[&["--layout", "kaleidoscope"][..], &common].concat(), None);
+    let t = &report["tessellation"];
+    assert_eq!(t["method"], "kaleidoscope", "{t}");
+    assert!(report["symmetry_error_mm"]["final"].as_f64().unwrap() < 1e-6, "{}", report["symmetry_error_mm"]);
+    let vec = |v: &Value| DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap());
+    let (positions, faces) = read_obj(&out.join("panels.obj"));
+    let nearest = |image: DVec3| positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
+    let planes: Vec<(DVec3, DVec3)> = ["used", "second"]
+        .iter()
+        .map(|k| (vec(&t["symmetry"][k]["point"]), vec(&t["symmetry"][k]["normal"])))
+        .collect();
+    let angle = planes[0].1.dot(planes[1].1).abs().acos().to_degrees();
+    assert!((angle - 30.0).abs() < 0.1, "the planes are {angle}° apart");
+    let axis = planes[0].1.cross(planes[1].1).normalize();
+    let turn = glam::DQuat::from_axis_angle(axis, std::f64::consts::TAU / 6.0);
+    for p in &positions {
+        for (point, normal) in &planes {
+            let image = *p - 2.0 * (*p - *point).dot(*normal) * *normal;
+            assert!(nearest(image) <= 1e-6, "the mirror image of {p} is {} mm from the nearest node", nearest(image));
+        }
+        let image = planes[0].0 + turn * (*p - planes[0].0);
+        assert!(nearest(image) <= 1e-6, "the turned image of {p} is {} mm from the nearest node", nearest(image));
+    }
+    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
+    for (_, f) in &faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
+    let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
+    assert_eq!(used.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    let types = recount_types(&positions, &faces, 1.0);
+    assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
+    assert!(12 * types <= faces.len(), "{types} types of {} panels", faces.len());
+    let surface = obj_triangles(&input);
+    let worst = positions
+        .iter()
+        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
+        .fold(0.0, f64::max);
+    assert!(worst <= 10.0 + 1e-6, "a node is {worst} mm from the design mesh");
+    let report = run(&input, &dir.path().join("auto"), &common, None);
+    let candidates = report["tessellation"]["candidates"].as_array().unwrap();
+    let k = candidates.iter().find(|c| c["layout"] == "kaleidoscope").expect("auto lists the kaleidoscope");
+    assert!(k["refused"].is_null(), "{k}");
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", fixture("dome.json").to_str().unwrap(), "-o"])
+        .arg(dir.path().join("dome"))
+        .args(["--layout", "kaleidoscope", "--edge-length", "1500"])
+        .output()
+        .unwrap();
+    let message = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{message}");
+    assert!(message.contains("--layout kaleidoscope: the design has 1 mirror plane(s)"), "{message}");
+}
