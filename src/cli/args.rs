@@ -53,7 +53,8 @@ pub struct StageArgs {
     /// rows on surfaces of revolution, NURBS), delaunay, symmetric (one half of a
     /// mirror-symmetric design triangulated and mirrored), quarter (one quarter of a design with
     /// two mirrors at right angles, mirrored across both), wedge (one wedge of a design with a
-    /// rotational symmetry of order k, turned k times), chebyshev (a net of equal edges: every
+    /// rotational symmetry of order k, turned k times), kaleidoscope (one sector between two
+    /// mirror planes at 180°/k, mirrored and turned into 2k), chebyshev (a net of equal edges: every
     /// net panel (L, L, d)) or auto (each that applies, keeping the fewest types) [default: grid
     /// with --method release, auto with --method congruence].
     #[arg(long)]

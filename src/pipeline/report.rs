@@ -80,8 +80,10 @@ pub struct SymmetryError {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TessellationReport {
     /// `grid` or `lattice` (NURBS patch), `delaunay` (mesh, trimmed domain, or a patch with
-    /// `--layout delaunay`), `symmetric` (one half triangulated and mirrored) or `source` (the
-    /// mesh's own triangles, `--keep-topology`).
+    /// `--layout delaunay`), `chebyshev` (a net of equal edges), `symmetric` (one half
+    /// triangulated and mirrored), `quarter` (a quarter mirrored twice), `wedge` (a wedge turned
+    /// about a rotation's axis), `kaleidoscope` (a sector between two mirrors, mirrored and
+    /// turned) or `source` (the mesh's own triangles, `--keep-topology`).
     pub method: String,
     pub quads_u: Option<usize>,
     pub quads_v: Option<usize>,
