@@ -545,16 +545,8 @@ fn triangulate_with(
                 })
                 .sum();
             let pieces = ((length / h).round() as usize).max(1);
-            let mut previous = first;
-            for k in 1..pieces {
-                let uv = a.lerp(b, k as f64 / pieces as f64);
-                let p = metric.to_plane(uv);
-                vertices.push(Point2::new(p.x, p.y));
-                known_uv.push(uv);
-                edges.push([previous, vertices.len() - 1]);
-                previous = vertices.len() - 1;
-            }
-            edges.push([previous, last]);
+            let inner = |k: usize| a.lerp(b, k as f64 / pieces as f64);
+            push_chain(&mut vertices, &mut known_uv, &mut edges, &metric, [first, last], (1..pieces).map(inner));
             // the stretch of the second side the rotation takes this one to
             if let (Some(1), Some(w)) = (on_side, wedge) {
                 let image = |uv: DVec2| images.get(&bits(uv)).and_then(|im| crossing_vertex.get(&bits(*im)).copied());
@@ -565,16 +557,8 @@ fn triangulate_with(
                             .into(),
                     ));
                 };
-                let mut previous = first;
-                for k in 1..pieces {
-                    let uv = w.rotation.apply(a.lerp(b, k as f64 / pieces as f64));
-                    let p = metric.to_plane(uv);
-                    vertices.push(Point2::new(p.x, p.y));
-                    known_uv.push(uv);
-                    edges.push([previous, vertices.len() - 1]);
-                    previous = vertices.len() - 1;
-                }
-                edges.push([previous, last]);
+                let images = (1..pieces).map(|k| w.rotation.apply(inner(k)));
+                push_chain(&mut vertices, &mut known_uv, &mut edges, &metric, [first, last], images);
             }
         }
     }
@@ -941,6 +925,27 @@ fn triangulate_points(
         faces.push(corners);
     }
     Ok(Triangulated { vertices: cdt.num_vertices(), faces, uvs, origin })
+}
+
+/// Adds `points` (in (u, v)) as vertices and the chain of constraint edges from vertex `ends[0]`
+/// through them to `ends[1]`.
+fn push_chain(
+    vertices: &mut Vec<Point2<f64>>,
+    known_uv: &mut Vec<DVec2>,
+    edges: &mut Vec<[usize; 2]>,
+    metric: &Flattening,
+    [first, last]: [usize; 2],
+    points: impl Iterator<Item = DVec2>,
+) {
+    let mut previous = first;
+    for uv in points {
+        let p = metric.to_plane(uv);
+        vertices.push(Point2::new(p.x, p.y));
+        known_uv.push(uv);
+        edges.push([previous, vertices.len() - 1]);
+        previous = vertices.len() - 1;
+    }
+    edges.push([previous, last]);
 }
 
 /// What [`triangulate_points`] made: the number of triangulation vertices, the faces kept, the

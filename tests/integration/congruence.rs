@@ -722,24 +722,11 @@ fn the_quarter_layout_is_exactly_symmetric_across_two_mirrors() {
         }
     }
     // one disc: every edge in one or two panels, V - E + F = 1
-    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
-    for (_, f) in &faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
-    let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
-    assert_eq!(used.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    assert_eq!(euler_of_panels(&faces), 1);
     let types = recount_types(&positions, &faces, 1.0);
     assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
     assert!(4 * types <= faces.len(), "{types} types of {} panels", faces.len());
-    let surface = obj_triangles(&input);
-    let worst = positions
-        .iter()
-        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
-        .fold(0.0, f64::max);
+    let worst = farthest_from_mesh(&positions, &input);
     assert!(worst <= budget + 1e-6, "a node is {worst} mm from the design mesh");
     // auto tries the quarter too
     let report = run(&input, &dir.path().join("auto"), &["--edge-length", "1500", "--max-deviation", "10"], None);
@@ -790,24 +777,11 @@ fn the_wedge_layout_is_exactly_symmetric_under_its_rotation() {
         assert!(nearest <= 1e-6, "the image of {p} is {nearest} mm from the nearest node");
     }
     // one disc: every edge in one or two panels, V - E + F = 1
-    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
-    for (_, f) in &faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
-    let used_nodes: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
-    assert_eq!(used_nodes.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    assert_eq!(euler_of_panels(&faces), 1);
     let types = recount_types(&positions, &faces, 1.0);
     assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
     assert!(6 * types <= faces.len(), "{types} types of {} panels", faces.len());
-    let surface = obj_triangles(&input);
-    let worst = positions
-        .iter()
-        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
-        .fold(0.0, f64::max);
+    let worst = farthest_from_mesh(&positions, &input);
     assert!(worst <= 10.0 + 1e-6, "a node is {worst} mm from the design mesh");
     // the kink limits on every edge of the whole, against the layout the solve started from
     let kinks = |name: &str, extra: &[&str]| {
@@ -938,16 +912,7 @@ fn a_half_turn_wedge_lays_out_a_hyperbolic_paraboloid_about_its_vertical_axis() 
         let nearest = positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
         assert!(nearest <= 1e-6, "the image of {p} is {nearest} mm from the nearest node");
     }
-    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
-    for (_, f) in &faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
-    let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
-    assert_eq!(used.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    assert_eq!(euler_of_panels(&faces), 1, "one disc");
     let types = recount_types(&positions, &faces, 1.0);
     assert!(2 * types <= faces.len(), "{types} types of {} panels", faces.len());
 }
@@ -988,24 +953,11 @@ fn the_kaleidoscope_layout_is_exactly_symmetric_across_its_mirrors_and_rotation(
         let image = planes[0].0 + turn * (*p - planes[0].0);
         assert!(nearest(image) <= 1e-6, "the turned image of {p} is {} mm from the nearest node", nearest(image));
     }
-    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
-    for (_, f) in &faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
-    let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
-    assert_eq!(used.len() as i64 - sides.len() as i64 + faces.len() as i64, 1);
+    assert_eq!(euler_of_panels(&faces), 1, "one disc");
     let types = recount_types(&positions, &faces, 1.0);
     assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
     assert!(12 * types <= faces.len(), "{types} types of {} panels", faces.len());
-    let surface = obj_triangles(&input);
-    let worst = positions
-        .iter()
-        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
-        .fold(0.0, f64::max);
+    let worst = farthest_from_mesh(&positions, &input);
     assert!(worst <= 10.0 + 1e-6, "a node is {worst} mm from the design mesh");
     let report = run(&input, &dir.path().join("auto"), &common, None);
     let candidates = report["tessellation"]["candidates"].as_array().unwrap();
@@ -1020,4 +972,28 @@ fn the_kaleidoscope_layout_is_exactly_symmetric_across_its_mirrors_and_rotation(
     let message = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{message}");
     assert!(message.contains("--layout kaleidoscope: the design has 1 mirror plane(s)"), "{message}");
+}
+
+/// The Euler characteristic V − E + F of the panels of panels.obj, every edge asserted to lie in
+/// one or two of them.
+fn euler_of_panels(faces: &[(String, [usize; 3])]) -> i64 {
+    let mut sides: HashMap<(usize, usize), usize> = HashMap::new();
+    for (_, f) in faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *sides.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    assert!(sides.values().all(|c| *c <= 2), "an edge in more than two panels");
+    let used: std::collections::HashSet<usize> = faces.iter().flat_map(|(_, f)| *f).collect();
+    used.len() as i64 - sides.len() as i64 + faces.len() as i64
+}
+
+/// The largest distance of `positions` from the triangles of the OBJ mesh at `input`, mm.
+fn farthest_from_mesh(positions: &[DVec3], input: &Path) -> f64 {
+    let surface = obj_triangles(input);
+    positions
+        .iter()
+        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
+        .fold(0.0, f64::max)
 }
