@@ -505,14 +505,18 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
     for (k, axis) in axes.iter().enumerate() {
         let others: Vec<f64> = (0..3).filter(|i| *i != k).map(|i| moments[i]).collect();
         let max_order = if equal(others[0], others[1]) { 12 } else { 2 };
+        // the axis through the line two mirror planes found share where they hold one along it
+        // (refined planes: the samples' centroid is only nearly on the axis where the samples
+        // are few or their weights uneven), else through the centroid
+        let (point, axis) = axis_through_mirrors(&report.mirrors, *axis, centroid).unwrap_or((centroid, *axis));
         for order in (2..=max_order).rev() {
-            let candidate = Symmetry::Rotation { point: centroid, axis: *axis, order, max_error_mm: 0.0 };
+            let candidate = Symmetry::Rotation { point, axis, order, max_error_mm: 0.0 };
             if let Some(e) = image_error(surface, &set, |p| candidate.apply(p), tolerance_mm) {
                 let better = match report.rotation {
                     Some(Symmetry::Rotation { order: o, .. }) => order > o,
                     _ => true,
                 };
-                let found = Symmetry::Rotation { point: centroid, axis: *axis, order, max_error_mm: e };
+                let found = Symmetry::Rotation { point, axis, order, max_error_mm: e };
                 if better {
                     report.rotation = Some(found);
                 }
@@ -527,6 +531,35 @@ fn detect_on(surface: &dyn ReferenceSurface, all: Vec<Sample>, tolerance_mm: f64
     };
     report.rotations.sort_by_key(|r| std::cmp::Reverse(order(r)));
     report
+}
+
+/// The line two of `mirrors` share, when it runs along `axis` (within the angle two planes are
+/// the same by): its point level with `near` and its direction (on the side of `axis`); `None`
+/// when no two do.
+fn axis_through_mirrors(mirrors: &[Symmetry], axis: DVec3, near: DVec3) -> Option<(DVec3, DVec3)> {
+    let planes: Vec<(DVec3, DVec3)> = mirrors
+        .iter()
+        .filter_map(|m| match *m {
+            Symmetry::Mirror { point, normal, .. } => Some((point, normal)),
+            Symmetry::Rotation { .. } => None,
+        })
+        .collect();
+    for (i, (p, n)) in planes.iter().enumerate() {
+        for (q, m) in &planes[i + 1..] {
+            let d = n.cross(*m);
+            if d.length() < 0.1 || d.normalize().dot(axis).abs() < SAME_PLANE_COS {
+                continue;
+            }
+            // on both planes, and level with `near` along the axis
+            let d = if d.dot(axis) < 0.0 { -d.normalize() } else { d.normalize() };
+            let rows = DMat3::from_cols(*n, *m, d).transpose();
+            let x = rows.inverse() * DVec3::new(n.dot(*p), m.dot(*q), d.dot(near));
+            if x.is_finite() {
+                return Some((x, d));
+            }
+        }
+    }
+    None
 }
 
 /// A mirror as an affine map of the (u, v) domain: `uv ↦ a · uv + b`, with the line it fixes

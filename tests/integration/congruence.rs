@@ -997,3 +997,31 @@ fn farthest_from_mesh(positions: &[DVec3], input: &Path) -> f64 {
         .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
         .fold(0.0, f64::max)
 }
+
+/// A rotation's axis is the line the mirror planes found through it share (they are refined;
+/// the samples' centroid is only nearly on the axis where the samples are few and unevenly
+/// weighted): a heptagonal pyramid of seven facets (too few vertices to sample it at them, so it
+/// is sampled over its (u, v) domain) has its 7-fold rotation within 0.5 mm about a vertical
+/// axis through its apex's neighbourhood (1.28 mm about the centroid of its samples).
+#[test]
+fn a_rotation_turns_about_the_line_its_mirror_planes_share() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("pyramid.obj");
+    let mut text = String::from("v 0 0 500\n");
+    for k in 0..7 {
+        let a = std::f64::consts::TAU * f64::from(k) / 7.0;
+        text += &format!("v {} {} 0\n", 2_000.0 * a.cos(), 2_000.0 * a.sin());
+    }
+    for k in 0..7 {
+        text += &format!("f 1 {} {}\n", k + 2, (k + 1) % 7 + 2);
+    }
+    std::fs::write(&input, text).unwrap();
+    let report = run(&input, &dir.path().join("out"), &["--edge-length", "700", "--layout", "wedge"], None);
+    let used = &report["tessellation"]["symmetry"]["used"];
+    assert_eq!(used["order"], 7, "{used}");
+    assert!(used["max_error_mm"].as_f64().unwrap() < 0.5, "{used}");
+    let vec = |v: &Value| DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap());
+    let (point, axis) = (vec(&used["point"]), vec(&used["axis"]));
+    assert!(axis.z.abs() > 1.0 - 1e-6, "{axis}");
+    assert!(DVec3::new(point.x, point.y, 0.0).length() < 1.0, "the axis passes {point}");
+}
