@@ -121,7 +121,7 @@ pub fn delaunay_quarter(
     options: &DelaunayOptions,
     mirrors: &[UvMirror; 2],
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
-    triangulate(surface, region, options, &mirrors.map(|m| m.line()))
+    delaunay_between(surface, region, options, &mirrors.map(|m| m.line()), None)
 }
 
 /// Triangulates the part of `region` on the positive side of both `lines` (the sector between two
@@ -239,7 +239,7 @@ pub fn delaunay_quarter_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
-    triangulate_with(surface, region, options, &mirrors.map(|m| m.line()), Some((uvs, edges)), None)
+    delaunay_between(surface, region, options, &mirrors.map(|m| m.line()), Some((uvs, edges)))
 }
 
 /// Whether each vertex lies on a cut line, from the vertices' line bits.
