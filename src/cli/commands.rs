@@ -301,6 +301,10 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
         (_, _, _, Some(d)) if t.method == "chebyshev" => {
             format!("a Chebyshev net at {} mm, constrained Delaunay along the boundary", d.target_edge_mm)
         }
+        (_, _, _, Some(d)) if t.method == "sides" => format!(
+            "two Chebyshev nets at {} mm from opposite corners along the sides, constrained Delaunay where they meet",
+            d.target_edge_mm
+        ),
         (_, _, _, Some(d)) => format!("constrained Delaunay at {} mm", d.target_edge_mm),
         _ => "the mesh's own triangles".to_string(),
     };

@@ -21,8 +21,8 @@ use crate::optimise::congruence::Glued;
 use crate::tessellation::{
     chebyshev, chebyshev_net_from, delaunay, delaunay_between, delaunay_half, delaunay_half_with_net, delaunay_quarter,
     delaunay_quarter_with_net, delaunay_wedge, delaunay_wedge_with_net, grid, half_of, kaleidoscope,
-    kaleidoscope_images, mirror_half, mirror_quarter, quad_counts, rotate_wedge, rotation_error_mm, symmetry_error_mm,
-    turn_wedge, unfold, DelaunayOptions, Density, GridOptions, HalfSurface, Spacing, WedgedMesh,
+    kaleidoscope_images, mirror_half, mirror_quarter, quad_counts, rotate_wedge, rotation_error_mm, sides,
+    symmetry_error_mm, turn_wedge, unfold, DelaunayOptions, Density, GridOptions, HalfSurface, Spacing, WedgedMesh,
 };
 
 /// The initial mesh, what made it, and (symmetric, quarter and wedge layouts) the symmetry it
@@ -458,6 +458,7 @@ fn check_sides(surface: &dyn ReferenceSurface, options: &PanelizeOptions) -> Res
         layout,
         Layout::Delaunay
             | Layout::Chebyshev
+            | Layout::Sides
             | Layout::Symmetric
             | Layout::Quarter
             | Layout::Wedge
@@ -660,6 +661,13 @@ fn plain(design: &Design, options: &PanelizeOptions, layout: Layout) -> Result<T
             let (surface, region) = design_region(design)?;
             let (mesh, r, _) = chebyshev(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
             let report = TessellationReport { delaunay: Some(r), ..TessellationReport::new("chebyshev", &mesh) };
+            (mesh, report)
+        }
+        _ if layout == Layout::Sides => {
+            let mm = retriangulation_edge(options, "sides")?;
+            let (surface, region) = design_region(design)?;
+            let (mesh, r, _) = sides(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
+            let report = TessellationReport { delaunay: Some(r), ..TessellationReport::new("sides", &mesh) };
             (mesh, report)
         }
         Design::Nurbs { .. } if layout == Layout::Delaunay => {
@@ -1304,10 +1312,10 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     if design.nurbs().is_some() {
         layouts.extend([Layout::Lattice, Layout::Grid]);
         if by_edge_length && !pole {
-            layouts.extend([Layout::Delaunay, Layout::Chebyshev]);
+            layouts.extend([Layout::Delaunay, Layout::Chebyshev, Layout::Sides]);
         }
     } else {
-        layouts.extend([Layout::Delaunay, Layout::Chebyshev]);
+        layouts.extend([Layout::Delaunay, Layout::Chebyshev, Layout::Sides]);
     }
     let mut best: Option<(usize, Tessellation)> = None;
     let mut candidates = Vec::new();

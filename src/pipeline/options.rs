@@ -354,6 +354,10 @@ pub enum Layout {
     /// A Chebyshev net of equal edges laid on the surface from its centre (every net panel is
     /// (L, L, d): one free length), with a Delaunay strip along the boundary.
     Chebyshev,
+    /// Two Chebyshev nets seeded at opposite corners of a four-sided boundary, each along the two
+    /// sides that meet there, so that the panels along every side are net panels too; a
+    /// Delaunay strip joins them along the diagonal between the other two corners.
+    Sides,
     /// Each layout that applies, keeping the one with the fewest panel types.
     Auto,
 }
@@ -370,6 +374,7 @@ impl Layout {
             Self::Wedge => "wedge",
             Self::Kaleidoscope => "kaleidoscope",
             Self::Chebyshev => "chebyshev",
+            Self::Sides => "sides",
             Self::Auto => "auto",
         }
     }
@@ -388,9 +393,10 @@ impl std::str::FromStr for Layout {
             "wedge" => Ok(Self::Wedge),
             "kaleidoscope" => Ok(Self::Kaleidoscope),
             "chebyshev" => Ok(Self::Chebyshev),
+            "sides" => Ok(Self::Sides),
             "auto" => Ok(Self::Auto),
             _ => Err(format!(
-                "unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, quarter, wedge, kaleidoscope, chebyshev or auto)"
+                "unknown layout '{s}' (expected grid, lattice, delaunay, symmetric, quarter, wedge, kaleidoscope, chebyshev, sides or auto)"
             )),
         }
     }

@@ -214,7 +214,7 @@ impl Prepared {
 
 /// Layouts built to repeat, which the relaxation would even out (and so lose their repetition):
 /// they are not relaxed unless asked.
-const REPEATING_LAYOUTS: [&str; 6] = ["lattice", "chebyshev", "symmetric", "quarter", "wedge", "kaleidoscope"];
+const REPEATING_LAYOUTS: [&str; 7] = ["lattice", "chebyshev", "sides", "symmetric", "quarter", "wedge", "kaleidoscope"];
 
 /// Tessellates and relaxes.
 ///

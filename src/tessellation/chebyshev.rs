@@ -14,7 +14,10 @@
 
 use glam::{DVec2, DVec3};
 
-use super::delaunay::{delaunay_with_net, DelaunayError, DelaunayOptions, DelaunayReport};
+use super::delaunay::{
+    boundary_corners, delaunay_with_net, delaunay_with_pinned_net, DelaunayError, DelaunayOptions, DelaunayReport,
+    CORNER_DEG,
+};
 use crate::geometry::{Mesh, ReferenceSurface, UvRegion};
 
 /// What the net covered.
@@ -61,8 +64,12 @@ impl Placed {
 
     /// Whether a node already lies within `MIN_GAP · L` of `p`.
     fn crowded(&self, p: DVec3) -> bool {
+        self.within(p, MIN_GAP * self.cell)
+    }
+
+    /// Whether a node lies within `gap` (at most the cell size) of `p`.
+    fn within(&self, p: DVec3, gap: f64) -> bool {
         let [i, j, k] = self.key(p);
-        let gap = MIN_GAP * self.cell;
         (-1..=1).any(|di| {
             (-1..=1).any(|dj| {
                 (-1..=1).any(|dk| {
@@ -141,14 +148,8 @@ pub fn chebyshev_net_from(
     // the net's extent in steps: the farthest lifted boundary point from the seed
     let reach = region.loops().iter().flatten().map(|uv| surface.point(*uv).distance(seed_p)).fold(0.0, f64::max);
     let n = ((reach / (l * 0.5)).ceil() as i64 + 2).min(4_000);
-    let side = (2 * n + 1) as usize;
-    let at = |i: i64, j: i64| -> Option<usize> {
-        (i.abs() <= n && j.abs() <= n).then(|| ((j + n) as usize) * side + (i + n) as usize)
-    };
-    let mut net: Vec<Option<Node>> = vec![None; side * side];
-    net[at(0, 0).expect("the seed is in the net")] = Some(Node { uv: seed_uv, p: seed_p });
-    let mut placed = Placed::new(l);
-    placed.insert(seed_p);
+    let mut grid = Grid::new(-n, n, l);
+    grid.set(0, 0, Node { uv: seed_uv, p: seed_p });
     // the generators: normal sections through the seed along t1 and t2, both ways
     for (di, dj, t) in [(1, 0, t1), (-1, 0, -t1), (0, 1, t2), (0, -1, -t2)] {
         let (mut prev, mut dir) = (Node { uv: seed_uv, p: seed_p }, t);
@@ -164,82 +165,304 @@ pub fn chebyshev_net_from(
             let Some(next) = solve(surface, region, start, prev.p, l, |x| ((x - prev.p).dot(b), b)) else {
                 break;
             };
-            if (next.p - prev.p).dot(dir) <= 0.0 || placed.crowded(next.p) {
+            if (next.p - prev.p).dot(dir) <= 0.0 || grid.placed.crowded(next.p) {
                 break;
             }
-            placed.insert(next.p);
-            net[at(di * k, dj * k).expect("inside the net")] = Some(next);
+            grid.set(di * k, dj * k, next);
             dir = (next.p - prev.p).normalize();
             duv = next.uv - prev.uv;
             prev = next;
         }
     }
-    // the quadrants, outward by rings; a node from any two placed neighbours that form a corner
-    for ring in 2..=2 * n {
-        for j in -n..=n {
-            let i_abs = ring - j.abs();
-            if i_abs < 1 || i_abs > n || j == 0 {
-                continue;
-            }
-            for i in [-i_abs, i_abs] {
-                let k = at(i, j).expect("inside");
-                if net[k].is_some() {
+    grid.fill(surface, region, l);
+    let (uvs, edges, _) = grid.net();
+    (uvs, edges)
+}
+
+/// A square net under construction: node (i, j) for `lo ≤ i, j ≤ n`, each cell holding the
+/// index of its node (4 bytes a cell: the grid spans the net's bounding square).
+struct Grid {
+    lo: i64,
+    n: i64,
+    cells: Vec<u32>,
+    nodes: Vec<Node>,
+    placed: Placed,
+}
+
+/// A grid cell without a node.
+const EMPTY: u32 = u32::MAX;
+
+impl Grid {
+    fn new(lo: i64, n: i64, l: f64) -> Self {
+        let side = (n - lo + 1) as usize;
+        Self { lo, n, cells: vec![EMPTY; side * side], nodes: Vec::new(), placed: Placed::new(l) }
+    }
+
+    fn at(&self, i: i64, j: i64) -> Option<usize> {
+        let (lo, n) = (self.lo, self.n);
+        let side = (n - lo + 1) as usize;
+        ((lo..=n).contains(&i) && (lo..=n).contains(&j)).then(|| ((j - lo) as usize) * side + (i - lo) as usize)
+    }
+
+    fn get(&self, i: i64, j: i64) -> Option<Node> {
+        self.at(i, j).and_then(|k| self.nodes.get(self.cells[k] as usize).copied())
+    }
+
+    fn set(&mut self, i: i64, j: i64, node: Node) {
+        let k = self.at(i, j).expect("inside the net");
+        self.placed.insert(node.p);
+        self.cells[k] = self.nodes.len() as u32;
+        self.nodes.push(node);
+    }
+
+    /// The quadrants, outward by rings from the generators (row and column 0): a node from any
+    /// two placed neighbours that form a corner, at distance `l` from both, opposite the quad's
+    /// fourth corner, and not sheared past the limits.
+    fn fill(&mut self, surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) {
+        let n = self.n;
+        for ring in 2..=2 * n {
+            for j in -n..=n {
+                let i_abs = ring - j.abs();
+                if i_abs < 1 || i_abs > n || j == 0 {
                     continue;
                 }
-                let (si, sj) = (i.signum(), j.signum());
-                let get = |i: i64, j: i64| at(i, j).and_then(|k| net[k]);
-                let (Some(a), Some(b), Some(c)) = (get(i - si, j), get(i, j - sj), get(i - si, j - sj)) else {
+                for i in [-i_abs, i_abs] {
+                    if self.get(i, j).is_some() {
+                        continue;
+                    }
+                    let (si, sj) = (i.signum(), j.signum());
+                    let (Some(a), Some(b), Some(c)) =
+                        (self.get(i - si, j), self.get(i, j - sj), self.get(i - si, j - sj))
+                    else {
+                        continue;
+                    };
+                    let start = a.uv + b.uv - c.uv;
+                    let node = solve(surface, region, start, a.p, l, |x| {
+                        let d = x - b.p;
+                        (d.length_squared() - l * l, 2.0 * d)
+                    });
+                    let Some(node) = node else { continue };
+                    let (ea, eb) = (a.p - node.p, b.p - node.p);
+                    let angle = ea.angle_between(eb).to_degrees();
+                    let far_side = (node.p - c.p).dot(a.p + b.p - 2.0 * c.p) > 0.0;
+                    if far_side && (MIN_ANGLE_DEG..=MAX_ANGLE_DEG).contains(&angle) && !self.placed.crowded(node.p) {
+                        self.set(i, j, node);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Keeps the nodes `keep` picks (by their place and node).
+    fn retain(&mut self, keep: impl Fn(i64, i64, &Node) -> bool) {
+        for j in self.lo..=self.n {
+            for i in self.lo..=self.n {
+                if self.get(i, j).is_some_and(|node| !keep(i, j, &node)) {
+                    let k = self.at(i, j).expect("inside");
+                    self.cells[k] = EMPTY;
+                }
+            }
+        }
+    }
+
+    /// The nodes' (u, v)s, the edges of the triangles (the quads' sides and the short diagonal of
+    /// every complete quad), and each node's place (i, j).
+    fn net(&self) -> (Vec<DVec2>, Vec<[u32; 2]>, Vec<[i64; 2]>) {
+        let (lo, n) = (self.lo, self.n);
+        let mut index = vec![u32::MAX; self.cells.len()];
+        let (mut uvs, mut places) = (Vec::new(), Vec::new());
+        for j in lo..=n {
+            for i in lo..=n {
+                let k = self.at(i, j).expect("inside");
+                if let Some(node) = self.get(i, j) {
+                    index[k] = uvs.len() as u32;
+                    uvs.push(node.uv);
+                    places.push([i, j]);
+                }
+            }
+        }
+        let kept = |i: i64, j: i64| self.at(i, j).filter(|k| index[*k] != u32::MAX);
+        let mut edges = Vec::new();
+        for j in lo..=n {
+            for i in lo..=n {
+                let Some(k) = kept(i, j) else { continue };
+                for (di, dj) in [(1, 0), (0, 1)] {
+                    if let Some(m) = kept(i + di, j + dj) {
+                        edges.push([index[k], index[m]]);
+                    }
+                }
+                let (Some(r), Some(u), Some(ru)) = (kept(i + 1, j), kept(i, j + 1), kept(i + 1, j + 1)) else {
                     continue;
                 };
-                let start = a.uv + b.uv - c.uv;
-                let node = solve(surface, region, start, a.p, l, |x| {
-                    let d = x - b.p;
-                    (d.length_squared() - l * l, 2.0 * d)
-                });
-                let Some(node) = node else { continue };
-                // opposite the fourth corner, and not sheared past the limits
-                let (ea, eb) = (a.p - node.p, b.p - node.p);
-                let angle = ea.angle_between(eb).to_degrees();
-                let far_side = (node.p - c.p).dot(a.p + b.p - 2.0 * c.p) > 0.0;
-                if far_side && (MIN_ANGLE_DEG..=MAX_ANGLE_DEG).contains(&angle) && !placed.crowded(node.p) {
-                    placed.insert(node.p);
-                    net[k] = Some(node);
-                }
-            }
-        }
-    }
-    // nodes and edges: the quad sides, and the short diagonal of every complete quad
-    let mut index = vec![u32::MAX; net.len()];
-    let mut uvs = Vec::new();
-    for (k, node) in net.iter().enumerate() {
-        if let Some(node) = node {
-            index[k] = uvs.len() as u32;
-            uvs.push(node.uv);
-        }
-    }
-    let mut edges = Vec::new();
-    for j in -n..=n {
-        for i in -n..=n {
-            let Some(k) = at(i, j).filter(|k| index[*k] != u32::MAX) else { continue };
-            for (di, dj) in [(1, 0), (0, 1)] {
-                if let Some(m) = at(i + di, j + dj).filter(|m| index[*m] != u32::MAX) {
-                    edges.push([index[k], index[m]]);
-                }
-            }
-            let (Some(r), Some(u)) = (at(i + 1, j), at(i, j + 1)) else { continue };
-            let Some(ru) = at(i + 1, j + 1) else { continue };
-            if [r, u, ru].iter().all(|x| index[*x] != u32::MAX) {
-                let (pr, pu) = (net[r].expect("kept").p, net[u].expect("kept").p);
-                let (pk, pru) = (net[k].expect("kept").p, net[ru].expect("kept").p);
-                if pr.distance(pu) <= pk.distance(pru) {
+                let p = |k: usize| self.nodes[self.cells[k] as usize].p;
+                if p(r).distance(p(u)) <= p(k).distance(p(ru)) {
                     edges.push([index[r], index[u]]);
                 } else {
                     edges.push([index[k], index[ru]]);
                 }
             }
         }
+        (uvs, edges, places)
     }
-    (uvs, edges)
+}
+
+/// Two Chebyshev nets laid along a four-sided boundary: each seeded at one of two opposite
+/// corners with its generators the two sides that meet there, stepped at chords of the edge
+/// length along the boundary itself, so that the panels along every side are net panels
+/// (`(L, L, d)`, repeating with the inside) instead of a strip cut across the net. The nets meet
+/// along the diagonal between the other two corners, where constrained Delaunay joins them.
+#[derive(Debug, Clone)]
+pub struct SideNets {
+    /// The region with the nets' points on the boundary inserted into its outer loop.
+    pub region: UvRegion,
+    pub uvs: Vec<DVec2>,
+    pub edges: Vec<[u32; 2]>,
+    /// Which points lie on the boundary (the generators).
+    pub pinned: Vec<bool>,
+}
+
+/// The nets of [`SideNets`] over `region` at edge length `l`.
+///
+/// # Errors
+/// [`DelaunayError::Sides`] when the region's outer loop does not have four corners;
+/// [`DelaunayError`] where its boundary cannot be flattened.
+pub fn side_nets(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) -> Result<SideNets, DelaunayError> {
+    let corners = boundary_corners(surface, region)?;
+    let lp = &region.loops()[0];
+    let c: Vec<usize> = (0..lp.len()).filter(|k| corners[0][*k]).collect();
+    if c.len() != 4 {
+        return Err(DelaunayError::Sides(format!(
+            "the side nets need a boundary of four sides; its outer loop has {} corners (turns over {CORNER_DEG}°)",
+            c.len()
+        )));
+    }
+    let m = lp.len();
+    // the loop's points from corner a to corner b, forward or backward
+    let chain = |a: usize, b: usize, forward: bool| -> Vec<usize> {
+        let mut out = vec![a];
+        let mut k = a;
+        while k != b {
+            k = if forward { (k + 1) % m } else { (k + m - 1) % m };
+            out.push(k);
+        }
+        out
+    };
+    // the generators of the net at corner c[q]: forward to the next corner, backward to the last
+    let mut pins: Vec<(usize, f64, DVec2)> = Vec::new();
+    let mut grids = Vec::new();
+    for q in [0, 2] {
+        let (here, next, last) = (c[q], c[(q + 1) % 4], c[(q + 3) % 4]);
+        let gi = walk(surface, lp, &chain(here, next, true), l);
+        let gj = walk(surface, lp, &chain(here, last, false), l);
+        let n = gi.len().max(gj.len()) as i64 + 1;
+        if n > MAX_SIDE_STEPS {
+            return Err(DelaunayError::Sides(format!(
+                "a side of the boundary is more than {MAX_SIDE_STEPS} edges long at this edge length; raise --edge-length"
+            )));
+        }
+        let mut grid = Grid::new(0, n, l);
+        let corner = Node { uv: lp[here], p: surface.point(lp[here]) };
+        grid.set(0, 0, corner);
+        for (k, (seg, t, uv)) in gi.iter().enumerate() {
+            grid.set(k as i64 + 1, 0, Node { uv: *uv, p: surface.point(*uv) });
+            pins.push((*seg, *t, *uv));
+        }
+        for (k, (seg, t, uv)) in gj.iter().enumerate() {
+            grid.set(0, k as i64 + 1, Node { uv: *uv, p: surface.point(*uv) });
+            pins.push((*seg, *t, *uv));
+        }
+        grid.fill(surface, region, l);
+        // each net keeps its side of the diagonal between the other two corners
+        let (a, b) = (lp[c[(q + 1) % 4]], lp[c[(q + 3) % 4]]);
+        let side = |uv: DVec2| (b - a).perp_dot(uv - a);
+        let own = side(lp[here]).signum();
+        grid.retain(|i, j, node| i == 0 || j == 0 || side(node.uv) * own > 0.0);
+        grids.push(grid);
+    }
+    // the second net gives way where it meets the first
+    let mut near_first = Placed::new(l);
+    for node in grids[0].cells.iter().filter_map(|k| grids[0].nodes.get(*k as usize)) {
+        near_first.insert(node.p);
+    }
+    grids[1].retain(|i, j, node| i == 0 || j == 0 || !near_first.within(node.p, SEAM_GAP * l));
+    let (mut uvs, mut edges, mut pinned) = (Vec::new(), Vec::new(), Vec::new());
+    for grid in &grids {
+        let (u, e, places) = grid.net();
+        let offset = uvs.len() as u32;
+        uvs.extend(u);
+        edges.extend(e.iter().map(|[a, b]| [a + offset, b + offset]));
+        pinned.extend(places.iter().map(|[i, j]| *i == 0 || *j == 0));
+    }
+    // the outer loop with the generators' points inserted where they lie
+    pins.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut outer = Vec::with_capacity(m + pins.len());
+    let mut next_pin = pins.iter().peekable();
+    for (k, uv) in lp.iter().enumerate() {
+        outer.push(*uv);
+        while let Some((_, _, p)) = next_pin.next_if(|(seg, _, _)| *seg == k) {
+            outer.push(*p);
+        }
+    }
+    let mut loops = vec![outer];
+    loops.extend(region.loops()[1..].iter().cloned());
+    let region = UvRegion::new(loops).map_err(DelaunayError::Boundary)?;
+    Ok(SideNets { region, uvs, edges, pinned })
+}
+
+/// Most steps along one side of the boundary (a side net's grid is the square of this).
+const MAX_SIDE_STEPS: i64 = 4_000;
+
+/// Where two side nets meet, the second's nodes keep this fraction of the edge length from the
+/// first's.
+const SEAM_GAP: f64 = 0.5;
+
+/// Points along the loop `lp` through its points `path` (from one corner to the next) at chords
+/// of `l` on the surface, each as (the loop segment it lies on, its parameter on that segment from
+/// the segment's first point, its (u, v)); the corners themselves are left out, and the last point
+/// is dropped when it would leave a piece under half an edge before the end.
+fn walk(surface: &dyn ReferenceSurface, lp: &[DVec2], path: &[usize], l: f64) -> Vec<(usize, f64, DVec2)> {
+    let m = lp.len();
+    let mut out = Vec::new();
+    let mut prev = surface.point(lp[path[0]]);
+    for pair in path.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let forward = b == (a + 1) % m;
+        let (seg, ua, ub) = if forward { (a, lp[a], lp[b]) } else { (b, lp[a], lp[b]) };
+        let chord = surface.point(ua).distance(surface.point(ub));
+        let steps = (8.0 + (chord / (l / 8.0)).ceil()).min(10_000.0) as usize;
+        let mut s0 = 0.0;
+        let mut k = 1;
+        while k <= steps {
+            if out.len() as i64 > MAX_SIDE_STEPS {
+                return out;
+            }
+            let s1 = k as f64 / steps as f64;
+            if surface.point(ua.lerp(ub, s1)).distance(prev) >= l {
+                // the crossing between s0 and s1, by bisection
+                let (mut lo, mut hi) = (s0, s1);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if surface.point(ua.lerp(ub, mid)).distance(prev) >= l {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                let uv = ua.lerp(ub, hi);
+                prev = surface.point(uv);
+                out.push((seg, if forward { hi } else { 1.0 - hi }, uv));
+                s0 = hi;
+                continue;
+            }
+            s0 = s1;
+            k += 1;
+        }
+    }
+    let end = surface.point(lp[*path.last().expect("a path has its ends")]);
+    if out.last().is_some_and(|(_, _, uv)| surface.point(*uv).distance(end) < 0.5 * l) {
+        out.pop();
+    }
+    out
 }
 
 /// The Chebyshev-net layout of `region` at `options.edge_length_mm`: the net, with the boundary
@@ -262,6 +485,31 @@ pub fn chebyshev(
     let (uvs, edges) = chebyshev_net(surface, region, h);
     let net = NetReport { nodes: uvs.len(), edges: edges.len() };
     let (mesh, report) = delaunay_with_net(surface, region, options, &uvs, &edges)?;
+    Ok((mesh, report, net))
+}
+
+/// The side-nets layout of `region` at `options.edge_length_mm` ([`SideNets`]): the nets, joined
+/// along their seam and any holes by constrained Delaunay.
+///
+/// # Errors
+/// As [`side_nets`] and [`super::delaunay`].
+///
+/// # Complexity
+/// O(n) Newton solves for the nets' n nodes, O(b) surface points for the walk along the boundary's b
+/// loop points, then the triangulation's O(n log n).
+pub fn sides(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+) -> Result<(Mesh, DelaunayReport, NetReport), DelaunayError> {
+    let h = options.edge_length_mm;
+    if !(h.is_finite() && h > 0.0) {
+        return Err(DelaunayError::BadEdgeLength(h));
+    }
+    let nets = side_nets(surface, region, h)?;
+    let net = NetReport { nodes: nets.uvs.len(), edges: nets.edges.len() };
+    let (mesh, report) =
+        delaunay_with_pinned_net(surface, &nets.region, options, &nets.uvs, &nets.edges, &nets.pinned)?;
     Ok((mesh, report, net))
 }
 

@@ -70,6 +70,9 @@ pub enum DelaunayError {
     /// The wedge's two sides cannot be laid out as images of each other.
     #[error("{0}")]
     Wedge(String),
+    /// The side nets do not apply to the boundary.
+    #[error("{0}")]
+    Sides(String),
 }
 
 /// Most vertices of one triangulation.
@@ -139,7 +142,7 @@ pub fn delaunay_between(
     lines: &[UvLine; 2],
     net: Option<(&[DVec2], &[[u32; 2]])>,
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
-    triangulate_with(surface, region, options, lines, net, None)
+    triangulate_with(surface, region, options, lines, net.map(|(uvs, edges)| Net::free(uvs, edges)), None)
 }
 
 /// Triangulates one wedge of `region` for the rotation `rotation` of order k (a sector of angle
@@ -176,7 +179,7 @@ pub fn delaunay_wedge_with_net(
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport, Vec<u8>), DelaunayError> {
     let sides = WedgeSides::new(rotation)?;
-    triangulate_with(surface, region, options, &sides.lines(), Some((uvs, edges)), Some(&sides))
+    triangulate_with(surface, region, options, &sides.lines(), Some(Net::free(uvs, edges)), Some(&sides))
 }
 
 /// The two sides of a wedge: rays from the rotation's fixed point along `dirs[0]` (+u) and its
@@ -260,12 +263,29 @@ pub fn delaunay_half_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate_with(surface, region, options, &[mirror.line()], Some((uvs, edges)), None)
+    triangulate_with(surface, region, options, &[mirror.line()], Some(Net::free(uvs, edges)), None)
         .map(|(m, r, on)| (m, r, lines(&on)))
 }
 
-/// Points in (u, v) with edges between them that must stay edges (a net).
-type Net<'a> = (&'a [DVec2], &'a [[u32; 2]]);
+/// Points in (u, v) with edges between them that must stay edges (a net); the points `pinned`
+/// lie on the region's boundary loops, as vertices of them (a net laid along the boundary).
+#[derive(Clone, Copy)]
+struct Net<'a> {
+    uvs: &'a [DVec2],
+    edges: &'a [[u32; 2]],
+    pinned: &'a [bool],
+}
+
+impl<'a> Net<'a> {
+    /// A net with no point on the boundary.
+    fn free(uvs: &'a [DVec2], edges: &'a [[u32; 2]]) -> Self {
+        Self { uvs, edges, pinned: &[] }
+    }
+
+    fn is_pinned(&self, k: usize) -> bool {
+        self.pinned.get(k).copied().unwrap_or(false)
+    }
+}
 
 /// Triangulates `region` with the boundary resampled at the edge length and the inside filled
 /// with the net's points `uvs`, keeping those clear of the boundary, and an equilateral lattice
@@ -281,7 +301,25 @@ pub fn delaunay_with_net(
     uvs: &[DVec2],
     edges: &[[u32; 2]],
 ) -> Result<(Mesh, DelaunayReport), DelaunayError> {
-    triangulate_with(surface, region, options, &[], Some((uvs, edges)), None).map(|(m, r, _)| (m, r))
+    triangulate_with(surface, region, options, &[], Some(Net::free(uvs, edges)), None).map(|(m, r, _)| (m, r))
+}
+
+/// As [`delaunay_with_net`], for a net laid along the boundary: the points `pinned` are vertices
+/// of `region`'s loops, kept as corners of the boundary's resampling (so the boundary runs
+/// through them and the net's edges from them are constraints), and the net's points joined to
+/// them by an edge may come nearer the boundary than a free net's.
+///
+/// # Errors
+/// As [`delaunay`].
+pub fn delaunay_with_pinned_net(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    uvs: &[DVec2],
+    edges: &[[u32; 2]],
+    pinned: &[bool],
+) -> Result<(Mesh, DelaunayReport), DelaunayError> {
+    triangulate_with(surface, region, options, &[], Some(Net { uvs, edges, pinned }), None).map(|(m, r, _)| (m, r))
 }
 
 /// The runs of `creases` on the kept side of `mirror`'s line, each cut where it meets the line
@@ -440,10 +478,15 @@ fn triangulate_with(
     }
     let crease_ends: std::collections::HashSet<[u64; 2]> =
         creases.iter().flat_map(|c| [bits(c[0]), bits(c[c.len() - 1])]).collect();
+    // a net's points on the boundary, kept as corners
+    let pins: std::collections::HashSet<[u64; 2]> =
+        net.map(|n| (0..n.uvs.len()).filter(|k| n.is_pinned(*k)).map(|k| bits(n.uvs[k])).collect()).unwrap_or_default();
     let forced: Vec<Vec<bool>> = loops
         .iter()
         .zip(forced)
-        .map(|(lp, f)| lp.iter().zip(f).map(|(uv, f)| f || crease_ends.contains(&bits(*uv))).collect())
+        .map(|(lp, f)| {
+            lp.iter().zip(f).map(|(uv, f)| f || crease_ends.contains(&bits(*uv)) || pins.contains(&bits(*uv))).collect()
+        })
         .collect();
     let corners = loop_corners(surface, &metric, &loops, &forced);
     let resampled: Vec<Vec<(DVec2, DVec2)>> =
@@ -456,6 +499,8 @@ fn triangulate_with(
     // the vertex of each crossing of the cut line, by its exact (u, v)
     let mut crossing_vertex: std::collections::HashMap<[u64; 2], usize> = std::collections::HashMap::new();
     let mut tips = Vec::new();
+    // the boundary vertex of each of a net's pinned points
+    let mut pin_vertex: std::collections::HashMap<[u64; 2], usize> = std::collections::HashMap::new();
     for lp in &resampled {
         let index: Vec<Option<usize>> = lp
             .iter()
@@ -463,6 +508,9 @@ fn triangulate_with(
                 (side(*uv) >= -on_line_eps).then(|| {
                     vertices.push(Point2::new(p.x, p.y));
                     known_uv.push(*uv);
+                    if pins.contains(&bits(*uv)) {
+                        pin_vertex.insert(bits(*uv), vertices.len() - 1);
+                    }
                     if side(*uv).abs() <= on_line_eps {
                         crossing_vertex.insert([uv.x.to_bits(), uv.y.to_bits()], vertices.len() - 1);
                     }
@@ -605,9 +653,9 @@ fn triangulate_with(
     let boundary_vertices = vertices.len();
     // the inside: a lattice or the given net, clear of the boundary (and of the cut line and the
     // creases)
-    let clear = |p: DVec2, uv: DVec2| -> bool {
+    let clear_by = |p: DVec2, uv: DVec2, clearance: f64| -> bool {
         if !boundary.contains(p)
-            || boundary.is_within_of_boundary(p, CLEARANCE * h)
+            || boundary.is_within_of_boundary(p, clearance * h)
             || crease_lines.near(p, CLEARANCE * h)
         {
             return false;
@@ -617,6 +665,7 @@ fn triangulate_with(
             s > 0.0 && p.distance(metric.to_plane(uv - s * m.normal)) >= CLEARANCE * h
         })
     };
+    let clear = |p: DVec2, uv: DVec2| clear_by(p, uv, CLEARANCE);
     // with a net, constraint edges also run inside the region, so spade's parity rule for outer
     // faces marks some net faces as outer: that only spares them the refinement (they are sound),
     // and faces are kept by whether their centroid is inside
@@ -624,20 +673,34 @@ fn triangulate_with(
     // the net's points (clear of the boundary) with its edges between kept points as constraints
     let mut net_cells: std::collections::HashMap<(i64, i64), Vec<DVec2>> = std::collections::HashMap::new();
     let cell = |p: DVec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
-    if let Some((uvs, net_edges)) = net {
-        let mut index = vec![usize::MAX; uvs.len()];
-        for (k, uv) in uvs.iter().enumerate() {
+    if let Some(net) = net {
+        let mut index = vec![usize::MAX; net.uvs.len()];
+        // points joined to a pinned one (the net's first row off the boundary)
+        let mut anchored = vec![false; net.uvs.len()];
+        for [a, b] in net.edges {
+            let (a, b) = (*a as usize, *b as usize);
+            anchored[a] |= net.is_pinned(b);
+            anchored[b] |= net.is_pinned(a);
+        }
+        for (k, uv) in net.uvs.iter().enumerate() {
             let p = metric.to_plane(*uv);
-            if clear(p, *uv) {
+            if net.is_pinned(k) {
+                if let Some(v) = pin_vertex.get(&bits(*uv)) {
+                    index[k] = *v;
+                    net_cells.entry(cell(p)).or_default().push(p);
+                }
+            } else if clear_by(p, *uv, if anchored[k] { PINNED_CLEARANCE } else { CLEARANCE }) {
                 index[k] = vertices.len();
                 vertices.push(Point2::new(p.x, p.y));
                 known_uv.push(*uv);
                 net_cells.entry(cell(p)).or_default().push(p);
             }
         }
-        for [a, b] in net_edges {
-            let (a, b) = (index[*a as usize], index[*b as usize]);
-            if a != usize::MAX && b != usize::MAX {
+        for [a, b] in net.edges {
+            let (ka, kb) = (*a as usize, *b as usize);
+            let (a, b) = (index[ka], index[kb]);
+            // two pinned points are joined by the boundary's own edge
+            if a != usize::MAX && b != usize::MAX && !(net.is_pinned(ka) && net.is_pinned(kb)) {
                 edges.push([a, b]);
             }
         }
@@ -996,8 +1059,12 @@ const CREASE_CLEARANCE: f64 = 0.25;
 /// its nodes.
 const NET_CLEARANCE: f64 = 0.75;
 
+/// A net's points joined by an edge to one pinned on the boundary keep this fraction of the edge
+/// length from the boundary (their own edges to the boundary make the panels there).
+const PINNED_CLEARANCE: f64 = 0.25;
+
 /// Corners sharper than this turn (degrees) are kept when a boundary loop is resampled.
-const CORNER_DEG: f64 = 25.0;
+pub(crate) const CORNER_DEG: f64 = 25.0;
 
 /// The flattening of the (u, v) plane: per-axis mean arc length, then a linear map.
 struct Flattening {
@@ -1186,6 +1253,20 @@ impl CreaseClearance {
             })
         })
     }
+}
+
+/// Which points of each of `region`'s loops are corners, as the boundary's resampling keeps them
+/// (see [`loop_corners`]).
+///
+/// # Errors
+/// [`DelaunayError`] where the region cannot be flattened.
+pub(crate) fn boundary_corners(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+) -> Result<Vec<Vec<bool>>, DelaunayError> {
+    let metric = Flattening::of(surface, region)?;
+    let forced: Vec<Vec<bool>> = region.loops().iter().map(|lp| vec![false; lp.len()]).collect();
+    Ok(loop_corners(surface, &metric, region.loops(), &forced))
 }
 
 /// The points of every loop that are corners: where the loop turns by more than [`CORNER_DEG`]
