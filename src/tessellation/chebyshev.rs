@@ -348,7 +348,7 @@ pub fn side_nets(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) -> R
         out
     };
     // the generators of the net at corner c[q]: forward to the next corner, backward to the last
-    let mut pins: Vec<(usize, f64, DVec2)> = Vec::new();
+    let mut pins: Vec<(Option<usize>, f64, DVec2)> = Vec::new();
     let mut grids = Vec::new();
     for q in [0, 2] {
         let (here, next, last) = (c[q], c[(q + 1) % 4], c[(q + 3) % 4]);
@@ -394,9 +394,11 @@ pub fn side_nets(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) -> R
         pinned.extend(places.iter().map(|[i, j]| *i == 0 || *j == 0));
     }
     // the outer loop with the generators' points inserted where they lie
-    pins.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let mut outer = Vec::with_capacity(m + pins.len());
-    let mut next_pin = pins.iter().peekable();
+    let mut inserted: Vec<(usize, f64, DVec2)> =
+        pins.iter().filter_map(|(seg, t, uv)| seg.map(|seg| (seg, *t, *uv))).collect();
+    inserted.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut outer = Vec::with_capacity(m + inserted.len());
+    let mut next_pin = inserted.iter().peekable();
     for (k, uv) in lp.iter().enumerate() {
         outer.push(*uv);
         while let Some((_, _, p)) = next_pin.next_if(|(seg, _, _)| *seg == k) {
@@ -417,10 +419,11 @@ const MAX_SIDE_STEPS: i64 = 4_000;
 const SEAM_GAP: f64 = 0.5;
 
 /// Points along the loop `lp` through its points `path` (from one corner to the next) at chords
-/// of `l` on the surface, each as (the loop segment it lies on, its parameter on that segment from
-/// the segment's first point, its (u, v)); the corners themselves are left out, and the last point
-/// is dropped when it would leave a piece under half an edge before the end.
-fn walk(surface: &dyn ReferenceSurface, lp: &[DVec2], path: &[usize], l: f64) -> Vec<(usize, f64, DVec2)> {
+/// of `l` on the surface, each as (the loop segment it lies inside, `None` when it is a loop point;
+/// its parameter on that segment from the segment's first point; its (u, v)); the corners
+/// themselves are left out, and the last point is dropped when it would leave a piece under half
+/// an edge before the end.
+fn walk(surface: &dyn ReferenceSurface, lp: &[DVec2], path: &[usize], l: f64) -> Vec<(Option<usize>, f64, DVec2)> {
     let m = lp.len();
     let mut out = Vec::new();
     let mut prev = surface.point(lp[path[0]]);
@@ -448,9 +451,10 @@ fn walk(surface: &dyn ReferenceSurface, lp: &[DVec2], path: &[usize], l: f64) ->
                         lo = mid;
                     }
                 }
-                let uv = ua.lerp(ub, hi);
+                // a point on the segment's end is that loop point itself (not inserted again)
+                let (uv, at) = if hi >= 1.0 - 1e-12 { (ub, None) } else { (ua.lerp(ub, hi), Some(seg)) };
                 prev = surface.point(uv);
-                out.push((seg, if forward { hi } else { 1.0 - hi }, uv));
+                out.push((at, if forward { hi } else { 1.0 - hi }, uv));
                 s0 = hi;
                 continue;
             }
@@ -567,5 +571,70 @@ mod tests {
                 .fold(180.0, f64::min);
             assert!(smallest > 15.0, "face {f}: {smallest}");
         }
+    }
+
+    #[test]
+    fn the_side_nets_step_the_edge_length_along_the_saddles_sides() {
+        let s = shapes::saddle();
+        let d = ReferenceSurface::domain(&s);
+        let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
+        let region = UvRegion::new(vec![rect]).unwrap();
+        let l = 1_000.0;
+        let nets = side_nets(&s, &region, l).unwrap();
+        // every pinned point is a point of the new outer loop, and the loop only gained points
+        let outer = &nets.region.loops()[0];
+        let bits = |uv: DVec2| [uv.x.to_bits(), uv.y.to_bits()];
+        let on_loop: std::collections::HashSet<_> = outer.iter().map(|uv| bits(*uv)).collect();
+        let pins: Vec<DVec2> = (0..nets.uvs.len()).filter(|k| nets.pinned[*k]).map(|k| nets.uvs[k]).collect();
+        assert!(pins.iter().all(|uv| on_loop.contains(&bits(*uv))));
+        assert_eq!(outer.len(), 4 + pins.len() - 2, "the two seed corners were loop points already");
+        // the loop's pieces are chords of L on the surface, but for the one at each far corner
+        let chords: Vec<f64> =
+            (0..outer.len()).map(|k| s.point(outer[k]).distance(s.point(outer[(k + 1) % outer.len()]))).collect();
+        let exact = chords.iter().filter(|c| (**c - l).abs() < 1e-6).count();
+        assert!(exact + 4 >= chords.len(), "{exact} of {} boundary pieces are {l} mm: {chords:?}", chords.len());
+        // and the nets' quad sides are L too
+        let quad_sides = nets.edges.iter().filter(|[a, b]| {
+            let len = s.point(nets.uvs[*a as usize]).distance(s.point(nets.uvs[*b as usize]));
+            (len - l).abs() < 1e-6
+        });
+        assert!(quad_sides.count() * 3 >= nets.edges.len() * 2 - 200, "most edges are sides of length L");
+        // the layout: whole, sound, the boundary's edges L but near the far corners
+        let (m, _, net) = sides(&s, &region, &DelaunayOptions { edge_length_mm: l, ..Default::default() }).unwrap();
+        assert!(m.validate().is_empty(), "{:?}", m.validate());
+        let topo = m.topology();
+        assert_eq!(topo.boundary_loops.len(), 1);
+        assert!(net.nodes * 10 >= m.vertex_count() * 9, "the nets make most of the nodes");
+        let boundary: Vec<f64> = topo.boundary_loops[0]
+            .iter()
+            .zip(topo.boundary_loops[0].iter().cycle().skip(1))
+            .map(|(a, b)| m.positions[*a as usize].distance(m.positions[*b as usize]))
+            .collect();
+        let exact = boundary.iter().filter(|c| (**c - l).abs() < 1e-6).count();
+        assert!(exact + 4 >= boundary.len(), "{exact} of {} boundary edges are {l} mm", boundary.len());
+        for f in 0..m.faces.len() {
+            let [p, q, r] = m.triangle(f);
+            let smallest = [(p, q, r), (q, r, p), (r, p, q)]
+                .map(|(a, b, c)| (b - a).angle_between(c - a).to_degrees())
+                .into_iter()
+                .fold(180.0, f64::min);
+            assert!(smallest > 15.0, "face {f}: {smallest}");
+        }
+    }
+
+    #[test]
+    fn the_side_nets_refuse_a_boundary_without_four_corners() {
+        let s = shapes::saddle();
+        let d = ReferenceSurface::domain(&s);
+        let (c, r) = ((d.min + d.max) * 0.5, 0.4 * (d.max - d.min));
+        let disc: Vec<DVec2> = (0..64)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 64.0;
+                c + DVec2::new(r.x * t.cos(), r.y * t.sin())
+            })
+            .collect();
+        let region = UvRegion::new(vec![disc]).unwrap();
+        let err = side_nets(&s, &region, 1_000.0).unwrap_err();
+        assert!(err.to_string().contains("need a boundary of four sides; its outer loop has 0 corners"), "{err}");
     }
 }

@@ -321,22 +321,57 @@ fn min_angles(positions: &[DVec3], faces: &[(String, [usize; 3])]) -> Vec<f64> {
         .collect()
 }
 
+/// How many of panels.obj's groups (types, as [`recount_types`] checks them) the panels with an
+/// edge on the boundary (an edge of one panel only) fall in, and how many such panels there are.
+fn boundary_panel_types(faces: &[(String, [usize; 3])]) -> (usize, usize) {
+    let mut uses: HashMap<(usize, usize), usize> = HashMap::new();
+    for (_, f) in faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    let on_boundary: Vec<&str> = faces
+        .iter()
+        .filter(|(_, f)| (0..3).any(|k| uses[&(f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]))] == 1))
+        .map(|(g, _)| g.as_str())
+        .collect();
+    (on_boundary.iter().collect::<std::collections::HashSet<_>>().len(), on_boundary.len())
+}
+
+/// The saddle within 10 mm (issue 19's target: at most 12% of its panels as types): auto keeps the
+/// side nets, whose panels along the boundary repeat like the inside's (a net laid from the centre
+/// leaves a strip of boundary panels each its own type), and the Chebyshev net from the centre
+/// still halves the grid's types. Recounted from panels.obj, every node within the budget of the
+/// NURBS, the panels sound.
 #[test]
-fn the_chebyshev_layout_halves_the_saddles_grid_types_with_sound_panels() {
+fn the_side_nets_bring_the_saddle_under_an_eighth_of_its_panels_as_types() {
     let dir = tempfile::tempdir().unwrap();
     let (tol, budget) = (1.0, 10.0);
     let report = run(&fixture("saddle.json"), dir.path(), &["--edge-length", "1000", "--max-deviation", "10"], None);
     let t = &report["tessellation"];
-    assert_eq!(t["method"], "chebyshev", "{t}");
+    assert_eq!(t["method"], "sides", "{t}");
     let candidates = t["candidates"].as_array().unwrap();
     let types_of = |name: &str| candidates.iter().find(|c| c["layout"] == name).unwrap()["types"].as_u64().unwrap();
-    // the saddle has no symmetry: auto tried grid, lattice, delaunay and chebyshev only
+    // the saddle has no symmetry: auto tried grid, lattice, delaunay, chebyshev and sides only
     assert!(candidates.iter().all(|c| c["layout"] != "symmetric"), "{candidates:?}");
+    assert!(
+        2 * types_of("chebyshev") <= types_of("grid"),
+        "chebyshev {} against grid {}",
+        types_of("chebyshev"),
+        types_of("grid")
+    );
     let after = report["panel_types_after"].as_u64().unwrap();
-    assert!(2 * after <= types_of("grid"), "{after} types against the grid's {}", types_of("grid"));
+    let panels = report["panels"].as_u64().unwrap();
+    assert!(after * 100 <= 12 * panels, "{after} types of {panels} panels");
     // an independent recount, the budget, and panels still sound (no slivers, no stretched edges)
     let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
     assert_eq!(recount_types(&positions, &faces, tol) as u64, after);
+    let (boundary_types, boundary_panels) = boundary_panel_types(&faces);
+    assert!(
+        5 * boundary_types <= 3 * boundary_panels,
+        "{boundary_types} types among {boundary_panels} boundary panels"
+    );
     let surface = saddle_surface();
     let worst = positions.iter().map(|p| surface.closest_point(*p, None).distance).fold(0.0, f64::max);
     assert!(worst <= budget + 1e-6, "a node is {worst} mm from the surface");
@@ -344,8 +379,58 @@ fn the_chebyshev_layout_halves_the_saddles_grid_types_with_sound_panels() {
     assert!(smallest >= 15.0, "a panel has a {smallest:.1}° corner");
     let longest = faces.iter().flat_map(|(_, f)| sorted_edges(f.map(|i| positions[i]))).fold(0.0, f64::max);
     assert!(longest <= 2_500.0, "an edge of {longest:.0} mm at a 1,000 mm edge length");
+    // the net from the centre, asked for, leaves the boundary's panels each its own type
+    let centre = dir.path().join("chebyshev");
+    run(
+        &fixture("saddle.json"),
+        &centre,
+        &["--edge-length", "1000", "--max-deviation", "10", "--layout", "chebyshev"],
+        None,
+    );
+    let (positions, faces) = read_obj(&centre.join("panels.obj"));
+    recount_types(&positions, &faces, tol);
+    let (types, panels) = boundary_panel_types(&faces);
+    assert!(10 * types >= 9 * panels, "{types} types among {panels} boundary panels from the centre's net");
 }
 
+/// Williams's Great Court roof as the designer's mesh of the fixtures (3,312 triangles, its faces
+/// not symmetric): within 20 mm at 2 m, at most a quarter of its panels as types, and with
+/// `--max-kink-change 2` at most 35% (issue 19's targets), the side nets kept by auto; recounted
+/// from panels.obj, every node within 20 mm of the mesh (brute force over its triangles), and
+/// every kink within 2° of the layout's (the same run stopped before the solve).
+#[test]
+fn williams_designer_mesh_takes_under_a_quarter_of_its_panels_as_types() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = fixture("williams_mesh.obj");
+    let common = ["--edge-length", "2000", "--max-deviation", "20", "--tolerance", "1"];
+    let report = run(&input, &dir.path().join("free"), &common, None);
+    assert_eq!(report["tessellation"]["method"], "sides", "{}", report["tessellation"]);
+    let share = |r: &Value| r["panel_types_after"].as_f64().unwrap() / r["panels"].as_f64().unwrap();
+    assert!(share(&report) <= 0.25, "{} types of {} panels", report["panel_types_after"], report["panels"]);
+    let limited = run(&input, &dir.path().join("limited"), &[&common[..], &["--max-kink-change", "2"]].concat(), None);
+    assert!(share(&limited) <= 0.35, "{} types of {} panels", limited["panel_types_after"], limited["panels"]);
+    // recounted, within the budget of the mesh as given
+    let mesh = obj_triangles(&input);
+    for (name, r) in [("free", &report), ("limited", &limited)] {
+        let (positions, faces) = read_obj(&dir.path().join(name).join("panels.obj"));
+        assert_eq!(recount_types(&positions, &faces, 1.0) as u64, r["panel_types_after"].as_u64().unwrap(), "{name}");
+        let worst = positions
+            .iter()
+            .map(|p| mesh.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max);
+        assert!(worst <= 20.0 + 1e-6, "{name}: a node is {worst} mm from the design mesh");
+    }
+    // the kink limit on every edge, against the layout the solve started from
+    let layout = dir.path().join("layout");
+    run(&input, &layout, &[&common[..], &["--types", "1000000"]].concat(), None);
+    let (positions, faces) = read_obj(&layout.join("panels.obj"));
+    let start = kinks_by_edge(&positions, &faces);
+    let (positions, faces) = read_obj(&dir.path().join("limited").join("panels.obj"));
+    let kinks = kinks_by_edge(&positions, &faces);
+    assert_eq!(kinks.len(), start.len());
+    let worst = kinks.iter().map(|(e, d)| (d - start[e]).abs()).fold(0.0, f64::max);
+    assert!(worst <= 2.0 + 1e-6, "a kink changed by {worst} degrees");
+}
 /// The design surface of a fixture as a distance and a unit normal near a point: the NURBS
 /// (closest point by tessera's own projection, checked against geomdl elsewhere) or a mesh by brute
 /// force over its triangles (no tessera code).
