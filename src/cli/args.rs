@@ -55,7 +55,8 @@ pub struct StageArgs {
     /// two mirrors at right angles, mirrored across both), wedge (one wedge of a design with a
     /// rotational symmetry of order k, turned k times), kaleidoscope (one sector between two
     /// mirror planes at 180°/k, mirrored and turned into 2k), chebyshev (a net of equal edges: every
-    /// net panel (L, L, d)) or auto (each that applies, keeping the fewest types) [default: grid
+    /// net panel (L, L, d)), sides (two such nets from opposite corners of a four-sided boundary,
+    /// laid along its sides) or auto (each that applies, keeping the fewest types) [default: grid
     /// with --method release, auto with --method congruence].
     #[arg(long)]
     pub layout: Option<Layout>,
@@ -79,7 +80,7 @@ pub struct StageArgs {
     /// glass that cannot be turned over and is ordered per hand).
     #[arg(long, default_value = "same", value_name = "same|distinct")]
     pub handedness: crate::panels::Handedness,
-    /// Relaxation iterations. The lattice, chebyshev and symmetric layouts are built to repeat
+    /// Relaxation iterations. The lattice, chebyshev, sides and symmetric layouts are built to repeat
     /// and are not relaxed unless this (or --rest-length-factor) is given; a relaxed mesh that is
     /// not whole and sound is not used.
     #[arg(long, default_value_t = 300, value_name = "K")]

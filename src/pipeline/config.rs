@@ -102,11 +102,11 @@ pub fn default_config_text() -> String {
          # Unknown keys are refused. Options left out take these defaults.\n\
          #\n\
          # [panelize]            units, surface_index, method (release | congruence), layout\n\
-         #                       (grid | lattice | delaunay | symmetric | quarter | wedge | kaleidoscope | chebyshev | auto;\n\
+         #                       (grid | lattice | delaunay | symmetric | quarter | wedge | kaleidoscope | chebyshev | sides | auto;\n\
          #                       unset: grid for the release, auto for congruence), symmetry_tolerance_mm, cut\n\
          #                       (none | auto), keep_topology, tolerance_mm,\n\
          #                       min_angle_deg and max_edge_factor (the panel shape limits every stage is held to),\n\
-         #                       relax_repeating_layouts (relax the lattice, chebyshev and symmetric layouts too; unset:\n\
+         #                       relax_repeating_layouts (relax the lattice, chebyshev, sides and symmetric layouts too; unset:\n\
          #                       only when [panelize.relax] changes max_iterations or rest_length_factor),\n\
          #                       heat_kink_max_deg and heat_deviation_max_mm (fixed tops of the heat maps' scales;\n\
          #                       unset: the run's largest kink, the deviation budget)\n\

@@ -665,8 +665,20 @@ fn plain(design: &Design, options: &PanelizeOptions, layout: Layout) -> Result<T
         }
         _ if layout == Layout::Sides => {
             let mm = retriangulation_edge(options, "sides")?;
+            if design.cut().is_some() {
+                return Err(PipelineError::Options(
+                    "--layout sides does not apply to a mesh cut open along a seam (--cut auto): its two nets would \
+                     step the seam's two sides from different corners, which would then not weld; use delaunay, \
+                     chebyshev or auto"
+                        .into(),
+                ));
+            }
             let (surface, region) = design_region(design)?;
-            let (mesh, r, _) = sides(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })?;
+            let (mesh, r, _) = sides(surface, &region, &DelaunayOptions { edge_length_mm: mm, ..Default::default() })
+                .map_err(|e| match e {
+                    crate::tessellation::DelaunayError::Sides(why) => PipelineError::Options(format!("--layout sides: {why}")),
+                    e => e.into(),
+                })?;
             let report = TessellationReport { delaunay: Some(r), ..TessellationReport::new("sides", &mesh) };
             (mesh, report)
         }
@@ -1342,16 +1354,18 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
         }
         Ok(())
     };
-    for layout in layouts {
-        consider(Ok(plain(design, options, layout)?), layout.name())?;
-    }
-    // a symmetry the parametrisation does not carry, or a design not symmetric enough for
-    // exact twins within the budget, is not an error here: auto lists the layout as refused
+    // a symmetry the parametrisation does not carry, a design not symmetric enough for exact
+    // twins within the budget, or a boundary the side nets do not fit, is not an error here:
+    // auto lists the layout as refused
     let applies = |made: Result<Tessellation, PipelineError>| match made {
         Ok(t) => Ok(Ok(t)),
         Err(PipelineError::Options(why)) => Ok(Err(why)),
         Err(e) => Err(e),
     };
+    for layout in layouts {
+        let made = plain(design, options, layout);
+        consider(if layout == Layout::Sides { applies(made)? } else { Ok(made?) }, layout.name())?;
+    }
     if by_edge_length && !pole && !found.mirrors.is_empty() && design.cut().is_none() {
         consider(applies(symmetric(design, options, found.clone()))?, Layout::Symmetric.name())?;
         // two mirrors at right angles: the quarter too

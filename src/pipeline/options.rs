@@ -29,7 +29,7 @@ pub struct PanelizeOptions {
     pub keep_topology: bool,
     /// Dynamic relaxation.
     pub relax: RelaxOptions,
-    /// Relax the layouts built to repeat (lattice, chebyshev, symmetric) too. Unset (the
+    /// Relax the layouts built to repeat (lattice, chebyshev, sides, symmetric) too. Unset (the
     /// default): only when relaxation settings are given (`--relax-iterations`,
     /// `--rest-length-factor`, or `max_iterations` / `rest_length_factor` changed from their defaults
     /// in `[panelize.relax]`);

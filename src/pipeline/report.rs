@@ -80,7 +80,8 @@ pub struct SymmetryError {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TessellationReport {
     /// `grid` or `lattice` (NURBS patch), `delaunay` (mesh, trimmed domain, or a patch with
-    /// `--layout delaunay`), `chebyshev` (a net of equal edges), `symmetric` (one half
+    /// `--layout delaunay`), `chebyshev` (a net of equal edges), `sides` (two nets from opposite
+    /// corners along a four-sided boundary), `symmetric` (one half
     /// triangulated and mirrored), `quarter` (a quarter mirrored twice), `wedge` (a wedge turned
     /// about a rotation's axis), `kaleidoscope` (a sector between two mirrors, mirrored and
     /// turned) or `source` (the mesh's own triangles, `--keep-topology`).

@@ -261,17 +261,23 @@ fn the_great_court_roof_is_laid_out_symmetric_and_meets_its_target_by_an_indepen
     let dir = tempfile::tempdir().unwrap();
     let (tol, budget) = (1.0, 20.0);
     let design = fixture("greatcourt.obj");
-    let report = run(&design, dir.path(), &["--edge-length", "2000", "--max-deviation", "20"], None);
-    // auto found the mirror x -> -x and kept the symmetric layout
+    // auto found the mirror x -> -x, and its symmetric layout repeats more than Delaunay's; it
+    // keeps the side nets, which repeat more still
+    let auto = run(&design, &dir.path().join("auto"), &["--edge-length", "2000", "--max-deviation", "20"], None);
+    let t = &auto["tessellation"];
+    assert_eq!(t["method"], "sides", "{t}");
+    let candidates = t["candidates"].as_array().unwrap();
+    let types_of = |name: &str| candidates.iter().find(|c| c["layout"] == name).unwrap()["types"].as_u64().unwrap();
+    assert!(types_of("symmetric") < types_of("delaunay"), "{candidates:?}");
+    assert!(types_of("sides") < types_of("symmetric"), "{candidates:?}");
+    let report =
+        run(&design, dir.path(), &["--edge-length", "2000", "--max-deviation", "20", "--layout", "symmetric"], None);
     let t = &report["tessellation"];
     assert_eq!(t["method"], "symmetric", "{t}");
     let used = &t["symmetry"]["used"];
     assert_eq!(used["kind"], "mirror");
     assert!(used["normal"][0].as_f64().unwrap().abs() > 0.9999, "{used}");
     assert!(used["point"][0].as_f64().unwrap().abs() < 5.0, "{used}");
-    let candidates = t["candidates"].as_array().unwrap();
-    let types_of = |name: &str| candidates.iter().find(|c| c["layout"] == name).unwrap()["types"].as_u64().unwrap();
-    assert!(types_of("symmetric") < types_of("delaunay"), "{candidates:?}");
     // every panel of a group within 2 × tolerance of every other
     let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
     let (panels, types) = (faces.len(), recount_types(&positions, &faces, tol));
@@ -500,7 +506,7 @@ fn congruence_never_ends_above_its_best_start_on_every_fixture() {
         ("dome.json", "1500"),
         ("greatcourt.obj", "2500"),
         ("roof.obj", "1000"),
-        ("roof.obj", "600"),
+        ("roof.obj", "550"),
     ];
     let mut largest = 0;
     for (name, edge) in cases {
