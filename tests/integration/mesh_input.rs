@@ -306,14 +306,14 @@ fn keep_topology_moves_the_designers_vertices_only() {
 
 /// Relaxation on a mesh reference: nodes move in (u, v) and are lifted through the
 /// parametrisation, so they stay on the source mesh; boundary nodes slide along the outer edge
-/// and the courtyard's edge without leaving them.
+/// and the courtyard's edge without leaving them. (The Delaunay layout: the layouts built to
+/// repeat, which auto keeps on this roof, are not relaxed.)
 #[test]
 fn relaxation_on_the_roof_mesh_keeps_nodes_on_it_and_the_boundary_on_the_boundary() {
     let design = roof("roof.obj");
     let Design::Mesh { surface, .. } = &design else { unreachable!() };
-    let prepared =
-        tessera::pipeline::run::prepare(&design, &PanelizeOptions::default(), &mut tessera::pipeline::NoProgress)
-            .unwrap();
+    let options = PanelizeOptions { layout: Some(tessera::pipeline::Layout::Delaunay), ..Default::default() };
+    let prepared = tessera::pipeline::run::prepare(&design, &options, &mut tessera::pipeline::NoProgress).unwrap();
     let topo = &prepared.topology;
     let region = surface.region().unwrap();
     let uvs = prepared.relaxed.uvs.as_ref().unwrap();
