@@ -884,7 +884,7 @@ fn the_congruence_solve_holds_the_total_area() {
     // the bounding boxes' largest sides
     for (file, size, cuts) in [(&patch, 1_200.0, &["none"][..]), (&sphere, 4_000.0, &["none", "auto"][..])] {
         for cut in cuts {
-            for layout in ["auto", "grid", "lattice", "delaunay", "chebyshev", "symmetric"] {
+            for layout in ["auto", "grid", "lattice", "delaunay", "chebyshev", "sides", "symmetric"] {
                 for divisor in 2..8 {
                     let edge = format!("{}", size / f64::from(divisor));
                     let out = dir.path().join(format!("{layout}-{cut}-{divisor}"));
@@ -1275,7 +1275,7 @@ fn control_points_whose_extent_overflows_are_refused() {
             "knots_u": [0, 0, 0, 1, 1, 1], "knots_v": [0, 0, 0, 1, 1, 1], "control_points": points});
         let file = dir.path().join(format!("huge-{scale:e}.json"));
         std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
-        for layout in ["grid", "lattice", "delaunay", "chebyshev", "auto"] {
+        for layout in ["grid", "lattice", "delaunay", "chebyshev", "sides", "auto"] {
             let out = dir.path().join("out");
             let o =
                 tessera(&["panelize", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--layout", layout], None);
