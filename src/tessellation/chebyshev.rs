@@ -523,12 +523,28 @@ mod tests {
     use crate::geometry::shapes;
     use glam::DVec2;
 
+    /// The surface's whole domain as a region.
+    fn domain_of(s: &dyn ReferenceSurface) -> UvRegion {
+        let d = s.domain();
+        UvRegion::new(vec![vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)]]).unwrap()
+    }
+
+    /// Every panel of `m` has all its corners over 15°.
+    fn assert_corners_over_15_degrees(m: &Mesh) {
+        for f in 0..m.faces.len() {
+            let [p, q, r] = m.triangle(f);
+            let smallest = [(p, q, r), (q, r, p), (r, p, q)]
+                .map(|(a, b, c)| (b - a).angle_between(c - a).to_degrees())
+                .into_iter()
+                .fold(180.0, f64::min);
+            assert!(smallest > 15.0, "face {f}: {smallest}");
+        }
+    }
+
     #[test]
     fn every_net_edge_on_the_saddle_has_the_edge_length() {
         let s = shapes::saddle();
-        let d = ReferenceSurface::domain(&s);
-        let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
-        let region = UvRegion::new(vec![rect]).unwrap();
+        let region = domain_of(&s);
         let (uvs, edges) = chebyshev_net(&s, &region, 1_000.0);
         assert!(uvs.len() > 300, "{} nodes", uvs.len());
         // quad sides are exactly L; diagonals are free
@@ -542,9 +558,7 @@ mod tests {
     #[test]
     fn the_layout_triangulates_the_whole_saddle_with_sound_panels() {
         let s = shapes::saddle();
-        let d = ReferenceSurface::domain(&s);
-        let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
-        let region = UvRegion::new(vec![rect]).unwrap();
+        let region = domain_of(&s);
         let (m, _, net) =
             chebyshev(&s, &region, &DelaunayOptions { edge_length_mm: 1_000.0, ..Default::default() }).unwrap();
         assert!(m.validate().is_empty(), "{:?}", m.validate());
@@ -563,22 +577,13 @@ mod tests {
         let area = |m: &Mesh| (0..m.faces.len()).map(|f| 0.5 * m.face_area_vector(f).length()).sum::<f64>();
         let (a, b) = (area(&m), area(&fine));
         assert!((a - b).abs() < 0.01 * b, "{a} against {b}");
-        for f in 0..m.faces.len() {
-            let [p, q, r] = m.triangle(f);
-            let smallest = [(p, q, r), (q, r, p), (r, p, q)]
-                .map(|(a, b, c)| (b - a).angle_between(c - a).to_degrees())
-                .into_iter()
-                .fold(180.0, f64::min);
-            assert!(smallest > 15.0, "face {f}: {smallest}");
-        }
+        assert_corners_over_15_degrees(&m);
     }
 
     #[test]
     fn the_side_nets_step_the_edge_length_along_the_saddles_sides() {
         let s = shapes::saddle();
-        let d = ReferenceSurface::domain(&s);
-        let rect = vec![d.min, DVec2::new(d.max.x, d.min.y), d.max, DVec2::new(d.min.x, d.max.y)];
-        let region = UvRegion::new(vec![rect]).unwrap();
+        let region = domain_of(&s);
         let l = 1_000.0;
         let nets = side_nets(&s, &region, l).unwrap();
         // every pinned point is a point of the new outer loop, and the loop only gained points
@@ -612,14 +617,7 @@ mod tests {
             .collect();
         let exact = boundary.iter().filter(|c| (**c - l).abs() < 1e-6).count();
         assert!(exact + 4 >= boundary.len(), "{exact} of {} boundary edges are {l} mm", boundary.len());
-        for f in 0..m.faces.len() {
-            let [p, q, r] = m.triangle(f);
-            let smallest = [(p, q, r), (q, r, p), (r, p, q)]
-                .map(|(a, b, c)| (b - a).angle_between(c - a).to_degrees())
-                .into_iter()
-                .fold(180.0, f64::min);
-            assert!(smallest > 15.0, "face {f}: {smallest}");
-        }
+        assert_corners_over_15_degrees(&m);
     }
 
     #[test]
