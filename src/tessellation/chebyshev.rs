@@ -469,6 +469,16 @@ fn walk(surface: &dyn ReferenceSurface, lp: &[DVec2], path: &[usize], l: f64) ->
     out
 }
 
+/// The options' edge length, or why it is none.
+fn edge_length(options: &DelaunayOptions) -> Result<f64, DelaunayError> {
+    let h = options.edge_length_mm;
+    if h.is_finite() && h > 0.0 {
+        Ok(h)
+    } else {
+        Err(DelaunayError::BadEdgeLength(h))
+    }
+}
+
 /// The Chebyshev-net layout of `region` at `options.edge_length_mm`: the net, with the boundary
 /// strip triangulated by constrained Delaunay.
 ///
@@ -482,10 +492,7 @@ pub fn chebyshev(
     region: &UvRegion,
     options: &DelaunayOptions,
 ) -> Result<(Mesh, DelaunayReport, NetReport), DelaunayError> {
-    let h = options.edge_length_mm;
-    if !(h.is_finite() && h > 0.0) {
-        return Err(DelaunayError::BadEdgeLength(h));
-    }
+    let h = edge_length(options)?;
     let (uvs, edges) = chebyshev_net(surface, region, h);
     let net = NetReport { nodes: uvs.len(), edges: edges.len() };
     let (mesh, report) = delaunay_with_net(surface, region, options, &uvs, &edges)?;
@@ -506,10 +513,7 @@ pub fn sides(
     region: &UvRegion,
     options: &DelaunayOptions,
 ) -> Result<(Mesh, DelaunayReport, NetReport), DelaunayError> {
-    let h = options.edge_length_mm;
-    if !(h.is_finite() && h > 0.0) {
-        return Err(DelaunayError::BadEdgeLength(h));
-    }
+    let h = edge_length(options)?;
     let nets = side_nets(surface, region, h)?;
     let net = NetReport { nodes: nets.uvs.len(), edges: nets.edges.len() };
     let (mesh, report) =
