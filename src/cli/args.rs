@@ -60,8 +60,8 @@ pub struct StageArgs {
     /// with --method release, auto with --method congruence].
     #[arg(long)]
     pub layout: Option<Layout>,
-    /// Symmetries are searched within this distance, mm (symmetric, quarter, wedge and auto
-    /// layouts).
+    /// Symmetries are searched within this distance, mm (symmetric, quarter, wedge, kaleidoscope
+    /// and auto layouts; refused with the others, which search for none).
     #[arg(long, default_value_t = 5.0, value_name = "MM")]
     pub symmetry_tolerance: f64,
     /// For a mesh input: keep its own triangles and only move their vertices (instead of
@@ -555,6 +555,18 @@ impl StageArgs {
                 "{flag} applies to --method {method}, but the method is {} (the default is congruence; \
                  --method release runs the paper's spring release)",
                 o.method.name()
+            )));
+        }
+        // the symmetry search runs only for the layouts that use it
+        let searches = matches!(
+            o.layout(),
+            Layout::Symmetric | Layout::Quarter | Layout::Wedge | Layout::Kaleidoscope | Layout::Auto
+        );
+        if given.on_command_line("symmetry_tolerance") && !searches {
+            return Err(ArgError(format!(
+                "--symmetry-tolerance applies to the layouts that search for symmetry (symmetric, quarter, wedge, \
+                 kaleidoscope, auto), but the layout is {}",
+                o.layout().name()
             )));
         }
         if self.structure {

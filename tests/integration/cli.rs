@@ -310,6 +310,15 @@ fn bad_input_and_arguments_exit_2_with_a_clear_message() {
             "applies to --method congruence",
         ),
         (vec!["sweep", saddle.to_str().unwrap(), "-o", out, "--variations", "6,8"], "applies to --method release"),
+        // so is a symmetry tolerance for a layout that searches for no symmetry
+        (
+            vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--layout", "sides", "--symmetry-tolerance", "10"],
+            "--symmetry-tolerance applies to the layouts that search for symmetry",
+        ),
+        (
+            vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--method", "release", "--symmetry-tolerance", "10"],
+            "but the layout is grid",
+        ),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--time-limit", "-1"], "--time-limit"),
         (vec!["panelize", saddle.to_str().unwrap(), "-o", out, "--time-limit", "nan"], "--time-limit"),
         (vec!["panelize", saddle.to_str().unwrap()], "--output"),
