@@ -274,6 +274,10 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
                     "a Chebyshev net from the axis, constrained Delaunay along the boundary"
                 }
                 Some("chebyshev") => "a Chebyshev net from the mirror line, constrained Delaunay along the boundary",
+                Some("sides") => {
+                    "two Chebyshev nets from its corners along the sides, constrained Delaunay where they meet and \
+                     along the mirror line"
+                }
                 _ => "constrained Delaunay",
             };
             if t.method == "quarter" {

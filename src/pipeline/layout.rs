@@ -19,10 +19,11 @@ use crate::geometry::{
 };
 use crate::optimise::congruence::Glued;
 use crate::tessellation::{
-    chebyshev, chebyshev_net_from, delaunay, delaunay_between, delaunay_half, delaunay_half_with_net, delaunay_quarter,
-    delaunay_quarter_with_net, delaunay_wedge, delaunay_wedge_with_net, grid, half_of, kaleidoscope,
-    kaleidoscope_images, mirror_half, mirror_quarter, quad_counts, rotate_wedge, rotation_error_mm, sides,
-    symmetry_error_mm, turn_wedge, unfold, DelaunayOptions, Density, GridOptions, HalfSurface, Spacing, WedgedMesh,
+    chebyshev, chebyshev_net_from, delaunay, delaunay_between, delaunay_half, delaunay_half_with_net,
+    delaunay_half_with_pinned_net, delaunay_quarter, delaunay_quarter_with_net, delaunay_wedge,
+    delaunay_wedge_with_net, grid, half_of, half_side_nets, kaleidoscope, kaleidoscope_images, mirror_half,
+    mirror_quarter, quad_counts, rotate_wedge, rotation_error_mm, sides, symmetry_error_mm, turn_wedge, unfold,
+    DelaunayOptions, Density, GridOptions, HalfSurface, Spacing, WedgedMesh,
 };
 
 /// The initial mesh, what made it, and (symmetric, quarter and wedge layouts) the symmetry it
@@ -835,7 +836,7 @@ fn best_fill(
     let mut best: Option<(usize, Tessellation)> = None;
     let mut unsound: Option<Tessellation> = None;
     let mut refusal = None;
-    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev] {
+    for fill in [HalfFill::Delaunay, HalfFill::Chebyshev, HalfFill::Sides] {
         let t = match make(fill)? {
             Filled::Made(t) => *t,
             Filled::Skipped => continue,
@@ -868,7 +869,7 @@ fn filled<T>(
 ) -> Result<Option<T>, crate::tessellation::DelaunayError> {
     match made {
         Ok(t) => Ok(Some(t)),
-        Err(_) if fill == HalfFill::Chebyshev => Ok(None),
+        Err(_) if fill != HalfFill::Delaunay => Ok(None),
         Err(e) => Err(e),
     }
 }
@@ -911,8 +912,13 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, seed, Some(along));
                 delaunay_half_with_net(surface, &region, &o, &uv, &uvs, &edges)
             }
+            HalfFill::Sides => {
+                let Ok(nets) = half_side_nets(surface, &region, mm, &uv.line()) else { return Ok(Filled::Skipped) };
+                delaunay_half_with_pinned_net(surface, &nets.region, &o, &uv, &nets.uvs, &nets.edges, &nets.pinned)
+            }
         };
-        let Some((half, r, on_line)) = filled(fill, half)? else { return Ok(Filled::Skipped) };
+        let Some((mut half, r, on_line)) = filled(fill, half)? else { return Ok(Filled::Skipped) };
+        ease_twins(&seen, &mut half, &on_line, budget);
         let mirrored = mirror_half(&half, &on_line, surface, &uv, &mirror);
         if let Err(why) = exact_twins_fit(&seen, &mirrored.mesh, mirrored.half_vertices, budget) {
             return Ok(Filled::Refused(why));
@@ -971,6 +977,7 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, seed, Some(along));
                 delaunay_quarter_with_net(surface, &region, &o, &[uv0, uv1], &uvs, &edges)
             }
+            HalfFill::Sides => return Ok(Filled::Skipped),
         };
         let Some((part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
         let q = mirror_quarter(&part, &on, surface, &[uv0, uv1], &[m0, m1]);
@@ -1040,6 +1047,7 @@ fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> R
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, uv.centre, Some(DVec2::X));
                 delaunay_wedge_with_net(surface, &region, &o, &uv, &uvs, &edges)
             }
+            HalfFill::Sides => return Ok(Filled::Skipped),
         };
         let (part, r, sides) = match filled(fill, part) {
             Ok(Some(p)) => p,
@@ -1104,6 +1112,7 @@ fn kaleidoscope_layout(
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, uv.centre, Some(l0.normal.perp()));
                 delaunay_between(surface, &region, &o, &[l0, l1], Some((&uvs, &edges)))
             }
+            HalfFill::Sides => return Ok(Filled::Skipped),
         };
         let Some((part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
         let k = kaleidoscope(&part, &on, surface, &mirrors, &rotation, &uv);
@@ -1240,6 +1249,8 @@ fn mirrors_at_right_angles(
 enum HalfFill {
     Delaunay,
     Chebyshev,
+    /// Nets from the part's corners along its sides (the symmetric layout's half only).
+    Sides,
 }
 
 impl HalfFill {
@@ -1247,8 +1258,18 @@ impl HalfFill {
         match self {
             Self::Delaunay => "delaunay",
             Self::Chebyshev => "chebyshev",
+            Self::Sides => "sides",
         }
     }
+}
+
+/// Moves the part's inner nodes whose exact twins would start more than
+/// [`SYMMETRIC_START_SHARE`] of the `budget` off the design to where they would not
+/// ([`HalfSurface::ease`]); the nodes on a mirror line (`on_line`) and on the boundary stay.
+fn ease_twins(seen: &HalfSurface<'_>, part: &mut Mesh, on_line: &[bool], budget: f64) -> usize {
+    let boundary = part.topology().is_boundary_vertex;
+    let fixed: Vec<bool> = on_line.iter().zip(&boundary).map(|(l, b)| *l || *b).collect();
+    seen.ease(part, &fixed, SYMMETRIC_START_SHARE * budget)
 }
 
 /// Refuses exact twins that would start more than [`SYMMETRIC_START_SHARE`] of the `budget` off
@@ -1311,8 +1332,17 @@ fn line_seed(region: &UvRegion, uv: &UvMirror) -> Option<(DVec2, DVec2)> {
 /// (the rest is the moving stage's).
 const SYMMETRIC_START_SHARE: f64 = 0.5;
 
+/// How many times the types of the best layout without symmetry an exactly symmetric layout
+/// (`symmetric`, `quarter`, `wedge`, `kaleidoscope`) may start with and still be kept by `auto`:
+/// its twins are exact through the solve, which moves only the part (mirror images share a type
+/// unless hands are kept apart), so it ends with fewer types than its start suggests (Williams's
+/// designer mesh at 20 mm: the half's side nets start with 689 types against the whole's 611 and
+/// end with 439 against 458), and a symmetric design then gets a symmetric set of panels.
+const SYMMETRIC_PREFERENCE: f64 = 1.25;
+
 /// Every layout that applies to the design, keeping the one whose tessellation has the fewest
-/// panel types at the tolerance (the first listed on a tie) among those that are whole and sound.
+/// panel types at the tolerance (the first listed on a tie) among those that are whole and sound,
+/// a symmetric layout's counted as a [`SYMMETRIC_PREFERENCE`] share of them.
 fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, PipelineError> {
     if matches!(design, Design::Mesh { .. }) && options.keep_topology {
         return plain(design, options, Layout::Grid);
@@ -1329,7 +1359,7 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     } else {
         layouts.extend([Layout::Delaunay, Layout::Chebyshev, Layout::Sides]);
     }
-    let mut best: Option<(usize, Tessellation)> = None;
+    let mut best: Option<(f64, Tessellation)> = None;
     let mut candidates = Vec::new();
     let mut all_shape = true;
     // a layout made, or one that does not apply (its reason, listed as refused)
@@ -1349,8 +1379,10 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
         let panels = t.mesh.faces.len();
         let sound = refused.is_none();
         candidates.push(LayoutCandidate { layout: name.into(), panels, types, refused });
-        if sound && best.as_ref().is_none_or(|(b, _)| types < *b) {
-            best = Some((types, t));
+        // an exactly symmetric layout counts its types as a share of them
+        let score = if t.fold.is_some() { types as f64 / SYMMETRIC_PREFERENCE } else { types as f64 };
+        if sound && best.as_ref().is_none_or(|(b, _)| score < *b) {
+            best = Some((score, t));
         }
         Ok(())
     };

@@ -336,50 +336,198 @@ pub fn side_nets(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) -> R
             c.len()
         )));
     }
-    let m = lp.len();
-    // the loop's points from corner a to corner b, forward or backward
-    let chain = |a: usize, b: usize, forward: bool| -> Vec<usize> {
-        let mut out = vec![a];
-        let mut k = a;
-        while k != b {
-            k = if forward { (k + 1) % m } else { (k + m - 1) % m };
-            out.push(k);
-        }
-        out
-    };
-    // the generators of the net at corner c[q]: forward to the next corner, backward to the last
-    let mut pins: Vec<(Option<usize>, f64, DVec2)> = Vec::new();
+    let mut pins = Vec::new();
     let mut grids = Vec::new();
     for q in [0, 2] {
         let (here, next, last) = (c[q], c[(q + 1) % 4], c[(q + 3) % 4]);
-        let gi = walk(surface, lp, &chain(here, next, true), l);
-        let gj = walk(surface, lp, &chain(here, last, false), l);
-        let n = gi.len().max(gj.len()) as i64 + 1;
-        if n > MAX_SIDE_STEPS {
-            return Err(DelaunayError::Sides(format!(
-                "a side of the boundary is more than {MAX_SIDE_STEPS} edges long at this edge length; raise --edge-length"
-            )));
-        }
-        let mut grid = Grid::new(0, n, l);
-        let corner = Node { uv: lp[here], p: surface.point(lp[here]) };
-        grid.set(0, 0, corner);
-        for (k, (seg, t, uv)) in gi.iter().enumerate() {
-            grid.set(k as i64 + 1, 0, Node { uv: *uv, p: surface.point(*uv) });
-            pins.push((*seg, *t, *uv));
-        }
-        for (k, (seg, t, uv)) in gj.iter().enumerate() {
-            grid.set(0, k as i64 + 1, Node { uv: *uv, p: surface.point(*uv) });
-            pins.push((*seg, *t, *uv));
-        }
-        grid.fill(surface, region, l);
+        let mut grid = corner_net(
+            surface,
+            region,
+            lp,
+            [&chain(lp, here, next, true), &chain(lp, here, last, false)],
+            l,
+            &mut pins,
+        )?;
         // each net keeps its side of the diagonal between the other two corners
-        let (a, b) = (lp[c[(q + 1) % 4]], lp[c[(q + 3) % 4]]);
+        let (a, b) = (lp[next], lp[last]);
         let side = |uv: DVec2| (b - a).perp_dot(uv - a);
         let own = side(lp[here]).signum();
         grid.retain(|i, j, node| i == 0 || j == 0 || side(node.uv) * own > 0.0);
         grids.push(grid);
     }
-    // the second net gives way where it meets the first
+    joined(region, lp, grids, &pins, l)
+}
+
+/// The side nets of one half of a mirror-symmetric `region`, the part on the positive side of the
+/// mirror's fixed `line` in (u, v), at edge length `l`: the half's two corners off the line, with
+/// the side between them, are the nets' seeds; each net's generators are the side that runs from
+/// its corner to the line and its half of the side between the corners (split at its middle,
+/// along the surface), and each keeps its side of the line through that middle at right angles to
+/// the mirror line. The half's outer loop gets its crossings of the line as points (on it
+/// exactly, as the half's triangulation puts them). Mirrored, the half's nets are the whole's
+/// four nets from its four corners, exactly symmetric.
+///
+/// # Errors
+/// [`DelaunayError::Sides`] when the outer loop does not have exactly two corners on the kept
+/// side joined by a side that stays there, and two crossings of the line; [`DelaunayError`] where
+/// its boundary cannot be flattened.
+pub fn half_side_nets(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    l: f64,
+    line: &crate::geometry::UvLine,
+) -> Result<SideNets, DelaunayError> {
+    let corners = boundary_corners(surface, region)?;
+    let eps = 1e-9 * region.bounds().size().max_element();
+    let outer = &region.loops()[0];
+    let m0 = outer.len();
+    // the outer loop with its crossings of the line inserted: (u, v), a corner kept, on the line
+    let mut lp: Vec<DVec2> = Vec::with_capacity(m0 + 3);
+    let mut corner = Vec::with_capacity(m0 + 3);
+    let mut on_line = Vec::with_capacity(m0 + 3);
+    for k in 0..m0 {
+        let (a, b) = (outer[k], outer[(k + 1) % m0]);
+        let (sa, sb) = (line.side(a), line.side(b));
+        lp.push(a);
+        corner.push(corners[0][k] && sa > eps);
+        on_line.push(sa.abs() <= eps);
+        if (sa > eps && sb < -eps) || (sa < -eps && sb > eps) {
+            let q = a.lerp(b, sa / (sa - sb));
+            lp.push(q - line.side(q) * line.normal);
+            corner.push(false);
+            on_line.push(true);
+        }
+    }
+    let refuse = |why: String| Err(DelaunayError::Sides(format!("the half's side nets {why}")));
+    let kept: Vec<usize> = (0..lp.len()).filter(|k| corner[*k]).collect();
+    let crossings = on_line.iter().filter(|o| **o).count();
+    if kept.len() != 2 || crossings != 2 {
+        return refuse(format!(
+            "need the outer loop to have two corners (turns over {CORNER_DEG}°) on one side of the mirror line and to \
+             cross it twice; it has {} corners there and {crossings} points on the line",
+            kept.len()
+        ));
+    }
+    // a and b such that the loop runs forward from a to b without meeting the line
+    let clear = |a: usize, b: usize| chain(&lp, a, b, true).iter().all(|k| !on_line[*k] && line.side(lp[*k]) > eps);
+    let (a, b) = if clear(kept[0], kept[1]) {
+        (kept[0], kept[1])
+    } else if clear(kept[1], kept[0]) {
+        (kept[1], kept[0])
+    } else {
+        return refuse("need the side between the two corners off the mirror line to stay off it".into());
+    };
+    // the side's middle along the surface, inserted as a loop point
+    let side = chain(&lp, a, b, true);
+    let lengths: Vec<f64> =
+        side.windows(2).map(|w| surface.point(lp[w[0]]).distance(surface.point(lp[w[1]]))).collect();
+    let half = 0.5 * lengths.iter().sum::<f64>();
+    let mut run = 0.0;
+    let (k, t) = lengths
+        .iter()
+        .enumerate()
+        .find_map(|(k, d)| {
+            let t = (half - run) / d;
+            run += d;
+            (run >= half && *d > 0.0).then_some((k, t.clamp(0.0, 1.0)))
+        })
+        .unwrap_or((0, 0.0));
+    let (s0, s1) = (side[k], side[k + 1]);
+    let middle = lp[s0].lerp(lp[s1], t);
+    lp.insert(s0 + 1, middle);
+    on_line.insert(s0 + 1, false);
+    let shift = |i: usize| if i > s0 { i + 1 } else { i };
+    let (a, b, mid) = (shift(a), shift(b), s0 + 1);
+    let m = lp.len();
+    // the crossing reached from a corner going away from the other
+    let to_line = |from: usize, forward: bool| {
+        let mut k = from;
+        loop {
+            k = if forward { (k + 1) % m } else { (k + m - 1) % m };
+            if on_line[k] {
+                return k;
+            }
+        }
+    };
+    let split = crate::geometry::UvLine { point: middle, normal: line.normal.perp() };
+    let mut pins = Vec::new();
+    let mut grids = Vec::new();
+    for (here, forward) in [(a, true), (b, false)] {
+        let paths: [&[usize]; 2] =
+            [&chain(&lp, here, mid, forward), &chain(&lp, here, to_line(here, !forward), !forward)];
+        let mut grid = corner_net(surface, region, &lp, paths, l, &mut pins)?;
+        let own = split.side(lp[here]).signum();
+        grid.retain(|i, j, node| i == 0 || j == 0 || (split.side(node.uv) * own > 0.0 && line.side(node.uv) > 0.0));
+        grids.push(grid);
+    }
+    joined(region, &lp, grids, &pins, l)
+}
+
+/// The points of the loop `lp` from its point `a` to its point `b`, forward or backward.
+fn chain(lp: &[DVec2], a: usize, b: usize, forward: bool) -> Vec<usize> {
+    let m = lp.len();
+    let mut out = vec![a];
+    let mut k = a;
+    while k != b {
+        k = if forward { (k + 1) % m } else { (k + m - 1) % m };
+        out.push(k);
+    }
+    out
+}
+
+/// A point on a loop where a generator steps: the loop segment it lies inside (`None`: a loop
+/// point), its parameter on it, its (u, v).
+type Pin = (Option<usize>, f64, DVec2);
+
+/// The Chebyshev net seeded at the first point of both `paths` (its corner) of the loop `lp`,
+/// with its generators stepped at chords of `l` along them (their points added to `pins`),
+/// filled over `region`.
+///
+/// # Errors
+/// [`DelaunayError::Sides`] when a side is more than [`MAX_SIDE_STEPS`] edges long.
+fn corner_net(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    lp: &[DVec2],
+    paths: [&[usize]; 2],
+    l: f64,
+    pins: &mut Vec<Pin>,
+) -> Result<Grid, DelaunayError> {
+    let [gi, gj] = paths.map(|path| walk(surface, lp, path, l));
+    let n = gi.len().max(gj.len()) as i64 + 1;
+    if n > MAX_SIDE_STEPS {
+        return Err(DelaunayError::Sides(format!(
+            "a side of the boundary is more than {MAX_SIDE_STEPS} edges long at this edge length; raise --edge-length"
+        )));
+    }
+    let mut grid = Grid::new(0, n, l);
+    let here = lp[paths[0][0]];
+    grid.set(0, 0, Node { uv: here, p: surface.point(here) });
+    for (k, (seg, t, uv)) in gi.iter().enumerate() {
+        grid.set(k as i64 + 1, 0, Node { uv: *uv, p: surface.point(*uv) });
+        pins.push((*seg, *t, *uv));
+    }
+    for (k, (seg, t, uv)) in gj.iter().enumerate() {
+        grid.set(0, k as i64 + 1, Node { uv: *uv, p: surface.point(*uv) });
+        pins.push((*seg, *t, *uv));
+    }
+    grid.fill(surface, region, l);
+    Ok(grid)
+}
+
+/// Two corner nets (`grids`, each already kept to its part) as one: the second gives way where it
+/// meets the first, and the generators' `pins` are inserted into the outer loop `lp` (`region`'s,
+/// or one with points added on it), whose loops the returned region has with that one replaced.
+///
+/// # Errors
+/// [`DelaunayError::Boundary`] when the loops with the points inserted are no region.
+fn joined(
+    region: &UvRegion,
+    lp: &[DVec2],
+    mut grids: Vec<Grid>,
+    pins: &[Pin],
+    l: f64,
+) -> Result<SideNets, DelaunayError> {
     let mut near_first = Placed::new(l);
     for node in grids[0].cells.iter().filter_map(|k| grids[0].nodes.get(*k as usize)) {
         near_first.insert(node.p);
@@ -393,11 +541,10 @@ pub fn side_nets(surface: &dyn ReferenceSurface, region: &UvRegion, l: f64) -> R
         edges.extend(e.iter().map(|[a, b]| [a + offset, b + offset]));
         pinned.extend(places.iter().map(|[i, j]| *i == 0 || *j == 0));
     }
-    // the outer loop with the generators' points inserted where they lie
     let mut inserted: Vec<(usize, f64, DVec2)> =
         pins.iter().filter_map(|(seg, t, uv)| seg.map(|seg| (seg, *t, *uv))).collect();
     inserted.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let mut outer = Vec::with_capacity(m + inserted.len());
+    let mut outer = Vec::with_capacity(lp.len() + inserted.len());
     let mut next_pin = inserted.iter().peekable();
     for (k, uv) in lp.iter().enumerate() {
         outer.push(*uv);
@@ -423,7 +570,7 @@ const SEAM_GAP: f64 = 0.5;
 /// its parameter on that segment from the segment's first point; its (u, v)); the corners
 /// themselves are left out, and the last point is dropped when it would leave a piece under half
 /// an edge before the end.
-fn walk(surface: &dyn ReferenceSurface, lp: &[DVec2], path: &[usize], l: f64) -> Vec<(Option<usize>, f64, DVec2)> {
+fn walk(surface: &dyn ReferenceSurface, lp: &[DVec2], path: &[usize], l: f64) -> Vec<Pin> {
     let m = lp.len();
     let mut out = Vec::new();
     let mut prev = surface.point(lp[path[0]]);
@@ -622,6 +769,71 @@ mod tests {
         let exact = boundary.iter().filter(|c| (**c - l).abs() < 1e-6).count();
         assert!(exact + 4 >= boundary.len(), "{exact} of {} boundary edges are {l} mm", boundary.len());
         assert_corners_over_15_degrees(&m);
+    }
+
+    /// The half of the saddle's domain below its middle u line: the half's nets keep to it, their
+    /// generators step L along its three sides off the line, the loop gets the line's crossings
+    /// on the line exactly, and the half mirrored is whole and sound.
+    #[test]
+    fn the_half_side_nets_step_the_edge_length_along_the_halfs_sides_off_the_mirror_line() {
+        let s = shapes::saddle();
+        let region = domain_of(&s);
+        let d = ReferenceSurface::domain(&s);
+        let c = 0.5 * (d.min + d.max);
+        let mirror = crate::geometry::UvMirror {
+            a: glam::DMat2::from_diagonal(DVec2::new(-1.0, 1.0)),
+            b: DVec2::new(2.0 * c.x, 0.0),
+            line_point: c,
+            line_normal: DVec2::NEG_X,
+        };
+        let line = mirror.line();
+        let l = 1_000.0;
+        let nets = half_side_nets(&s, &region, l, &line).unwrap();
+        let eps = 1e-9 * (d.max - d.min).max_element();
+        assert!(nets.uvs.iter().all(|uv| line.side(*uv) > eps), "every net point on the kept side");
+        let outer = &nets.region.loops()[0];
+        assert_eq!(outer.iter().filter(|uv| line.side(**uv).abs() <= eps).count(), 2, "the two crossings");
+        let bits = |uv: DVec2| [uv.x.to_bits(), uv.y.to_bits()];
+        let on_loop: std::collections::HashSet<_> = outer.iter().map(|uv| bits(*uv)).collect();
+        let pins: Vec<DVec2> = (0..nets.uvs.len()).filter(|k| nets.pinned[*k]).map(|k| nets.uvs[k]).collect();
+        assert!(pins.iter().all(|uv| on_loop.contains(&bits(*uv))));
+        // the loop's pieces on the kept side are chords of L, but for one at each crossing and
+        // two at the middle of the side between the corners
+        let kept: Vec<f64> = (0..outer.len())
+            .map(|k| (outer[k], outer[(k + 1) % outer.len()]))
+            .filter(|(a, b)| line.side(*a) > eps || line.side(*b) > eps)
+            .map(|(a, b)| s.point(a).distance(s.point(b)))
+            .collect();
+        let exact = kept.iter().filter(|c| (**c - l).abs() < 1e-6).count();
+        assert!(exact + 4 >= kept.len(), "{exact} of {} pieces are {l} mm: {kept:?}", kept.len());
+        let o = DelaunayOptions { edge_length_mm: l, ..Default::default() };
+        let (half, _, on_line) = crate::tessellation::delaunay_half_with_pinned_net(
+            &s,
+            &nets.region,
+            &o,
+            &mirror,
+            &nets.uvs,
+            &nets.edges,
+            &nets.pinned,
+        )
+        .unwrap();
+        let symmetry =
+            crate::geometry::Symmetry::Mirror { point: s.point(line.point), normal: glam::DVec3::X, max_error_mm: 0.0 };
+        let whole = crate::tessellation::mirror_half(&half, &on_line, &s, &mirror, &symmetry).mesh;
+        assert!(whole.validate().is_empty(), "{:?}", whole.validate());
+        assert_eq!(whole.topology().boundary_loops.len(), 1);
+        assert_corners_over_15_degrees(&half);
+    }
+
+    #[test]
+    fn the_half_side_nets_refuse_a_line_with_one_corner_on_its_side() {
+        let s = shapes::saddle();
+        let region = domain_of(&s);
+        let d = ReferenceSurface::domain(&s);
+        // the diagonal through two corners: one corner on each side, none kept between
+        let line = crate::geometry::UvLine { point: d.min, normal: (d.max - d.min).perp().normalize() };
+        let err = half_side_nets(&s, &region, 1_000.0, &line).unwrap_err();
+        assert!(err.to_string().contains("need the outer loop to have two corners"), "{err}");
     }
 
     #[test]

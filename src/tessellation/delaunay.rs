@@ -267,6 +267,24 @@ pub fn delaunay_half_with_net(
         .map(|(m, r, on)| (m, r, lines(&on)))
 }
 
+/// As [`delaunay_half_with_net`], for a net laid along the boundary (as
+/// [`delaunay_with_pinned_net`]): the points `pinned` are vertices of `region`'s loops.
+///
+/// # Errors
+/// As [`delaunay`].
+pub fn delaunay_half_with_pinned_net(
+    surface: &dyn ReferenceSurface,
+    region: &UvRegion,
+    options: &DelaunayOptions,
+    mirror: &UvMirror,
+    uvs: &[DVec2],
+    edges: &[[u32; 2]],
+    pinned: &[bool],
+) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
+    triangulate_with(surface, region, options, &[mirror.line()], Some(Net { uvs, edges, pinned }), None)
+        .map(|(m, r, on)| (m, r, lines(&on)))
+}
+
 /// Points in (u, v) with edges between them that must stay edges (a net); the points `pinned`
 /// lie on the region's boundary loops, as vertices of them (a net laid along the boundary).
 #[derive(Clone, Copy)]

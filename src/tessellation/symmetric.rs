@@ -499,6 +499,104 @@ impl<'a> HalfSurface<'a> {
     }
 }
 
+/// Rings and directions an [`HalfSurface::ease`] searches around a node.
+const EASE_RINGS: usize = 8;
+const EASE_DIRECTIONS: usize = 16;
+/// The least share of its area a face keeps in (u, v) when [`HalfSurface::ease`] moves one of
+/// its corners.
+const EASE_KEPT_AREA: f64 = 0.25;
+
+impl HalfSurface<'_> {
+    /// Where a node of the part at `uv` is put when its twins are made exact: the mean of its
+    /// own point and its twins' points (each lifted onto the design at its image's (u, v))
+    /// mapped back, as [`mirror_half`], [`mirror_quarter`] and [`rotate_wedge`] place it.
+    pub fn exact_point(&self, uv: DVec2) -> DVec3 {
+        let own = self.surface.point(uv);
+        let sum = self
+            .images
+            .iter()
+            .fold(own, |sum, im| sum + im.back.transform_point3(self.surface.point(im.uv.transform_point2(uv))));
+        sum / (1 + self.images.len()) as f64
+    }
+
+    /// How far the node at `uv` and its twins are from the design, at the worst, when they are
+    /// made exact (mm).
+    pub fn exact_distance(&self, uv: DVec2) -> f64 {
+        self.closest_point(self.exact_point(uv), Some(uv)).distance
+    }
+
+    /// Moves each node of `part` (a triangulated part with (u, v), on the design) that is not
+    /// `fixed` and whose exact twins would lie farther than `limit` from the design to the
+    /// nearest place around it where they would not: on a designer's mesh whose vertices are
+    /// symmetric but whose faces do not mirror onto its faces (the diagonals alternate), the
+    /// faceting is symmetric at its vertices and along its unflipped edges, and asymmetric in
+    /// the middle of the faces that are not flat, so a node there moves toward their edges. A
+    /// node looks on rings out to half its shortest edge in (u, v), nearest ring first, and
+    /// takes the place of least distance on the first ring that has one; no face around it
+    /// turns over or keeps less than [`EASE_KEPT_AREA`] of its area. Nodes with no such place
+    /// stay. Returns how many moved.
+    ///
+    /// # Complexity
+    /// O(V) closest-point queries to find the nodes, and a constant number per node moved.
+    pub fn ease(&self, part: &mut Mesh, fixed: &[bool], limit: f64) -> usize {
+        use rayon::prelude::*;
+        let n = part.vertex_count();
+        let Some(uvs) = part.uvs.as_mut() else { return 0 };
+        let off: Vec<usize> =
+            (0..n).into_par_iter().filter(|&v| !fixed[v] && self.exact_distance(uvs[v]) > limit).collect();
+        if off.is_empty() {
+            return 0;
+        }
+        let mut around: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for (f, face) in part.faces.iter().enumerate() {
+            for &v in face {
+                around[v as usize].push(f as u32);
+            }
+        }
+        let signed = |a: DVec2, b: DVec2, c: DVec2| (b - a).perp_dot(c - a);
+        let mut moved = 0;
+        for v in off {
+            let here = uvs[v];
+            let faces = &around[v];
+            let corners = |f: u32| part.faces[f as usize].map(|k| k as usize);
+            let shortest = faces
+                .iter()
+                .flat_map(|&f| corners(f).into_iter().filter(|&k| k != v).map(|k| uvs[k].distance(here)))
+                .fold(f64::INFINITY, f64::min);
+            if !shortest.is_finite() {
+                continue;
+            }
+            let keeps = |at: DVec2| {
+                faces.iter().all(|&f| {
+                    let c = corners(f);
+                    let before = signed(uvs[c[0]], uvs[c[1]], uvs[c[2]]);
+                    let p = c.map(|k| if k == v { at } else { uvs[k] });
+                    let after = signed(p[0], p[1], p[2]);
+                    after * before.signum() >= EASE_KEPT_AREA * before.abs()
+                })
+            };
+            let found = (1..=EASE_RINGS).find_map(|ring| {
+                let r = 0.5 * shortest * ring as f64 / EASE_RINGS as f64;
+                (0..EASE_DIRECTIONS)
+                    .map(|k| {
+                        let a = std::f64::consts::TAU * k as f64 / EASE_DIRECTIONS as f64;
+                        here + r * DVec2::new(a.cos(), a.sin())
+                    })
+                    .filter(|&at| keeps(at) && self.region().is_none_or(|region| region.contains(at)))
+                    .map(|at| (self.exact_distance(at), at))
+                    .filter(|(d, _)| *d <= limit)
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+            });
+            if let Some((_, at)) = found {
+                uvs[v] = at;
+                part.positions[v] = self.surface.point(at);
+                moved += 1;
+            }
+        }
+        moved
+    }
+}
+
 impl ReferenceSurface for HalfSurface<'_> {
     fn domain(&self) -> crate::geometry::UvRect {
         self.surface.domain()

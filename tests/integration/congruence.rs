@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::DVec3;
-use serde_json::Value;
+use serde_json::{json, Value};
 
 use crate::shells;
 
@@ -400,8 +400,9 @@ fn the_side_nets_bring_the_saddle_under_an_eighth_of_its_panels_as_types() {
 }
 
 /// Williams's Great Court roof as the designer's mesh of the fixtures (3,312 triangles, its faces
-/// not symmetric): within 20 mm at 2 m, at most a quarter of its panels as types, and with
-/// `--max-kink-change 2` at most 35% (issue 19's targets), the side nets kept by auto; recounted
+/// not symmetric, its vertices symmetric): within 20 mm at 2 m, at most a quarter of its panels
+/// as types, and with `--max-kink-change 2` at most 35% (issue 19's targets), auto keeping the
+/// symmetric layout with the half's side nets, so the panelisation is exactly symmetric; recounted
 /// from panels.obj, every node within 20 mm of the mesh (brute force over its triangles), and
 /// every kink within 2° of the layout's (the same run stopped before the solve).
 #[test]
@@ -410,7 +411,9 @@ fn williams_designer_mesh_takes_under_a_quarter_of_its_panels_as_types() {
     let input = fixture("williams_mesh.obj");
     let common = ["--edge-length", "2000", "--max-deviation", "20", "--tolerance", "1"];
     let report = run(&input, &dir.path().join("free"), &common, None);
-    assert_eq!(report["tessellation"]["method"], "sides", "{}", report["tessellation"]);
+    let t = &report["tessellation"];
+    assert_eq!((&t["method"], &t["symmetry"]["half"]), (&json!("symmetric"), &json!("sides")), "{t}");
+    assert_exactly_symmetric(&input, &dir.path().join("free"), &report, 20.0);
     let share = |r: &Value| r["panel_types_after"].as_f64().unwrap() / r["panels"].as_f64().unwrap();
     assert!(share(&report) <= 0.25, "{} types of {} panels", report["panel_types_after"], report["panels"]);
     let limited = run(&input, &dir.path().join("limited"), &[&common[..], &["--max-kink-change", "2"]].concat(), None);
@@ -570,61 +573,57 @@ fn a_bounded_release_keeps_every_node_within_its_budget() {
 
 /// Williams's Great Court roof as a designer's mesh of rings and spokes (3,312 triangles): with
 /// an even number of spokes along its north and south sides its faces mirror onto its faces
-/// across x = 0, and the symmetric layout, moved as its half and unfolded, is exactly symmetric
-/// about the mirror it reports, every node within the budget of the mesh. With an odd number its
-/// vertices are still symmetric but its diagonals alternate the other way in the mirror image
-/// (its mirror image is up to about 135 mm off it): the mirror is still found, but exact twins
-/// cannot both keep within 20 mm of it, which the symmetric layout says by name and auto lists.
+/// across x = 0; with an odd number its vertices are still symmetric but its diagonals alternate
+/// the other way in the mirror image (its mirror image is up to about 135 mm off it). Either way
+/// the symmetric layout, its nodes kept where their exact twins can both lie within the budget,
+/// moved as its half and unfolded, is exactly symmetric about the mirror it reports, every node
+/// within 20 mm of the mesh. Within 0.5 mm the odd one's exact twins cannot both keep to the
+/// mesh, which the symmetric layout says by name.
 #[test]
-fn the_williams_roof_gets_an_exactly_symmetric_panelisation_where_its_faceting_allows_one() {
+fn the_williams_roof_gets_an_exactly_symmetric_panelisation_whichever_way_its_diagonals_run() {
     let dir = tempfile::tempdir().unwrap();
-    let budget = 20.0;
-    let symmetric_faces = dir.path().join("williams_even.obj");
-    shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 30, 12), &symmetric_faces);
-    let out = dir.path().join("even");
-    let report =
-        run(&symmetric_faces, &out, &["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"], None);
+    for (name, spokes) in [("even", 30), ("odd", 31)] {
+        let input = dir.path().join(format!("williams_{name}.obj"));
+        shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, spokes, 12), &input);
+        let out = dir.path().join(name);
+        let report =
+            run(&input, &out, &["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"], None);
+        assert_exactly_symmetric(&input, &out, &report, 20.0);
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["panelize", dir.path().join("williams_odd.obj").to_str().unwrap(), "-o"])
+        .arg(dir.path().join("odd-tight"))
+        .args(["--edge-length", "2500", "--max-deviation", "0.5", "--layout", "symmetric"])
+        .output()
+        .unwrap();
+    let message = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{message}");
+    assert!(message.contains("not symmetric enough for exact twins within the 0.5 mm budget"), "{message}");
+}
+
+/// Checks a run laid out with a mirror from its files: the plane it reports is x = 0, every node
+/// of panels.obj has its mirror image as a node to 1e-6 mm, every node is within `budget` of the
+/// design mesh `input` (brute force over its triangles), and the OBJ's groups recount to the
+/// report's types.
+fn assert_exactly_symmetric(input: &Path, out: &Path, report: &Value, budget: f64) {
     let used = &report["tessellation"]["symmetry"]["used"];
     let vec = |v: &Value| DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap());
     let (point, normal) = (vec(&used["point"]), vec(&used["normal"]));
     assert!(normal.x.abs() > 0.9999 && point.x.abs() < 1.0, "{used}");
     assert!(report["symmetry_error_mm"]["final"].as_f64().unwrap() < 1e-6, "{}", report["symmetry_error_mm"]);
-    // every node's mirror image is a node, to 1e-6 mm, in panels.obj as written
     let (positions, faces) = read_obj(&out.join("panels.obj"));
     for p in &positions {
         let image = *p - 2.0 * (*p - point).dot(normal) * normal;
         let nearest = positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
         assert!(nearest <= 1e-6, "the mirror image of {p} is {nearest} mm from the nearest node");
     }
-    // every node within the budget of the design mesh (brute force over its triangles)
-    let surface = obj_triangles(&symmetric_faces);
+    let surface = obj_triangles(input);
     let worst = positions
         .iter()
         .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
         .fold(0.0, f64::max);
     assert!(worst <= budget + 1e-6, "a node is {worst} mm from the design mesh");
     assert_eq!(recount_types(&positions, &faces, 1.0) as u64, report["panel_types_after"].as_u64().unwrap());
-
-    // the designer's faceting: found symmetric (by its vertices), refused for exact twins
-    let unsymmetric_faces = dir.path().join("williams_odd.obj");
-    shells::write_obj(&tessera::geometry::shapes::great_court::mesh(38, 31, 12), &unsymmetric_faces);
-    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
-        .args(["panelize", unsymmetric_faces.to_str().unwrap(), "-o"])
-        .arg(dir.path().join("odd-symmetric"))
-        .args(["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"])
-        .output()
-        .unwrap();
-    let message = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{message}");
-    assert!(message.contains("not symmetric enough for exact twins within the 20 mm budget"), "{message}");
-    let report =
-        run(&unsymmetric_faces, &dir.path().join("odd"), &["--edge-length", "2500", "--max-deviation", "20"], None);
-    let t = &report["tessellation"];
-    assert_eq!(t["symmetry"]["found"]["mirrors"].as_array().unwrap().len(), 1, "{t}");
-    let candidates = t["candidates"].as_array().unwrap();
-    let symmetric = candidates.iter().find(|c| c["layout"] == "symmetric").expect("auto lists the symmetric layout");
-    assert!(symmetric["refused"].as_str().unwrap().contains("not symmetric enough"), "{symmetric}");
-    assert_ne!(t["method"], "symmetric");
 }
 
 /// Each interior edge's kink (the angle between its two panels' normals), degrees, by its nodes.
