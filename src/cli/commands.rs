@@ -314,8 +314,12 @@ fn summarise(r: &Report, written: &[std::path::PathBuf]) {
     };
     eprintln!("  tessellation   {how}, {} panels, {} nodes", r.panels, t.vertices);
     if let Some(s) = &t.symmetry {
+        let eased = match s.eased_nodes {
+            0 => String::new(),
+            n => format!(" ({n} nodes moved to where their twins keep within the budget)"),
+        };
         let errors = r.symmetry_error_mm.map_or(String::new(), |e| {
-            format!("; twins {:.2} mm apart at most before, {:.2} mm after", e.initial, e.after)
+            format!("; twins {:.2} mm apart at most before, {:.2} mm after{eased}", e.initial, e.after)
         });
         eprintln!("  symmetry       {}{errors}", s.found.summary());
     }

@@ -310,8 +310,12 @@ pub struct SymmetryLayoutReport {
     pub used: Option<Symmetry>,
     /// A quarter layout's second mirror, at right angles to the first.
     pub second: Option<Symmetry>,
-    /// How the half was filled: `delaunay`, or `chebyshev` (a net seeded on the mirror line).
+    /// How the half was filled: `delaunay`, `chebyshev` (a net seeded on the mirror line), or
+    /// `sides` (the half's side nets).
     pub half: Option<String>,
+    /// How many nodes of the part were moved before its twins were made exact, to where both
+    /// keep within the budget ([`HalfSurface::ease`]).
+    pub eased_nodes: usize,
 }
 
 /// One layout `auto` tried: its name and the panels and types of its tessellation, or why it
@@ -880,8 +884,9 @@ fn symmetry_report(
     used: Symmetry,
     second: Option<Symmetry>,
     fill: HalfFill,
+    eased_nodes: usize,
 ) -> SymmetryLayoutReport {
-    SymmetryLayoutReport { found: found.clone(), used: Some(used), second, half: Some(fill.name().into()) }
+    SymmetryLayoutReport { found: found.clone(), used: Some(used), second, half: Some(fill.name().into()), eased_nodes }
 }
 
 /// One half of the domain, on one side of the best mirror plane, triangulated and mirrored.
@@ -918,14 +923,14 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
             }
         };
         let Some((mut half, r, on_line)) = filled(fill, half)? else { return Ok(Filled::Skipped) };
-        ease_twins(&seen, &mut half, &on_line, budget);
+        let eased = ease_twins(&seen, &mut half, &on_line, budget);
         let mirrored = mirror_half(&half, &on_line, surface, &uv, &mirror);
         if let Err(why) = exact_twins_fit(&seen, &mirrored.mesh, mirrored.half_vertices, budget) {
             return Ok(Filled::Refused(why));
         }
         let report = TessellationReport {
             delaunay: Some(r),
-            symmetry: Some(symmetry_report(&found, mirror, None, fill)),
+            symmetry: Some(symmetry_report(&found, mirror, None, fill, eased)),
             ..TessellationReport::new("symmetric", &mirrored.mesh)
         };
         let fold = MeshMirror {
@@ -979,14 +984,15 @@ fn quarter(design: &Design, options: &PanelizeOptions, found: SymmetryReport) ->
             }
             HalfFill::Sides => return Ok(Filled::Skipped),
         };
-        let Some((part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
+        let Some((mut part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
+        let eased = ease_twins(&seen, &mut part, &on_a_line(&on), budget);
         let q = mirror_quarter(&part, &on, surface, &[uv0, uv1], &[m0, m1]);
         if let Err(why) = exact_twins_fit(&seen, &q.whole.mesh, q.half.half_vertices, budget) {
             return Ok(Filled::Refused(why));
         }
         let report = TessellationReport {
             delaunay: Some(r),
-            symmetry: Some(symmetry_report(&found, m0, Some(m1), fill)),
+            symmetry: Some(symmetry_report(&found, m0, Some(m1), fill, eased)),
             ..TessellationReport::new("quarter", &q.whole.mesh)
         };
         let fold = MeshMirror {
@@ -1049,12 +1055,13 @@ fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> R
             }
             HalfFill::Sides => return Ok(Filled::Skipped),
         };
-        let (part, r, sides) = match filled(fill, part) {
+        let (mut part, r, sides) = match filled(fill, part) {
             Ok(Some(p)) => p,
             Ok(None) => return Ok(Filled::Skipped),
             Err(crate::tessellation::DelaunayError::Wedge(why)) => return Ok(Filled::Refused(why)),
             Err(e) => return Err(e.into()),
         };
+        let eased = ease_twins(&seen, &mut part, &on_a_line(&sides), budget);
         let turned = rotate_wedge(&part, &sides, surface, &uv, &rotation).and_then(|w| {
             exact_twins_fit(&seen, &w.mesh, part.vertex_count(), budget)?;
             Ok(w)
@@ -1065,10 +1072,10 @@ fn wedge(design: &Design, options: &PanelizeOptions, found: SymmetryReport) -> R
         };
         let report = TessellationReport {
             delaunay: Some(r),
-            symmetry: Some(symmetry_report(&found, rotation, None, fill)),
+            symmetry: Some(symmetry_report(&found, rotation, None, fill, eased)),
             ..TessellationReport::new("wedge", &mesh)
         };
-        let on_line = sides.iter().map(|s| *s != 0).collect();
+        let on_line = on_a_line(&sides);
         let fold = MeshWedge { symmetry: rotation, uv, index, sides, on_line };
         Ok(Filled::Made(Box::new(Tessellation { mesh, report, fold: Some(MeshFold::Wedge(fold)) })))
     })
@@ -1114,14 +1121,15 @@ fn kaleidoscope_layout(
             }
             HalfFill::Sides => return Ok(Filled::Skipped),
         };
-        let Some((part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
+        let Some((mut part, r, on)) = filled(fill, part)? else { return Ok(Filled::Skipped) };
+        let eased = ease_twins(&seen, &mut part, &on_a_line(&on), budget);
         let k = kaleidoscope(&part, &on, surface, &mirrors, &rotation, &uv);
         if let Err(why) = exact_twins_fit(&seen, &k.mesh, k.sector_vertices, budget) {
             return Ok(Filled::Refused(why));
         }
         let report = TessellationReport {
             delaunay: Some(r),
-            symmetry: Some(symmetry_report(&found, mirrors[0].0, Some(mirrors[1].0), fill)),
+            symmetry: Some(symmetry_report(&found, mirrors[0].0, Some(mirrors[1].0), fill, eased)),
             ..TessellationReport::new("kaleidoscope", &k.mesh)
         };
         let fold = MeshKaleidoscope {
@@ -1265,11 +1273,17 @@ impl HalfFill {
 
 /// Moves the part's inner nodes whose exact twins would start more than
 /// [`SYMMETRIC_START_SHARE`] of the `budget` off the design to where they would not
-/// ([`HalfSurface::ease`]); the nodes on a mirror line (`on_line`) and on the boundary stay.
+/// ([`HalfSurface::ease`]); the nodes on a mirror line or a wedge's side (`on_line`) and on the
+/// boundary stay.
 fn ease_twins(seen: &HalfSurface<'_>, part: &mut Mesh, on_line: &[bool], budget: f64) -> usize {
     let boundary = part.topology().is_boundary_vertex;
     let fixed: Vec<bool> = on_line.iter().zip(&boundary).map(|(l, b)| *l || *b).collect();
     seen.ease(part, &fixed, SYMMETRIC_START_SHARE * budget)
+}
+
+/// Whether each vertex of a part lies on any of its lines (bit flags per vertex).
+fn on_a_line(bits: &[u8]) -> Vec<bool> {
+    bits.iter().map(|b| *b != 0).collect()
 }
 
 /// Refuses exact twins that would start more than [`SYMMETRIC_START_SHARE`] of the `budget` off
@@ -1441,7 +1455,8 @@ fn auto(design: &Design, options: &PanelizeOptions) -> Result<Tessellation, Pipe
     let used = chosen.fold.as_ref().map(MeshFold::symmetry);
     let second = chosen.fold.as_ref().and_then(MeshFold::second);
     let half = chosen.report.symmetry.as_ref().and_then(|s| s.half.clone());
-    chosen.report.symmetry = Some(SymmetryLayoutReport { found, used, second, half });
+    let eased_nodes = chosen.report.symmetry.as_ref().map_or(0, |s| s.eased_nodes);
+    chosen.report.symmetry = Some(SymmetryLayoutReport { found, used, second, half, eased_nodes });
     Ok(chosen)
 }
 

@@ -589,6 +589,9 @@ fn the_williams_roof_gets_an_exactly_symmetric_panelisation_whichever_way_its_di
         let report =
             run(&input, &out, &["--edge-length", "2500", "--max-deviation", "20", "--layout", "symmetric"], None);
         assert_exactly_symmetric(&input, &out, &report, 20.0);
+        // only the faceting that does not mirror has nodes to move
+        let eased = report["tessellation"]["symmetry"]["eased_nodes"].as_u64().unwrap();
+        assert_eq!(eased > 0, name == "odd", "{name}: {eased} nodes eased");
     }
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["panelize", dir.path().join("williams_odd.obj").to_str().unwrap(), "-o"])
