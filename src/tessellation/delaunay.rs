@@ -756,7 +756,7 @@ fn triangulate_with(
     // triangulated again (a few passes at most; without a net the refinement sees every face)
     let mut dropped = vec![false; vertices.len()];
     let mut pass = 0;
-    let (cdt_vertices, faces, uvs) = loop {
+    let (cdt_vertices, faces, uvs, kept) = loop {
         let Triangulated { vertices: cdt_vertices, faces, uvs, origin: kept } = triangulate_points(
             &vertices,
             &known_uv,
@@ -794,9 +794,21 @@ fn triangulate_with(
             }
         }
         if !more {
-            break (cdt_vertices, faces, uvs);
+            break (cdt_vertices, faces, uvs, kept);
         }
     };
+    // a vertex the refinement added where it split a cut line's constraint edge comes back through
+    // the flattening's inverse a little off the line (0.4 mm on a 100 m half): put onto it
+    let mut uvs = uvs;
+    let snap = LINE_SNAP * region.bounds().size().max_element();
+    for (uv, origin) in uvs.iter_mut().zip(&kept) {
+        if *origin != usize::MAX {
+            continue;
+        }
+        if let Some(m) = cuts.iter().find(|m| m.side(*uv).abs() <= snap) {
+            *uv -= m.side(*uv) * m.normal;
+        }
+    }
     let before_refinement = vertices.len() - dropped.iter().filter(|d| **d).count();
     let positions: Vec<DVec3> = {
         use rayon::prelude::*;
@@ -809,14 +821,46 @@ fn triangulate_with(
         refinement_vertices: cdt_vertices - before_refinement,
         holes: region.hole_count(),
     };
-    let on_line = uvs
+    let on_line: Vec<u8> = uvs
         .iter()
         .map(|uv| match wedge {
             Some(w) => w.side_bits(cuts, *uv, on_line_eps),
             None => (0..cuts.len()).filter(|k| cuts[*k].side(*uv).abs() <= on_line_eps).fold(0u8, |b, k| b | 1 << k),
         })
         .collect();
+    // a face with its three corners on one cut line has no inside in the part (a sliver of the
+    // line's points that a net's faces, kept by their centroid, let through): dropped
+    let flat = |f: &[u32; 3]| f.iter().fold(u8::MAX, |b, v| b & on_line[*v as usize]) != 0;
+    if faces.iter().any(flat) {
+        let faces: Vec<[u32; 3]> = faces.into_iter().filter(|f| !flat(f)).collect();
+        let mesh = Mesh { positions, uvs: Some(uvs), faces };
+        let (mesh, kept) = used_vertices(mesh);
+        let on_line = kept.iter().map(|v| on_line[*v]).collect();
+        return Ok((mesh, report, on_line));
+    }
     Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
+}
+
+/// `mesh` with the vertices no face uses removed, and the old index of each vertex kept.
+fn used_vertices(mesh: Mesh) -> (Mesh, Vec<usize>) {
+    let mut index = vec![u32::MAX; mesh.positions.len()];
+    let mut kept = Vec::with_capacity(mesh.positions.len());
+    let faces = mesh
+        .faces
+        .iter()
+        .map(|f| {
+            f.map(|v| {
+                if index[v as usize] == u32::MAX {
+                    index[v as usize] = kept.len() as u32;
+                    kept.push(v as usize);
+                }
+                index[v as usize]
+            })
+        })
+        .collect();
+    let positions = kept.iter().map(|v| mesh.positions[*v]).collect();
+    let uvs = mesh.uvs.map(|uvs| kept.iter().map(|v| uvs[*v]).collect());
+    (Mesh { positions, uvs, faces }, kept)
 }
 
 /// Inserts `centres` (of faces to split) into `cdt` and marks its outer faces again, refining no
@@ -1057,6 +1101,10 @@ fn insert_crossings(lp: &[DVec2], forced: &[bool], mirror: &UvLine, eps: f64) ->
     }
     (points, on)
 }
+
+/// A vertex the refinement added this close to a cut line (a share of the region's size in
+/// (u, v); the lattice keeps 0.6 of an edge from it) lies on it.
+const LINE_SNAP: f64 = 1e-6;
 
 /// Rounds of splitting the triangles turned over in (u, v) by the flattening's curvature.
 const UV_FLIP_PASSES: usize = 4;
