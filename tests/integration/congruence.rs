@@ -261,43 +261,22 @@ fn the_great_court_roof_is_laid_out_symmetric_and_meets_its_target_by_an_indepen
     let dir = tempfile::tempdir().unwrap();
     let (tol, budget) = (1.0, 20.0);
     let design = fixture("greatcourt.obj");
-    // auto found the mirror x -> -x, and its symmetric layout repeats more than Delaunay's; it
-    // keeps the side nets, which repeat more still
-    let auto = run(&design, &dir.path().join("auto"), &["--edge-length", "2000", "--max-deviation", "20"], None);
-    let t = &auto["tessellation"];
-    assert_eq!(t["method"], "sides", "{t}");
+    // auto found the mirror x -> -x and keeps the symmetric layout with its half's side nets,
+    // which repeat more than the whole's side nets, and those more than Delaunay's
+    let report = run(&design, dir.path(), &["--edge-length", "2000", "--max-deviation", "20"], None);
+    let t = &report["tessellation"];
+    assert_eq!((&t["method"], &t["symmetry"]["half"]), (&json!("symmetric"), &json!("sides")), "{t}");
     let candidates = t["candidates"].as_array().unwrap();
     let types_of = |name: &str| candidates.iter().find(|c| c["layout"] == name).unwrap()["types"].as_u64().unwrap();
-    assert!(types_of("symmetric") < types_of("delaunay"), "{candidates:?}");
-    assert!(types_of("sides") < types_of("symmetric"), "{candidates:?}");
-    let report =
-        run(&design, dir.path(), &["--edge-length", "2000", "--max-deviation", "20", "--layout", "symmetric"], None);
-    let t = &report["tessellation"];
-    assert_eq!(t["method"], "symmetric", "{t}");
-    let used = &t["symmetry"]["used"];
-    assert_eq!(used["kind"], "mirror");
-    assert!(used["normal"][0].as_f64().unwrap().abs() > 0.9999, "{used}");
-    assert!(used["point"][0].as_f64().unwrap().abs() < 5.0, "{used}");
-    // every panel of a group within 2 × tolerance of every other
+    assert!(types_of("symmetric") < types_of("sides"), "{candidates:?}");
+    assert!(types_of("sides") < types_of("delaunay"), "{candidates:?}");
+    assert_eq!(t["symmetry"]["used"]["kind"], "mirror");
+    // the target: at most 20% of the panels as types, recounted from panels.obj
     let (positions, faces) = read_obj(&dir.path().join("panels.obj"));
     let (panels, types) = (faces.len(), recount_types(&positions, &faces, tol));
-    assert_eq!(types as u64, report["panel_types_after"].as_u64().unwrap());
-    // the target: at most 20% of the panels as types
     assert!(5 * types <= panels, "{types} types for {panels} panels");
-    // every node within the budget of the design mesh (brute force over its triangles)
-    let surface = obj_triangles(&design);
-    let worst = positions
-        .iter()
-        .map(|p| surface.iter().map(|t| point_triangle_distance(*p, *t)).fold(f64::INFINITY, f64::min))
-        .fold(0.0, f64::max);
-    assert!(worst <= budget + 1e-6, "a node is {worst} mm from the design surface");
-    // the result is still mirror-symmetric: every node's mirror image has a node near it
-    let x0 = used["point"][0].as_f64().unwrap();
-    for p in &positions {
-        let image = DVec3::new(2.0 * x0 - p.x, p.y, p.z);
-        let nearest = positions.iter().map(|q| q.distance(image)).fold(f64::INFINITY, f64::min);
-        assert!(nearest <= 10.0, "no twin within 10 mm of the mirror image of {p}: {nearest}");
-    }
+    // exactly symmetric, every node within the budget of the design mesh
+    assert_exactly_symmetric(&design, dir.path(), &report, budget);
 }
 
 #[test]
