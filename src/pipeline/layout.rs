@@ -19,11 +19,10 @@ use crate::geometry::{
 };
 use crate::optimise::congruence::Glued;
 use crate::tessellation::{
-    chebyshev, chebyshev_net_from, delaunay, delaunay_between, delaunay_half, delaunay_half_with_net,
-    delaunay_half_with_pinned_net, delaunay_quarter, delaunay_quarter_with_net, delaunay_wedge,
-    delaunay_wedge_with_net, grid, half_of, half_side_nets, kaleidoscope, kaleidoscope_images, mirror_half,
-    mirror_quarter, quad_counts, rotate_wedge, rotation_error_mm, sides, symmetry_error_mm, turn_wedge, unfold,
-    DelaunayOptions, Density, GridOptions, HalfSurface, Spacing, WedgedMesh,
+    chebyshev, chebyshev_net_from, delaunay, delaunay_between, delaunay_half, delaunay_half_with_net, delaunay_quarter,
+    delaunay_quarter_with_net, delaunay_wedge, delaunay_wedge_with_net, grid, half_of, half_side_nets, kaleidoscope,
+    kaleidoscope_images, mirror_half, mirror_quarter, quad_counts, rotate_wedge, rotation_error_mm, sides,
+    symmetry_error_mm, turn_wedge, unfold, DelaunayOptions, Density, GridOptions, HalfSurface, Spacing, WedgedMesh,
 };
 
 /// The initial mesh, what made it, and (symmetric, quarter and wedge layouts) the symmetry it
@@ -915,11 +914,11 @@ fn symmetric(design: &Design, options: &PanelizeOptions, found: SymmetryReport) 
             HalfFill::Chebyshev => {
                 let Some((seed, along)) = line_seed(&region, &uv) else { return Ok(Filled::Skipped) };
                 let (uvs, edges) = chebyshev_net_from(surface, &region, mm, seed, Some(along));
-                delaunay_half_with_net(surface, &region, &o, &uv, &uvs, &edges)
+                delaunay_half_with_net(surface, &region, &o, &uv, &uvs, &edges, &[])
             }
             HalfFill::Sides => {
                 let Ok(nets) = half_side_nets(surface, &region, mm, &uv.line()) else { return Ok(Filled::Skipped) };
-                delaunay_half_with_pinned_net(surface, &nets.region, &o, &uv, &nets.uvs, &nets.edges, &nets.pinned)
+                delaunay_half_with_net(surface, &nets.region, &o, &uv, &nets.uvs, &nets.edges, &nets.pinned)
             }
         };
         let Some((mut half, r, on_line)) = filled(fill, half)? else { return Ok(Filled::Skipped) };

@@ -807,7 +807,7 @@ mod tests {
         let exact = kept.iter().filter(|c| (**c - l).abs() < 1e-6).count();
         assert!(exact + 4 >= kept.len(), "{exact} of {} pieces are {l} mm: {kept:?}", kept.len());
         let o = DelaunayOptions { edge_length_mm: l, ..Default::default() };
-        let (half, _, on_line) = crate::tessellation::delaunay_half_with_pinned_net(
+        let (half, _, on_line) = crate::tessellation::delaunay_half_with_net(
             &s,
             &nets.region,
             &o,

@@ -251,28 +251,13 @@ fn lines(on: &[u8]) -> Vec<bool> {
 }
 
 /// As [`delaunay_half`], with the half filled by a net's points and edges (as
-/// [`delaunay_with_net`]) where they are clear of the boundary and the mirror line.
+/// [`delaunay_with_net`]) where they are clear of the boundary and the mirror line; the points
+/// `pinned` (none, or the half's side nets' generators) are vertices of `region`'s loops (as
+/// [`delaunay_with_pinned_net`]).
 ///
 /// # Errors
 /// As [`delaunay`].
 pub fn delaunay_half_with_net(
-    surface: &dyn ReferenceSurface,
-    region: &UvRegion,
-    options: &DelaunayOptions,
-    mirror: &UvMirror,
-    uvs: &[DVec2],
-    edges: &[[u32; 2]],
-) -> Result<(Mesh, DelaunayReport, Vec<bool>), DelaunayError> {
-    triangulate_with(surface, region, options, &[mirror.line()], Some(Net::free(uvs, edges)), None)
-        .map(|(m, r, on)| (m, r, lines(&on)))
-}
-
-/// As [`delaunay_half_with_net`], for a net laid along the boundary (as
-/// [`delaunay_with_pinned_net`]): the points `pinned` are vertices of `region`'s loops.
-///
-/// # Errors
-/// As [`delaunay`].
-pub fn delaunay_half_with_pinned_net(
     surface: &dyn ReferenceSurface,
     region: &UvRegion,
     options: &DelaunayOptions,

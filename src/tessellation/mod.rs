@@ -13,9 +13,8 @@ pub use chebyshev::{
     chebyshev, chebyshev_net, chebyshev_net_from, half_side_nets, side_nets, sides, NetReport, SideNets,
 };
 pub use delaunay::{
-    delaunay, delaunay_between, delaunay_half, delaunay_half_with_net, delaunay_half_with_pinned_net, delaunay_quarter,
-    delaunay_quarter_with_net, delaunay_wedge, delaunay_wedge_with_net, delaunay_with_net, DelaunayError,
-    DelaunayOptions, DelaunayReport,
+    delaunay, delaunay_between, delaunay_half, delaunay_half_with_net, delaunay_quarter, delaunay_quarter_with_net,
+    delaunay_wedge, delaunay_wedge_with_net, delaunay_with_net, DelaunayError, DelaunayOptions, DelaunayReport,
 };
 pub use grid::{grid, quad_counts, Density, DiagonalPattern, GridError, GridOptions, Spacing};
 pub use symmetric::{
