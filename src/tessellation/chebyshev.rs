@@ -417,27 +417,34 @@ pub fn half_side_nets(
     } else {
         return refuse("need the side between the two corners off the mirror line to stay off it".into());
     };
-    // the side's middle along the surface, inserted as a loop point
+    // the side's middle along the surface (each loop segment in a few pieces), a loop point
     let side = chain(&lp, a, b, true);
-    let lengths: Vec<f64> =
-        side.windows(2).map(|w| surface.point(lp[w[0]]).distance(surface.point(lp[w[1]]))).collect();
-    let half = 0.5 * lengths.iter().sum::<f64>();
+    let along = |s: usize, t: f64| surface.point(lp[side[s]].lerp(lp[side[s + 1]], t));
+    let pieces: Vec<(usize, f64, f64)> = (0..side.len() - 1)
+        .flat_map(|s| (0..MIDDLE_PIECES).map(move |k| (s, k as f64 / MIDDLE_PIECES as f64)))
+        .map(|(s, t)| (s, t, along(s, t).distance(along(s, t + 1.0 / MIDDLE_PIECES as f64))))
+        .collect();
+    let half = 0.5 * pieces.iter().map(|(_, _, d)| d).sum::<f64>();
     let mut run = 0.0;
-    let (k, t) = lengths
+    let (k, t) = pieces
         .iter()
-        .enumerate()
-        .find_map(|(k, d)| {
-            let t = (half - run) / d;
+        .find_map(|&(s, t, d)| {
             run += d;
-            (run >= half && *d > 0.0).then_some((k, t.clamp(0.0, 1.0)))
+            (run >= half && d > 0.0).then(|| (s, t + (1.0 - (run - half) / d) / MIDDLE_PIECES as f64))
         })
         .unwrap_or((0, 0.0));
     let (s0, s1) = (side[k], side[k + 1]);
-    let middle = lp[s0].lerp(lp[s1], t);
-    lp.insert(s0 + 1, middle);
-    on_line.insert(s0 + 1, false);
-    let shift = |i: usize| if i > s0 { i + 1 } else { i };
-    let (a, b, mid) = (shift(a), shift(b), s0 + 1);
+    let (mid, a, b) = if t <= 1e-9 {
+        (s0, a, b)
+    } else if t >= 1.0 - 1e-9 {
+        (s1, a, b)
+    } else {
+        lp.insert(s0 + 1, lp[s0].lerp(lp[s1], t));
+        on_line.insert(s0 + 1, false);
+        let shift = |i: usize| if i > s0 { i + 1 } else { i };
+        (s0 + 1, shift(a), shift(b))
+    };
+    let middle = lp[mid];
     let m = lp.len();
     // the crossing reached from a corner going away from the other
     let to_line = |from: usize, forward: bool| {
@@ -557,6 +564,10 @@ fn joined(
     let region = UvRegion::new(loops).map_err(DelaunayError::Boundary)?;
     Ok(SideNets { region, uvs, edges, pinned })
 }
+
+/// Pieces of each loop segment along which the half's side nets measure the side between their
+/// corners.
+const MIDDLE_PIECES: usize = 16;
 
 /// Most steps along one side of the boundary (a side net's grid is the square of this).
 const MAX_SIDE_STEPS: i64 = 4_000;
