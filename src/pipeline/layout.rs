@@ -1301,13 +1301,13 @@ fn exact_twins_fit(seen: &HalfSurface<'_>, mesh: &Mesh, part: usize, budget: f64
     let p = mesh.positions[at];
     Err(format!(
         "the design is not symmetric enough for exact twins within the {budget} mm budget: near ({:.0}, {:.0}, \
-         {:.0}) mm a node and its twins cannot all lie within {:.1} mm of it (a twin is off it by about {:.0} mm \
+         {:.0}) mm a node and its twins cannot all lie within {} mm of it (a twin is off it by about {:.0} mm \
          there, as on a mesh whose faces do not map onto its faces under the symmetry); give a larger \
-         --max-deviation, or use auto, delaunay or chebyshev",
+         --max-deviation, or use auto, sides, delaunay or chebyshev",
         p.x,
         p.y,
         p.z,
-        SYMMETRIC_START_SHARE * budget,
+        short(SYMMETRIC_START_SHARE * budget),
         2.0 * worst
     ))
 }
