@@ -59,6 +59,28 @@ impl Mesh {
         bounds_of(&self.positions)
     }
 
+    /// The mesh without the vertices no face uses (the others renumbered in order, with their
+    /// (u, v)), and the old index of each vertex kept. Indices out of range stay out of range,
+    /// for [`Mesh::validate`] to report.
+    ///
+    /// # Complexity
+    /// O(V + F).
+    pub fn without_unused_vertices(self) -> (Mesh, Vec<usize>) {
+        let n = self.vertex_count();
+        let mut used = vec![false; n];
+        self.faces.iter().flatten().filter(|v| (**v as usize) < n).for_each(|v| used[*v as usize] = true);
+        let kept: Vec<usize> = (0..n).filter(|k| used[*k]).collect();
+        let mut order = vec![u32::MAX; n];
+        for (new, old) in kept.iter().enumerate() {
+            order[*old] = new as u32;
+        }
+        let faces = self.faces.iter().map(|f| f.map(|v| order.get(v as usize).copied().unwrap_or(v))).collect();
+        let positions = kept.iter().map(|k| self.positions[*k]).collect();
+        // (u, v) of another count than the vertices (a defect `validate` reports) are not kept
+        let uvs = self.uvs.filter(|uvs| uvs.len() == n).map(|uvs| kept.iter().map(|k| uvs[*k]).collect());
+        (Mesh { positions, uvs, faces }, kept)
+    }
+
     /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()

@@ -124,7 +124,7 @@ impl MeshSurface {
     /// # Errors
     /// As [`Self::new`].
     pub fn with_cut(mesh: Mesh, mode: CutMode) -> Result<Self, ParametrisationError> {
-        let mesh = without_unused_vertices(mesh);
+        let mesh = Mesh { uvs: None, ..mesh }.without_unused_vertices().0;
         let (mesh, cut) = match mode {
             CutMode::None => (mesh, None),
             CutMode::Auto => match cut_to_disc(&mesh)? {
@@ -418,22 +418,6 @@ impl MeshSurface {
         }
         self.on_face(best.1, best.2, target)
     }
-}
-
-/// `mesh` without parameters and without vertices that no face uses (renumbered in order).
-fn without_unused_vertices(mesh: Mesh) -> Mesh {
-    let n = mesh.vertex_count();
-    let mut used = vec![false; n];
-    mesh.faces.iter().flatten().filter(|v| (**v as usize) < n).for_each(|v| used[*v as usize] = true);
-    let mut order = vec![u32::MAX; n];
-    let mut positions = Vec::with_capacity(n);
-    for k in (0..n).filter(|k| used[*k]) {
-        order[k] = positions.len() as u32;
-        positions.push(mesh.positions[k]);
-    }
-    // out-of-range indices stay out of range, for validation to report
-    let faces = mesh.faces.iter().map(|f| f.map(|v| order.get(v as usize).copied().unwrap_or(v))).collect();
-    Mesh { positions, uvs: None, faces }
 }
 
 /// Barycentric coordinates of `p` in the (u, v) triangle `t`.

@@ -819,33 +819,11 @@ fn triangulate_with(
     if faces.iter().any(flat) {
         let faces: Vec<[u32; 3]> = faces.into_iter().filter(|f| !flat(f)).collect();
         let mesh = Mesh { positions, uvs: Some(uvs), faces };
-        let (mesh, kept) = used_vertices(mesh);
+        let (mesh, kept) = mesh.without_unused_vertices();
         let on_line = kept.iter().map(|v| on_line[*v]).collect();
         return Ok((mesh, report, on_line));
     }
     Ok((Mesh { positions, uvs: Some(uvs), faces }, report, on_line))
-}
-
-/// `mesh` with the vertices no face uses removed, and the old index of each vertex kept.
-fn used_vertices(mesh: Mesh) -> (Mesh, Vec<usize>) {
-    let mut index = vec![u32::MAX; mesh.positions.len()];
-    let mut kept = Vec::with_capacity(mesh.positions.len());
-    let faces = mesh
-        .faces
-        .iter()
-        .map(|f| {
-            f.map(|v| {
-                if index[v as usize] == u32::MAX {
-                    index[v as usize] = kept.len() as u32;
-                    kept.push(v as usize);
-                }
-                index[v as usize]
-            })
-        })
-        .collect();
-    let positions = kept.iter().map(|v| mesh.positions[*v]).collect();
-    let uvs = mesh.uvs.map(|uvs| kept.iter().map(|v| uvs[*v]).collect());
-    (Mesh { positions, uvs, faces }, kept)
 }
 
 /// Inserts `centres` (of faces to split) into `cdt` and marks its outer faces again, refining no
